@@ -1,0 +1,202 @@
+"""Tube sets of a concentric tube robot: the paper's Table 1 presets and YAML files.
+
+Tube 1 is the innermost (and longest) tube, tube n the outermost, as in Iyengar et al. (2020),
+Fig. 2. Every length is in metres and every curvature in 1/m.
+
+A tube is straight for ``straight_length_m`` from its base and then curved with constant
+curvature ``curvature_per_m`` up to its tip. The paper's Table 1 tubes are curved along their
+whole length (``straight_length_m == 0``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import yaml
+
+
+class TubeSetError(ValueError):
+    """A tube set that the kinematics cannot use; the message names the offending field."""
+
+
+@dataclass(frozen=True)
+class Tube:
+    """One pre-curved super-elastic tube.
+
+    Attributes:
+        length_m: overall length L_i of the tube in metres (Table 1, "Overall length").
+        curvature_per_m: constant pre-curvature kappa_i of the curved part in 1/m (Table 1).
+        straight_length_m: length of the straight part at the base of the tube, in metres.
+        name: a human-readable label.
+    """
+
+    length_m: float
+    curvature_per_m: float
+    straight_length_m: float = 0.0
+    name: str = ""
+
+    @property
+    def curved_length_m(self) -> float:
+        """Length of the curved (distal) part of the tube in metres."""
+        return self.length_m - self.straight_length_m
+
+
+@dataclass(frozen=True)
+class TubeSet:
+    """An ordered set of tubes, index 0 = tube 1 = innermost."""
+
+    tubes: tuple[Tube, ...]
+
+    def __post_init__(self) -> None:
+        validate_tubes(self.tubes)
+
+    @property
+    def n_tubes(self) -> int:
+        """Number of tubes n."""
+        return len(self.tubes)
+
+    @property
+    def lengths_m(self) -> tuple[float, ...]:
+        """Overall lengths L_1..L_n in metres."""
+        return tuple(t.length_m for t in self.tubes)
+
+    @property
+    def curvatures_per_m(self) -> tuple[float, ...]:
+        """Curvatures kappa_1..kappa_n in 1/m."""
+        return tuple(t.curvature_per_m for t in self.tubes)
+
+    @property
+    def straight_lengths_m(self) -> tuple[float, ...]:
+        """Straight lengths at the tube bases in metres."""
+        return tuple(t.straight_length_m for t in self.tubes)
+
+    @property
+    def fully_curved(self) -> bool:
+        """True when no tube has a straight part (the Table 1 case)."""
+        return all(t.straight_length_m == 0.0 for t in self.tubes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain, YAML/JSON-serialisable description (the inverse of :func:`tubes_from_dict`)."""
+        return {
+            "tubes": [
+                {
+                    "name": t.name,
+                    "length_m": t.length_m,
+                    "curvature_per_m": t.curvature_per_m,
+                    "straight_length_m": t.straight_length_m,
+                }
+                for t in self.tubes
+            ]
+        }
+
+
+# Table 1 of Iyengar et al. (2020): curvature (1/m) and overall length (m), innermost first.
+_TABLE1_CURVATURE_PER_M = (16.0, 9.0, 4.0, 2.0)
+_TABLE1_LENGTH_M = (0.150, 0.100, 0.070, 0.020)
+
+
+def paper_tubes(n: int) -> TubeSet:
+    """The Table 1 tube set of the paper for ``n`` = 2, 3 or 4 tubes (the first n columns)."""
+    if n not in (2, 3, 4):
+        raise TubeSetError(f"n_tubes: the paper's Table 1 presets exist for 2, 3 and 4 tubes, got {n!r}")
+    return TubeSet(
+        tuple(
+            Tube(length_m=_TABLE1_LENGTH_M[i], curvature_per_m=_TABLE1_CURVATURE_PER_M[i], name=f"tube_{i + 1}")
+            for i in range(n)
+        )
+    )
+
+
+def validate_tubes(tubes: Sequence[Tube]) -> None:
+    """Raise :class:`TubeSetError` naming the field when ``tubes`` is not a usable tube set.
+
+    Requirements: at least one tube; finite lengths and curvatures; length > 0;
+    0 <= straight length <= length; curvature >= 0; lengths non-increasing from the innermost
+    tube outwards (otherwise the tip ordering of Eq. 5 cannot hold for every base position).
+    """
+    if len(tubes) < 1:
+        raise TubeSetError("tubes: at least one tube is required")
+    for i, t in enumerate(tubes):
+        where = f"tubes[{i}]"
+        for field in ("length_m", "curvature_per_m", "straight_length_m"):
+            value = getattr(t, field)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+                raise TubeSetError(f"{where}.{field}: must be a finite number, got {value!r}")
+        if t.length_m <= 0.0:
+            raise TubeSetError(f"{where}.length_m: must be > 0 m, got {t.length_m!r}")
+        if t.curvature_per_m < 0.0:
+            raise TubeSetError(f"{where}.curvature_per_m: must be >= 0 1/m, got {t.curvature_per_m!r}")
+        if not 0.0 <= t.straight_length_m <= t.length_m:
+            raise TubeSetError(
+                f"{where}.straight_length_m: must lie in [0, length_m={t.length_m}] m, got {t.straight_length_m!r}"
+            )
+        if i > 0 and t.length_m > tubes[i - 1].length_m:
+            raise TubeSetError(
+                f"{where}.length_m: tube {i + 1} ({t.length_m} m) is longer than the tube inside it "
+                f"({tubes[i - 1].length_m} m); lengths must not increase from the innermost tube outwards"
+            )
+
+
+def tubes_from_dict(data: Any, source: str = "tube set") -> TubeSet:
+    """Build a validated :class:`TubeSet` from ``{"tubes": [{length_m, curvature_per_m, ...}, ...]}``."""
+    if not isinstance(data, dict) or "tubes" not in data:
+        raise TubeSetError(f"{source}: expected a mapping with a 'tubes' list")
+    raw = data["tubes"]
+    if not isinstance(raw, list) or not raw:
+        raise TubeSetError(f"{source}: 'tubes' must be a non-empty list, innermost tube first")
+    tubes = []
+    allowed = {"name", "length_m", "curvature_per_m", "straight_length_m"}
+    for i, entry in enumerate(raw):
+        if not isinstance(entry, dict):
+            raise TubeSetError(f"{source}: tubes[{i}] must be a mapping")
+        unknown = set(entry) - allowed
+        if unknown:
+            raise TubeSetError(f"{source}: tubes[{i}] has unknown field(s) {sorted(unknown)}; allowed: {sorted(allowed)}")
+        for field in ("length_m", "curvature_per_m"):
+            if field not in entry:
+                raise TubeSetError(f"{source}: tubes[{i}].{field} is missing")
+        try:
+            tube = Tube(
+                length_m=entry["length_m"],
+                curvature_per_m=entry["curvature_per_m"],
+                straight_length_m=entry.get("straight_length_m", 0.0),
+                name=str(entry.get("name", f"tube_{i + 1}")),
+            )
+        except TypeError as exc:  # pragma: no cover - dataclass signature errors
+            raise TubeSetError(f"{source}: tubes[{i}]: {exc}") from exc
+        tubes.append(tube)
+    try:
+        return TubeSet(tuple(tubes))
+    except TubeSetError as exc:
+        raise TubeSetError(f"{source}: {exc}") from exc
+
+
+def load_tubes_yaml(path: str | Path) -> TubeSet:
+    """Load and validate a tube set from a YAML file (see ``config/*.yaml`` for the format)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise TubeSetError(f"tube file {str(path)!r}: cannot be read: {exc.strerror}") from exc
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise TubeSetError(f"tube file {str(path)!r}: not valid YAML: {exc}") from exc
+    return tubes_from_dict(data, source=f"tube file {str(path)!r}")
+
+
+def resolve_tubes(spec: str | int | TubeSet) -> TubeSet:
+    """A tube set from a preset name (``"paper2"``, ``"2"``, 2, ...), a YAML path, or a TubeSet."""
+    if isinstance(spec, TubeSet):
+        return spec
+    if isinstance(spec, int) and not isinstance(spec, bool):
+        return paper_tubes(spec)
+    text = str(spec).strip()
+    for prefix in ("paper", "paper_", ""):
+        rest = text[len(prefix):] if text.startswith(prefix) else None
+        if rest is not None and rest.isdigit():
+            return paper_tubes(int(rest))
+    return load_tubes_yaml(text)
