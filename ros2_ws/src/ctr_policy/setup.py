@@ -1,0 +1,24 @@
+from setuptools import setup
+
+package_name = 'ctr_policy'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=[package_name],
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools', 'numpy'],
+    zip_safe=True,
+    maintainer='CTR maintainers',
+    maintainer_email='maintainer@example.com',
+    description='DDPG + HER learner and policy nodes for concentric tube robot control.',
+    license='MIT',
+    # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': [],
+    },
+)

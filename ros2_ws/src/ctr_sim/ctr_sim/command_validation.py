@@ -1,0 +1,189 @@
+"""Validation of joint commands and node parameters, ROS-free so that every node can reuse it.
+
+A joint-delta command is one increment per tube: ``rotation_delta_rad`` (rad) and
+``extension_delta_m`` (m), index 0 = tube 1 (innermost). Rules, applied by :func:`validate_joint_delta`:
+
+* every value must be finite; a NaN or inf anywhere rejects the whole command;
+* each array must be empty (no change for that joint kind) or have one entry per tube;
+  any other length rejects the whole command;
+* increments beyond the per-step limits are clipped to the limit (``policy='clip'``, the
+  default) or reject the whole command (``policy='reject'``).
+
+Per-step limits: the paper's text gives 5 degrees and 0.1 mm per step; the authors' released
+environments use 5 degrees and 1 mm. :data:`DEFAULT_LIMITS` uses 5 degrees and 1 mm; set
+``max_extension_step_m = 1e-4`` for the paper's text.
+
+Every message names the offending field so that a warning can be acted on.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from ctr_sim.kinematics import TubeSet, extensions_feasible, project_extensions, wrap_angle_rad
+
+OVER_LIMIT_POLICIES = ("clip", "reject")
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """Per-step command limits: rotation in rad, extension in m (both > 0)."""
+
+    max_rotation_step_rad: float = math.radians(5.0)
+    max_extension_step_m: float = 1e-3
+
+
+DEFAULT_LIMITS = StepLimits()
+
+
+@dataclass
+class CommandCheck:
+    """Outcome of a validation.
+
+    Attributes:
+        accepted: False when the command must not be applied at all.
+        rotation_rad: the (possibly clipped) rotation values, shape (n,), rad; None when rejected.
+        extension_m: the (possibly clipped) extension values, shape (n,), m; None when rejected.
+        problems: one human-readable line per issue, each naming the field.
+        clipped: True when values were changed to satisfy a limit.
+    """
+
+    accepted: bool
+    rotation_rad: np.ndarray | None = None
+    extension_m: np.ndarray | None = None
+    problems: list[str] = field(default_factory=list)
+    clipped: bool = False
+
+    @property
+    def message(self) -> str:
+        """All problems in one line ('' when there are none)."""
+        return "; ".join(self.problems)
+
+
+def _as_array(values: Sequence[float], name: str, n_tubes: int, allow_empty: bool, problems: list[str]):
+    arr = np.asarray(list(values), dtype=float)
+    if arr.ndim != 1:
+        problems.append(f"{name}: expected a flat array, got shape {arr.shape}")
+        return None
+    if arr.size == 0 and allow_empty:
+        return np.zeros(n_tubes)
+    if arr.size != n_tubes:
+        expected = f"0 or {n_tubes}" if allow_empty else f"{n_tubes}"
+        problems.append(f"{name}: expected {expected} entries (one per tube), got {arr.size}")
+        return None
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        problems.append(f"{name}[{int(bad[0])}]: must be finite, got {arr[bad[0]]!r}")
+        return None
+    return arr
+
+
+def validate_joint_delta(
+    rotation_delta_rad: Sequence[float],
+    extension_delta_m: Sequence[float],
+    n_tubes: int,
+    limits: StepLimits = DEFAULT_LIMITS,
+    policy: str = "clip",
+) -> CommandCheck:
+    """Check one joint-delta command; see the module docstring for the rules."""
+    if policy not in OVER_LIMIT_POLICIES:
+        raise ValueError(f"over_limit_policy: must be one of {OVER_LIMIT_POLICIES}, got {policy!r}")
+    problems: list[str] = []
+    rot = _as_array(rotation_delta_rad, "rotation_delta_rad", n_tubes, True, problems)
+    ext = _as_array(extension_delta_m, "extension_delta_m", n_tubes, True, problems)
+    if rot is None or ext is None:
+        return CommandCheck(False, problems=problems)
+    clipped = False
+    for name, arr, limit, unit in (
+        ("rotation_delta_rad", rot, limits.max_rotation_step_rad, "rad"),
+        ("extension_delta_m", ext, limits.max_extension_step_m, "m"),
+    ):
+        over = np.flatnonzero(np.abs(arr) > limit * (1.0 + 1e-12))
+        if over.size:
+            i = int(over[0])
+            problems.append(f"{name}[{i}]: |{arr[i]:.6g}| {unit} exceeds the per-step limit {limit:.6g} {unit}")
+            if policy == "reject":
+                return CommandCheck(False, problems=problems)
+            np.clip(arr, -limit, limit, out=arr)
+            clipped = True
+    return CommandCheck(True, rot, ext, problems, clipped)
+
+
+def validate_joints(
+    rotation_rad: Sequence[float],
+    extension_m: Sequence[float],
+    tubes: TubeSet,
+    policy: str = "clip",
+) -> CommandCheck:
+    """Check absolute joints (a set-joints request or an initial configuration).
+
+    Rotations are wrapped to (-pi, pi]; extensions outside the constraints of Eqs. 4 and 5 are
+    projected onto them (``policy='clip'``) or rejected (``policy='reject'``).
+    """
+    if policy not in OVER_LIMIT_POLICIES:
+        raise ValueError(f"over_limit_policy: must be one of {OVER_LIMIT_POLICIES}, got {policy!r}")
+    n = tubes.n_tubes
+    problems: list[str] = []
+    rot = _as_array(rotation_rad, "rotation_rad", n, False, problems)
+    ext = _as_array(extension_m, "extension_m", n, False, problems)
+    if rot is None or ext is None:
+        return CommandCheck(False, problems=problems)
+    rot = wrap_angle_rad(rot)
+    clipped = False
+    if not extensions_feasible(tubes, ext):
+        problems.append(
+            f"extension_m: {np.round(ext, 6).tolist()} m violates the joint constraints "
+            f"(-L_i <= beta_i <= 0, bases and tips ordered; L = {list(tubes.lengths_m)} m)"
+        )
+        if policy == "reject":
+            return CommandCheck(False, problems=problems)
+        ext = project_extensions(tubes, ext)
+        clipped = True
+    return CommandCheck(True, rot, ext, problems, clipped)
+
+
+def default_initial_joints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
+    """The documented default start: every rotation 0 rad, every tube half extended.
+
+    Half extended means beta_i = -L_i / 2 (m), then projected onto Eqs. 4 and 5 (it is already
+    feasible for non-increasing lengths).
+    """
+    lengths = np.asarray(tubes.lengths_m, dtype=float)
+    return np.zeros(tubes.n_tubes), project_extensions(tubes, -0.5 * lengths)
+
+
+def parameter_problem(name: str, value) -> str | None:
+    """Why ``value`` is not acceptable for the sim_node parameter ``name``, or None when it is.
+
+    Array parameters of joints (``initial_*``) are checked against the tube set elsewhere.
+    """
+
+    def positive_finite(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0.0
+
+    if name == "rate_hz":
+        if not positive_finite(value) or value > 10000.0:
+            return f"rate_hz: must be a finite number in (0, 10000] Hz, got {value!r}"
+    elif name == "backbone_rate_hz":
+        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0.0 or value > 1000.0:
+            return f"backbone_rate_hz: must be in [0, 1000] Hz (0 disables the backbone), got {value!r}"
+    elif name == "max_rotation_step_rad":
+        if not positive_finite(value) or value > math.pi:
+            return f"max_rotation_step_rad: must be in (0, pi] rad, got {value!r}"
+    elif name == "max_extension_step_m":
+        if not positive_finite(value) or value > 0.1:
+            return f"max_extension_step_m: must be in (0, 0.1] m, got {value!r}"
+    elif name == "command_timeout_s":
+        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0.0:
+            return f"command_timeout_s: must be a finite number >= 0 s (0 = no stale check), got {value!r}"
+    elif name == "over_limit_policy":
+        if value not in OVER_LIMIT_POLICIES:
+            return f"over_limit_policy: must be one of {list(OVER_LIMIT_POLICIES)}, got {value!r}"
+    elif name == "seed":
+        if not isinstance(value, int) or value < 0:
+            return f"seed: must be an integer >= 0, got {value!r}"
+    return None

@@ -1,0 +1,93 @@
+"""Conversions between the kinematics' NumPy arrays and ROS messages (thin; no node state).
+
+Joint names: ``tube_<i>_rotation`` (rad) and ``tube_<i>_extension`` (m), i = 1 innermost, in
+the order rotation_1..rotation_n, extension_1..extension_n.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import Path
+from sensor_msgs.msg import JointState
+
+BASE_FRAME = "ctr_base"
+
+
+def rotation_joint_names(n_tubes: int) -> list[str]:
+    """``tube_<i>_rotation`` for i = 1..n (innermost first)."""
+    return [f"tube_{i + 1}_rotation" for i in range(n_tubes)]
+
+
+def extension_joint_names(n_tubes: int) -> list[str]:
+    """``tube_<i>_extension`` for i = 1..n (innermost first)."""
+    return [f"tube_{i + 1}_extension" for i in range(n_tubes)]
+
+
+def joint_names(n_tubes: int) -> list[str]:
+    """All 2n joint names in the order of :func:`joint_state_msg`."""
+    return rotation_joint_names(n_tubes) + extension_joint_names(n_tubes)
+
+
+def joint_state_msg(stamp, rotation_rad: Sequence[float], extension_m: Sequence[float], names=None) -> JointState:
+    """A JointState with positions [rotation (rad)..., extension (m)...]; ``stamp`` a builtin Time or None."""
+    msg = JointState()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = BASE_FRAME
+    msg.name = names if names is not None else joint_names(len(rotation_rad))
+    msg.position = [float(v) for v in rotation_rad] + [float(v) for v in extension_m]
+    return msg
+
+
+def joints_from_joint_state(msg: JointState, n_tubes: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rotation_rad, extension_m) arrays of shape (n,) read by joint name from ``msg``.
+
+    Raises ValueError naming the missing joint when ``msg`` lacks one.
+    """
+    index = {name: i for i, name in enumerate(msg.name)}
+    if len(msg.position) != len(msg.name):
+        raise ValueError(f"position: {len(msg.position)} entries for {len(msg.name)} names")
+    values = []
+    for name in joint_names(n_tubes):
+        if name not in index:
+            raise ValueError(f"name: joint {name!r} missing from joint_states")
+        values.append(msg.position[index[name]])
+    arr = np.asarray(values, dtype=float)
+    return arr[:n_tubes], arr[n_tubes:]
+
+
+def point_msg(xyz: Sequence[float]) -> Point:
+    """A geometry_msgs/Point from a 3-vector in metres."""
+    return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
+
+
+def pose_stamped_msg(stamp, tip_xyz: Sequence[float], frame_id: str = BASE_FRAME) -> PoseStamped:
+    """The tip as a PoseStamped (identity orientation), position in metres."""
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.pose.position = point_msg(tip_xyz)
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+def path_msg(stamp, points_xyz: np.ndarray, frame_id: str = BASE_FRAME) -> Path:
+    """A nav_msgs/Path through ``points_xyz`` (shape (m, 3), metres), identity orientations."""
+    msg = Path()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    for xyz in np.asarray(points_xyz, dtype=float):
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.position = point_msg(xyz)
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def stamp_to_s(stamp) -> float:
+    """A builtin_interfaces/Time as seconds (float)."""
+    return stamp.sec + stamp.nanosec * 1e-9

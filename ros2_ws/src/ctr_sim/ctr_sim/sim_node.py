@@ -1,0 +1,300 @@
+"""sim_node: the simulated concentric tube robot on the ROS graph (a thin adapter over kinematics).
+
+Publishes
+    ``joint_states`` (sensor_msgs/JointState): ``tube_<i>_rotation`` (rad) and ``tube_<i>_extension``
+        (m), i = 1 innermost, at ``rate_hz`` and immediately after every applied command.
+    ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres, identity orientation),
+        with the same timing.
+    ``backbone`` (nav_msgs/Path, frame ``ctr_base``) at ``backbone_rate_hz``, transient local.
+Subscribes
+    ``joint_delta`` (ctr_interfaces/JointDelta, reliable): each message is one increment, applied
+        once on receipt: clipped per step (or rejected, ``over_limit_policy``), rotations wrapped to
+        (-pi, pi], extensions projected onto Eqs. 4 and 5, then the new state is published at once,
+        so a controller can run closed loop faster than the timer. A message whose header stamp is
+        older than ``command_timeout_s`` is dropped as stale (a zero stamp is never stale). When no
+        command arrived for ``command_timeout_s`` the node logs once that it holds still: the robot
+        only ever moves on a command, so a dead controller leaves it where it is.
+Services
+    ``reset_robot`` (ctr_interfaces/ResetRobot), ``set_joints`` (ctr_interfaces/SetJoints),
+    ``sample_goal`` (ctr_interfaces/SampleGoal).
+
+Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
+environments 5 degrees and 1 mm; the defaults here are 5 degrees (0.0872664626 rad) and 1 mm.
+Set ``max_extension_step_m:=0.0001`` for the paper's text.
+
+QoS: state topics are reliable, keep-last 10 by default (like joint_state_publisher, so that
+robot_state_publisher, rosbag2 and best-effort subscribers all match); ``state_qos:=sensor_data``
+makes them best effort.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import rclpy
+from ctr_interfaces.msg import JointDelta
+from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
+from nav_msgs.msg import Path
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+
+from ctr_sim import kinematics
+from ctr_sim.command_validation import (
+    CommandCheck,
+    StepLimits,
+    default_initial_joints,
+    parameter_problem,
+    validate_joint_delta,
+    validate_joints,
+)
+from ctr_sim.ros_conversions import BASE_FRAME, joint_names, joint_state_msg, path_msg, point_msg, stamp_to_s
+
+BACKBONE_POINTS_PER_SECTION = 10
+_NUMBER = dict(dynamic_typing=True)  # accept both 100 and 100.0 from the command line; checked below
+
+PARAMETERS = {
+    # name: (default, description, extra descriptor fields)
+    "tubes": ("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", {"read_only": True}),
+    "rate_hz": (100.0, "publication rate of joint_states and tip_pose (Hz)", _NUMBER),
+    "backbone_rate_hz": (10.0, "publication rate of the backbone Path (Hz); 0 disables it", _NUMBER),
+    "max_rotation_step_rad": (math.radians(5.0), "per-command rotation limit per tube (rad); paper: 5 deg", _NUMBER),
+    "max_extension_step_m": (1e-3, "per-command extension limit per tube (m); paper text 0.1 mm, released envs 1 mm", _NUMBER),
+    "command_timeout_s": (0.5, "commands stamped earlier than this are stale (s); 0 = no check", _NUMBER),
+    "over_limit_policy": ("clip", "'clip' (clip to the limits, warn) or 'reject' (drop the command, warn)", {}),
+    "seed": (0, "seed of the RNG used by sample_goal and reset_robot(randomize)", {}),
+    "state_qos": ("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", {"read_only": True}),
+}
+JOINT_PARAMETERS = {
+    "initial_rotation_rad": "initial rotation per tube (rad), innermost first; empty = all 0",
+    "initial_extension_m": "initial extension per tube (m), innermost first; empty = every tube half extended",
+}
+
+
+class SimNode(Node):
+    """The simulated robot; see the module docstring for its interface."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__("sim_node", **node_kwargs)
+        for name, (default, text, extra) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=text, **extra))
+        for name, text in JOINT_PARAMETERS.items():
+            self.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, ParameterDescriptor(description=text))
+        try:
+            self.tubes = kinematics.resolve_tubes(self._param("tubes"))
+        except kinematics.TubeSetError as exc:
+            raise ValueError(f"tubes: {exc}") from exc
+        self.n_tubes = self.tubes.n_tubes
+        problems = [p for p in (self._problem(n, self._param(n)) for n in list(PARAMETERS) + list(JOINT_PARAMETERS)) if p]
+        if self._param("state_qos") not in ("reliable", "sensor_data"):
+            problems.append(f"state_qos: must be 'reliable' or 'sensor_data', got {self._param('state_qos')!r}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        self._apply_settings()
+        self._rng = np.random.default_rng(self._param("seed"))
+        self.commands_applied = self.commands_rejected = self.commands_stale = 0
+        self.last_problem = ""
+        self._last_command_s: float | None = None
+        self._holding_logged = True
+        self._names = joint_names(self.n_tubes)
+
+        state_qos = qos_profile_sensor_data if self._param("state_qos") == "sensor_data" else QoSProfile(depth=10)
+        self._joint_pub = self.create_publisher(JointState, "joint_states", state_qos)
+        self._tip_pub = self.create_publisher(PoseStamped, "tip_pose", state_qos)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._backbone_pub = self.create_publisher(Path, "backbone", latched)
+        self.create_subscription(JointDelta, "joint_delta", self._on_joint_delta, QoSProfile(depth=10))
+        self.create_service(ResetRobot, "reset_robot", self._on_reset)
+        self.create_service(SetJoints, "set_joints", self._on_set_joints)
+        self.create_service(SampleGoal, "sample_goal", self._on_sample_goal)
+
+        self._set_state(*self._initial_joints())
+        self._state_timer = self._backbone_timer = None
+        self._make_timers()
+        self.create_timer(0.05, self._watchdog)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+        self.get_logger().info(
+            f"{self.n_tubes} tubes ({self._param('tubes')}), state at {self._param('rate_hz')} Hz, "
+            f"limits {self.limits.max_rotation_step_rad:.4g} rad / {self.limits.max_extension_step_m:.4g} m per step"
+        )
+
+    # --- parameters -------------------------------------------------------------------------
+    def _param(self, name: str):
+        if name in JOINT_PARAMETERS:
+            return list(self.get_parameter_or(name, Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])).value)
+        return self.get_parameter(name).value
+
+    def _problem(self, name: str, value) -> str | None:
+        if name in JOINT_PARAMETERS:
+            if len(value) == 0:
+                return None
+            if name == "initial_rotation_rad":
+                check = validate_joints(value, [0.0] * self.n_tubes if len(value) == self.n_tubes else [], self.tubes)
+            else:
+                check = validate_joints([0.0] * len(value), value, self.tubes, policy="reject")
+            return None if check.accepted else f"{name}: {check.message}"
+        return parameter_problem(name, value)
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            reason = self._problem(p.name, p.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _after_set_parameters(self, params: list[Parameter]) -> None:
+        self._apply_settings()
+        if any(p.name == "seed" for p in params):
+            self._rng = np.random.default_rng(self._param("seed"))
+        if any(p.name in ("rate_hz", "backbone_rate_hz") for p in params):
+            self._make_timers()
+
+    def _apply_settings(self) -> None:
+        self.limits = StepLimits(float(self._param("max_rotation_step_rad")), float(self._param("max_extension_step_m")))
+        self.command_timeout_s = float(self._param("command_timeout_s"))
+        self.over_limit_policy = self._param("over_limit_policy")
+
+    def _make_timers(self) -> None:
+        for timer in (self._state_timer, self._backbone_timer):
+            if timer is not None:
+                self.destroy_timer(timer)
+        self._state_timer = self.create_timer(1.0 / float(self._param("rate_hz")), self._publish_state)
+        rate = float(self._param("backbone_rate_hz"))
+        self._backbone_timer = self.create_timer(1.0 / rate, self._publish_backbone) if rate > 0 else None
+
+    def _initial_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        rotation, extension = default_initial_joints(self.tubes)
+        if self._param("initial_rotation_rad"):
+            rotation = kinematics.wrap_angle_rad(np.asarray(self._param("initial_rotation_rad"), dtype=float))
+        if self._param("initial_extension_m"):
+            extension = np.asarray(self._param("initial_extension_m"), dtype=float)
+        return rotation, extension
+
+    # --- state --------------------------------------------------------------------------------
+    def _set_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray) -> None:
+        """Store joints (after wrapping and projection, so Eqs. 4 and 5 always hold) and the tip."""
+        self.rotation_rad = kinematics.wrap_angle_rad(np.asarray(rotation_rad, dtype=float))
+        self.extension_m = kinematics.project_extensions(self.tubes, np.asarray(extension_m, dtype=float))
+        self.tip_m = kinematics.tip_positions(self.tubes, self.rotation_rad[None], self.extension_m[None])[0]
+        self._joint_msg = joint_state_msg(None, self.rotation_rad, self.extension_m, self._names)
+
+    def _publish_state(self) -> None:
+        stamp = self.get_clock().now().to_msg()
+        self._joint_msg.header.stamp = stamp
+        self._joint_pub.publish(self._joint_msg)
+        tip = PoseStamped()
+        tip.header.stamp = stamp
+        tip.header.frame_id = BASE_FRAME
+        tip.pose.position = point_msg(self.tip_m)
+        tip.pose.orientation.w = 1.0
+        self._tip_pub.publish(tip)
+
+    def _publish_backbone(self) -> None:
+        points = kinematics.backbone_points(
+            self.tubes, self.rotation_rad, self.extension_m, points_per_section=BACKBONE_POINTS_PER_SECTION
+        )
+        self._backbone_pub.publish(path_msg(self.get_clock().now().to_msg(), points))
+
+    def _warn(self, text: str) -> None:
+        self.last_problem = text
+        self.get_logger().warning(text, throttle_duration_sec=1.0)
+
+    # --- commands -----------------------------------------------------------------------------
+    def _on_joint_delta(self, msg: JointDelta) -> None:
+        now_s = self.get_clock().now().nanoseconds * 1e-9
+        stamp_s = stamp_to_s(msg.header.stamp)
+        if self.command_timeout_s > 0.0 and stamp_s > 0.0 and now_s - stamp_s > self.command_timeout_s:
+            self.commands_stale += 1
+            self._warn(f"joint_delta: dropped a stale command ({now_s - stamp_s:.3f} s old > command_timeout_s)")
+            return
+        check: CommandCheck = validate_joint_delta(
+            msg.rotation_delta_rad, msg.extension_delta_m, self.n_tubes, self.limits, self.over_limit_policy
+        )
+        if not check.accepted:
+            self.commands_rejected += 1
+            self._warn(f"joint_delta rejected: {check.message}")
+            return
+        if check.clipped:
+            self._warn(f"joint_delta clipped: {check.message}")
+        self._last_command_s = now_s
+        self._holding_logged = False
+        self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
+        self.commands_applied += 1
+        self._publish_state()
+
+    def _watchdog(self) -> None:
+        if self._holding_logged or self._last_command_s is None or self.command_timeout_s <= 0.0:
+            return
+        if self.get_clock().now().nanoseconds * 1e-9 - self._last_command_s > self.command_timeout_s:
+            self._holding_logged = True
+            self.get_logger().info(f"no joint_delta for {self.command_timeout_s} s: holding still")
+
+    # --- services -----------------------------------------------------------------------------
+    def _fill_joints(self, response, message: str):
+        response.success = True
+        response.message = message
+        response.rotation_rad = self.rotation_rad.tolist()
+        response.extension_m = self.extension_m.tolist()
+        response.tip = point_msg(self.tip_m)
+        return response
+
+    def _on_reset(self, request: ResetRobot.Request, response: ResetRobot.Response):
+        if request.randomize:
+            self._set_state(*kinematics.sample_joints(self.tubes, self._rng))
+        else:
+            self._set_state(*self._initial_joints())
+        self._publish_state()
+        return self._fill_joints(response, "reset to random joints" if request.randomize else "reset to initial joints")
+
+    def _on_set_joints(self, request: SetJoints.Request, response: SetJoints.Response):
+        check = validate_joints(request.rotation_rad, request.extension_m, self.tubes, self.over_limit_policy)
+        if not check.accepted:
+            self._warn(f"set_joints rejected: {check.message}")
+            response.success = False
+            response.message = check.message
+            response.rotation_rad = self.rotation_rad.tolist()
+            response.extension_m = self.extension_m.tolist()
+            response.tip = point_msg(self.tip_m)
+            return response
+        self._set_state(check.rotation_rad, check.extension_m)
+        self._publish_state()
+        return self._fill_joints(response, f"applied with clipping: {check.message}" if check.clipped else "applied")
+
+    def _on_sample_goal(self, request: SampleGoal.Request, response: SampleGoal.Response):
+        rotation, extension = kinematics.sample_joints(self.tubes, self._rng)
+        tip = kinematics.tip_positions(self.tubes, rotation[None], extension[None])[0]
+        response.success = True
+        response.message = "sampled uniformly from the feasible joint space"
+        response.goal.header.stamp = self.get_clock().now().to_msg()
+        response.goal.header.frame_id = BASE_FRAME
+        response.goal.point = point_msg(tip)
+        response.rotation_rad = rotation.tolist()
+        response.extension_m = extension.tolist()
+        return response
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as exc:
+        print(f"sim_node: invalid configuration: {exc}", flush=True)
+        raise SystemExit(2)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

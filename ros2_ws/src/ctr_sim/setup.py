@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import setup
+
+package_name = 'ctr_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=[package_name],
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools', 'numpy', 'PyYAML'],
+    zip_safe=True,
+    maintainer='CTR maintainers',
+    maintainer_email='maintainer@example.com',
+    description='Simulated concentric tube robot: dominant-stiffness kinematics and sim_node.',
+    license='MIT',
+    # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
+    extras_require={'test': ['pytest', 'hypothesis']},
+    entry_points={
+        'console_scripts': [
+            'sim_node = ctr_sim.sim_node:main',
+            'ctr_cli = ctr_sim.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,92 @@
+"""ROS-free command and parameter validation shared by sim_node and the policy node."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ctr_sim import kinematics
+from ctr_sim.command_validation import (
+    StepLimits,
+    default_initial_joints,
+    parameter_problem,
+    validate_joint_delta,
+    validate_joints,
+)
+
+LIMITS = StepLimits(max_rotation_step_rad=math.radians(5.0), max_extension_step_m=1e-3)
+
+
+def test_a_delta_within_the_limits_passes_unchanged():
+    check = validate_joint_delta([0.01, -0.02, 0.0], [1e-4, 0.0, -5e-4], 3, LIMITS)
+    assert check.accepted and not check.clipped and check.problems == []
+    np.testing.assert_array_equal(check.rotation_rad, [0.01, -0.02, 0.0])
+    np.testing.assert_array_equal(check.extension_m, [1e-4, 0.0, -5e-4])
+
+
+def test_empty_arrays_mean_no_change():
+    check = validate_joint_delta([], [2e-4, 0.0], 2, LIMITS)
+    assert check.accepted
+    np.testing.assert_array_equal(check.rotation_rad, [0.0, 0.0])
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_values_reject_the_command_and_name_the_field(bad):
+    check = validate_joint_delta([0.0, bad, 0.0], [0.0, 0.0, 0.0], 3, LIMITS)
+    assert not check.accepted and check.rotation_rad is None
+    assert "rotation_delta_rad[1]" in check.message
+    check = validate_joint_delta([0.0] * 3, [bad, 0.0, 0.0], 3, LIMITS)
+    assert not check.accepted and "extension_delta_m[0]" in check.message
+
+
+def test_wrong_number_of_tubes_is_rejected():
+    check = validate_joint_delta([0.0, 0.0], [0.0, 0.0, 0.0], 3, LIMITS)
+    assert not check.accepted and "rotation_delta_rad" in check.message and "got 2" in check.message
+
+
+def test_over_limit_is_clipped_or_rejected_by_policy():
+    clip = validate_joint_delta([1.0, -1.0], [0.01, -0.0005], 2, LIMITS, policy="clip")
+    assert clip.accepted and clip.clipped
+    np.testing.assert_allclose(clip.rotation_rad, [LIMITS.max_rotation_step_rad, -LIMITS.max_rotation_step_rad])
+    np.testing.assert_allclose(clip.extension_m, [1e-3, -0.0005])
+    assert "rotation_delta_rad[0]" in clip.message and "extension_delta_m[0]" in clip.message
+    reject = validate_joint_delta([0.0, 0.0], [0.01, 0.0], 2, LIMITS, policy="reject")
+    assert not reject.accepted and "extension_delta_m[0]" in reject.message
+    with pytest.raises(ValueError, match="over_limit_policy"):
+        validate_joint_delta([0.0], [0.0], 1, LIMITS, policy="ignore")
+
+
+def test_absolute_joints_are_wrapped_and_projected_or_rejected():
+    tubes = kinematics.paper_tubes(3)
+    check = validate_joints([4.0, 0.0, -4.0], [0.01, -0.05, -0.02], tubes, policy="clip")
+    assert check.accepted and check.clipped and "extension_m" in check.message
+    assert np.all(np.abs(check.rotation_rad) <= math.pi)
+    assert kinematics.extensions_feasible(tubes, check.extension_m)
+    assert not validate_joints([0.0] * 3, [0.01, -0.05, -0.02], tubes, policy="reject").accepted
+    assert not validate_joints([0.0] * 3, [0.0] * 2, tubes).accepted
+    assert "rotation_rad[2]" in validate_joints([0.0, 0.0, math.nan], [0.0] * 3, tubes).message
+
+
+def test_default_start_is_half_extended_and_feasible():
+    tubes = kinematics.paper_tubes(4)
+    rotation, extension = default_initial_joints(tubes)
+    np.testing.assert_array_equal(rotation, 0.0)
+    np.testing.assert_allclose(extension, -0.5 * np.asarray(tubes.lengths_m))
+    assert kinematics.extensions_feasible(tubes, extension)
+
+
+@pytest.mark.parametrize(
+    "name,value",
+    [("rate_hz", 0.0), ("rate_hz", -5), ("rate_hz", math.nan), ("rate_hz", "fast"), ("backbone_rate_hz", -1.0),
+     ("max_rotation_step_rad", 0.0), ("max_extension_step_m", 1.0), ("command_timeout_s", -0.1),
+     ("over_limit_policy", "ignore"), ("seed", -1)],
+)
+def test_bad_parameters_are_named(name, value):
+    reason = parameter_problem(name, value)
+    assert reason is not None and reason.startswith(name)
+
+
+@pytest.mark.parametrize("name,value", [("rate_hz", 1000), ("rate_hz", 100.0), ("backbone_rate_hz", 0.0),
+                                        ("command_timeout_s", 0.0), ("over_limit_policy", "reject"), ("seed", 3)])
+def test_good_parameters_pass(name, value):
+    assert parameter_problem(name, value) is None

@@ -1,0 +1,319 @@
+"""sim_node on a real ROS graph: in-process nodes on a fresh Context, and the installed executable."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from ctr_interfaces.msg import JointDelta
+from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from sensor_msgs.msg import JointState
+
+from conftest import spin_until, unique_domain_id
+from ctr_sim import kinematics
+from ctr_sim.ros_conversions import joints_from_joint_state
+from ctr_sim.sim_node import SimNode
+
+pytestmark = pytest.mark.timeout(60)
+TUBES = kinematics.paper_tubes(3)
+STEP_ROT = math.radians(5.0)
+
+
+class Harness:
+    """sim_node plus a client node that records what sim_node publishes."""
+
+    def __init__(self, context, **parameters):
+        overrides = [Parameter(k, value=v) for k, v in parameters.items()]
+        self.sim = SimNode(context=context, parameter_overrides=overrides)
+        self.client = Node("test_client", context=context)
+        self.joint_states: list[JointState] = []
+        self.tips: list[PoseStamped] = []
+        self.client.create_subscription(JointState, "joint_states", self.joint_states.append, 10)
+        self.client.create_subscription(PoseStamped, "tip_pose", self.tips.append, 10)
+        self.pub = self.client.create_publisher(JointDelta, "joint_delta", 10)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.sim)
+        self.executor.add_node(self.client)
+        assert spin_until(self.executor, lambda: self.pub.get_subscription_count() > 0 and self.tips)
+
+    def send(self, rotation=(), extension=(), stamp=None):
+        msg = JointDelta()
+        msg.header.stamp = stamp if stamp is not None else self.client.get_clock().now().to_msg()
+        msg.rotation_delta_rad = [float(v) for v in rotation]
+        msg.extension_delta_m = [float(v) for v in extension]
+        handled = self.sim.commands_applied + self.sim.commands_rejected + self.sim.commands_stale
+        self.pub.publish(msg)
+        assert spin_until(
+            self.executor,
+            lambda: self.sim.commands_applied + self.sim.commands_rejected + self.sim.commands_stale > handled,
+        ), "sim_node did not handle the command"
+
+    def call(self, srv_type, name, request):
+        client = self.client.create_client(srv_type, name)
+        assert spin_until(self.executor, client.service_is_ready)
+        future = client.call_async(request)
+        assert spin_until(self.executor, future.done)
+        return future.result()
+
+    def close(self):
+        self.executor.shutdown()
+        self.sim.destroy_node()
+        self.client.destroy_node()
+
+
+@pytest.fixture
+def harness(ros_context, request):
+    params = getattr(request, "param", {})
+    h = Harness(ros_context, **params)
+    yield h
+    h.close()
+
+
+def state(h):
+    return h.sim.rotation_rad.copy(), h.sim.extension_m.copy()
+
+
+def test_publishes_named_joint_states_and_the_matching_tip(harness):
+    assert spin_until(harness.executor, lambda: harness.joint_states and harness.tips)
+    js = harness.joint_states[-1]
+    assert list(js.name) == ["tube_1_rotation", "tube_2_rotation", "tube_3_rotation",
+                             "tube_1_extension", "tube_2_extension", "tube_3_extension"]
+    rotation, extension = joints_from_joint_state(js, 3)
+    np.testing.assert_allclose(rotation, 0.0)
+    np.testing.assert_allclose(extension, -0.5 * np.asarray(TUBES.lengths_m))  # documented default
+    tip = harness.tips[-1]
+    assert tip.header.frame_id == "ctr_base"
+    expected = kinematics.tip_positions(TUBES, rotation, extension)
+    np.testing.assert_allclose([tip.pose.position.x, tip.pose.position.y, tip.pose.position.z], expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("harness", [{"rate_hz": 1.0}], indirect=True)
+def test_a_delta_is_applied_once_and_published_at_once(harness):
+    rotation0, extension0 = state(harness)
+    harness.joint_states.clear()
+    harness.tips.clear()
+    harness.send([0.02, -0.01, 0.03], [5e-4, 0.0, -2e-4])
+    # The timer runs at 1 Hz: these state messages are the event-driven ones.
+    assert spin_until(harness.executor, lambda: harness.joint_states and harness.tips, timeout_s=0.5)
+    rotation, extension = joints_from_joint_state(harness.joint_states[-1], 3)
+    np.testing.assert_allclose(rotation, rotation0 + [0.02, -0.01, 0.03], atol=1e-12)
+    np.testing.assert_allclose(extension, extension0 + [5e-4, 0.0, -2e-4], atol=1e-12)
+    tip = harness.tips[-1].pose.position
+    np.testing.assert_allclose([tip.x, tip.y, tip.z], kinematics.tip_positions(TUBES, rotation, extension), atol=1e-12)
+    harness.executor.spin_once(timeout_sec=0.2)
+    np.testing.assert_allclose(harness.sim.rotation_rad, rotation)  # applied once, not integrated over time
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf])
+def test_non_finite_command_is_rejected_and_state_unchanged(harness, bad):
+    before = state(harness)
+    harness.send([0.0, bad, 0.0], [0.0, 0.0, 0.0])
+    assert harness.sim.commands_rejected == 1 and harness.sim.commands_applied == 0
+    assert "rotation_delta_rad[1]" in harness.sim.last_problem
+    np.testing.assert_array_equal(state(harness)[0], before[0])
+    np.testing.assert_array_equal(state(harness)[1], before[1])
+    harness.send([0.01, 0.0, 0.0])  # and the node still works
+    assert harness.sim.commands_applied == 1
+
+
+def test_wrong_number_of_tubes_is_rejected(harness):
+    before = state(harness)
+    harness.send([0.01, 0.01], [0.0, 0.0, 0.0, 0.0])
+    assert harness.sim.commands_rejected == 1
+    assert "rotation_delta_rad" in harness.sim.last_problem
+    np.testing.assert_array_equal(state(harness)[0], before[0])
+
+
+def test_beyond_limit_is_clipped(harness):
+    rotation0, extension0 = state(harness)
+    harness.send([1.0, 0.0, -1.0], [0.0, 0.05, 0.0])
+    assert harness.sim.commands_applied == 1 and "clipped" in harness.sim.last_problem
+    np.testing.assert_allclose(harness.sim.rotation_rad, rotation0 + [STEP_ROT, 0.0, -STEP_ROT], atol=1e-12)
+    np.testing.assert_allclose(harness.sim.extension_m, extension0 + [0.0, 1e-3, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("harness", [{"over_limit_policy": "reject"}], indirect=True)
+def test_beyond_limit_is_rejected_under_the_reject_policy(harness):
+    before = state(harness)
+    harness.send([0.0, 0.0, 0.0], [0.0, 0.05, 0.0])
+    assert harness.sim.commands_rejected == 1 and "extension_delta_m[1]" in harness.sim.last_problem
+    np.testing.assert_array_equal(state(harness)[1], before[1])
+
+
+def test_stale_command_is_dropped(harness):
+    before = state(harness)
+    old = harness.client.get_clock().now() - rclpy.duration.Duration(seconds=2.0)
+    harness.send([0.01, 0.0, 0.0], stamp=old.to_msg())
+    assert harness.sim.commands_stale == 1 and harness.sim.commands_applied == 0
+    np.testing.assert_array_equal(state(harness)[0], before[0])
+
+
+def test_constraints_hold_after_a_random_command_sequence(harness):
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        harness.send(rng.uniform(-0.2, 0.2, 3), rng.uniform(-4e-3, 4e-3, 3))
+        assert kinematics.extensions_feasible(TUBES, harness.sim.extension_m)
+        assert np.all(np.abs(harness.sim.rotation_rad) <= math.pi)
+    assert harness.sim.commands_applied == 60
+    for js in harness.joint_states:
+        _, extension = joints_from_joint_state(js, 3)
+        assert kinematics.extensions_feasible(TUBES, extension)
+
+
+def test_services(harness):
+    harness.send([0.05, 0.05, 0.05], [1e-3, 1e-3, 1e-3])
+    reset = harness.call(ResetRobot, "reset_robot", ResetRobot.Request(randomize=False))
+    assert reset.success
+    np.testing.assert_allclose(reset.rotation_rad, 0.0)
+    np.testing.assert_allclose(reset.extension_m, -0.5 * np.asarray(TUBES.lengths_m))
+
+    random_reset = harness.call(ResetRobot, "reset_robot", ResetRobot.Request(randomize=True))
+    assert random_reset.success and kinematics.extensions_feasible(TUBES, np.array(random_reset.extension_m))
+
+    good = harness.call(SetJoints, "set_joints", SetJoints.Request(rotation_rad=[0.1, 0.2, 0.3], extension_m=[-0.05, -0.03, -0.01]))
+    assert good.success and good.message == "applied"
+    np.testing.assert_allclose(harness.sim.extension_m, [-0.05, -0.03, -0.01])
+    tip = kinematics.tip_positions(TUBES, np.array([0.1, 0.2, 0.3]), np.array([-0.05, -0.03, -0.01]))
+    np.testing.assert_allclose([good.tip.x, good.tip.y, good.tip.z], tip, atol=1e-12)
+
+    nan = harness.call(SetJoints, "set_joints", SetJoints.Request(rotation_rad=[0.0, math.nan, 0.0], extension_m=[0.0] * 3))
+    assert not nan.success and "rotation_rad[1]" in nan.message
+    np.testing.assert_allclose(harness.sim.extension_m, [-0.05, -0.03, -0.01])  # unchanged
+
+    clipped = harness.call(SetJoints, "set_joints", SetJoints.Request(rotation_rad=[0.0] * 3, extension_m=[0.1, -0.5, 0.0]))
+    assert clipped.success and "extension_m" in clipped.message
+    assert kinematics.extensions_feasible(TUBES, np.array(clipped.extension_m))
+
+    goal = harness.call(SampleGoal, "sample_goal", SampleGoal.Request())
+    assert goal.success and goal.goal.header.frame_id == "ctr_base"
+    reached = kinematics.tip_positions(TUBES, np.array(goal.rotation_rad), np.array(goal.extension_m))
+    np.testing.assert_allclose([goal.goal.point.x, goal.goal.point.y, goal.goal.point.z], reached, atol=1e-12)
+    assert kinematics.extensions_feasible(TUBES, np.array(goal.extension_m))
+
+
+def test_bad_parameter_changes_are_rejected_with_the_field_named(harness):
+    sim = harness.sim
+    for name, value in [("rate_hz", -1.0), ("rate_hz", "fast"), ("over_limit_policy", "ignore"),
+                        ("max_extension_step_m", 0.0), ("command_timeout_s", -1.0),
+                        ("initial_extension_m", [0.01, 0.0, 0.0]), ("initial_rotation_rad", [0.0])]:
+        result = sim.set_parameters([Parameter(name, value=value)])[0]
+        assert not result.successful, name
+        assert name in result.reason, result.reason
+    assert not sim.set_parameters([Parameter("tubes", value="paper4")])[0].successful  # read-only
+    assert sim.get_parameter("rate_hz").value == 100.0
+    assert sim.set_parameters([Parameter("max_extension_step_m", value=1e-4)])[0].successful
+    before = state(harness)
+    harness.send([], [0.0, 0.0, 5e-4])
+    np.testing.assert_allclose(harness.sim.extension_m - before[1], [0.0, 0.0, 1e-4], atol=1e-12)
+
+
+def test_rate_parameter_change_takes_effect(harness):
+    assert harness.sim.set_parameters([Parameter("rate_hz", value=200)])[0].successful  # an int is accepted
+    spin_until(harness.executor, lambda: False, timeout_s=0.3)
+    harness.tips.clear()
+    spin_until(harness.executor, lambda: False, timeout_s=1.0)
+    assert len(harness.tips) > 100, len(harness.tips)
+
+
+@pytest.mark.parametrize("overrides,field", [({"tubes": "paper7"}, "tubes"), ({"rate_hz": 0.0}, "rate_hz"),
+                                             ({"initial_extension_m": [0.1, 0.0, 0.0]}, "initial_extension_m")])
+def test_bad_start_configuration_names_the_field(ros_context, overrides, field):
+    with pytest.raises(ValueError, match=field):
+        SimNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+
+
+@pytest.mark.parametrize("harness", [{"tubes": "paper4", "initial_rotation_rad": [0.1, 0.2, 0.3, 0.4],
+                                      "initial_extension_m": [-0.1, -0.06, -0.04, -0.01]}], indirect=True)
+def test_tube_preset_and_initial_joints(harness):
+    assert harness.sim.n_tubes == 4
+    np.testing.assert_allclose(harness.sim.rotation_rad, [0.1, 0.2, 0.3, 0.4])
+    np.testing.assert_allclose(harness.sim.extension_m, [-0.1, -0.06, -0.04, -0.01])
+
+
+def test_backbone_ends_at_the_tip(harness):
+    paths = []
+    qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    harness.client.create_subscription(PathMsg, "backbone", paths.append, qos)
+    assert spin_until(harness.executor, lambda: paths)
+    last = paths[-1].poses[-1].pose.position
+    np.testing.assert_allclose([last.x, last.y, last.z], harness.sim.tip_m, atol=1e-12)
+    assert len(paths[-1].poses) == 1 + 3 * 10 and paths[-1].header.frame_id == "ctr_base"
+
+
+# --- the installed executable as its own process -------------------------------------------------
+def installed_sim_node() -> Path:
+    """ros2_ws/install/ctr_sim/lib/ctr_sim/sim_node: where `ros2 run ctr_sim sim_node` looks."""
+    from ament_index_python.packages import get_package_prefix
+
+    return Path(get_package_prefix("ctr_sim")) / "lib" / "ctr_sim" / "sim_node"
+
+
+def test_installed_executable_over_dds(ros_context):
+    exe = installed_sim_node()
+    assert exe.is_file() and os.access(exe, os.X_OK), exe
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.test_domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.Popen([str(exe), "--ros-args", "-p", "rate_hz:=1000", "-p", "tubes:=paper2"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    node = Node("test_remote_client", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        states: list[JointState] = []
+        node.create_subscription(JointState, "joint_states", states.append, 100)
+        pub = node.create_publisher(JointDelta, "joint_delta", 10)
+        assert spin_until(executor, lambda: states and pub.get_subscription_count() > 0, timeout_s=30), "no joint_states"
+        rotation0, extension0 = joints_from_joint_state(states[-1], 2)
+
+        states.clear()
+        t0 = time.monotonic()
+        spin_until(executor, lambda: time.monotonic() - t0 > 1.0, timeout_s=2.0)
+        rate_hz = len(states) / (time.monotonic() - t0)
+        assert rate_hz > 300, f"sim_node at rate_hz=1000 delivered only {rate_hz:.0f} Hz"
+
+        msg = JointDelta(rotation_delta_rad=[0.05, 0.0], extension_delta_m=[0.0, -5e-4])
+        msg.header.stamp = node.get_clock().now().to_msg()
+        pub.publish(msg)
+
+        def moved():
+            return states and abs(joints_from_joint_state(states[-1], 2)[0][0] - rotation0[0] - 0.05) < 1e-9
+
+        assert spin_until(executor, moved, timeout_s=5.0)
+        _, extension = joints_from_joint_state(states[-1], 2)
+        np.testing.assert_allclose(extension, extension0 + [0.0, -5e-4], atol=1e-12)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+    assert proc.returncode == 0, out
+    assert "2 tubes" in out, out
+
+
+def test_installed_executable_refuses_a_bad_configuration(ros_context):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.test_domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    result = subprocess.run([str(installed_sim_node()), "--ros-args", "-p", "over_limit_policy:=sometimes"],
+                            env=env, capture_output=True, text=True, timeout=30)
+    assert result.returncode == 2
+    assert "over_limit_policy" in result.stdout + result.stderr
+
+
+if __name__ == "__main__":
+    sys.exit(pytest.main([__file__, "-v"]))

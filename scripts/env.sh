@@ -1,0 +1,17 @@
+# Source this file (bash) to use the built workspace: `source scripts/env.sh`.
+# Puts the virtual environment and ros2_ws/install on the paths and keeps DDS discovery on this
+# machine, with a ROS_DOMAIN_ID of its own unless one is set already.
+_CTR_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export AMENT_PREFIX_PATH="$_CTR_ROOT/.venv"
+export CMAKE_PREFIX_PATH="$_CTR_ROOT/.venv"
+export VIRTUAL_ENV="$_CTR_ROOT/.venv"
+case ":$PATH:" in *":$_CTR_ROOT/.venv/bin:"*) ;; *) export PATH="$_CTR_ROOT/.venv/bin:$PATH" ;; esac
+if [ -f "$_CTR_ROOT/ros2_ws/install/setup.bash" ]; then
+    # shellcheck disable=SC1091
+    source "$_CTR_ROOT/ros2_ws/install/setup.bash"
+else
+    echo "env.sh: ros2_ws/install/setup.bash missing; run scripts/setup.sh first" >&2
+fi
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
+unset _CTR_ROOT
