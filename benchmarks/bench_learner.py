@@ -1,0 +1,121 @@
+"""Learner update throughput against a bare torch DDPG update of the same sizes, in the same run.
+
+ours: ``DdpgAgent.update(HerReplayBuffer.sample(batch))`` -- HER sampling and relabelling in
+NumPy, reward recomputation, normalisation, critic + actor step, Polyak update.
+bare: the textbook DDPG update (two MLPs, Adam, MSE critic loss, -Q actor loss, Polyak) on
+pre-made random tensors of the same shapes: no sampling, no normalisation.
+
+Prints updates/s of both after a burn-in and the ratio bare/ours (time per update of ours
+divided by bare's; target <= 1.5). Usage: python benchmarks/bench_learner.py [--tubes 4]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+from torch import nn
+
+from ctr_policy.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.her_buffer import HerReplayBuffer
+from ctr_sim.env import BatchedCtrReach, sparse_reward
+
+
+def mlp(i, o, hidden):
+    layers, prev = [], i
+    for h in hidden:
+        layers += [nn.Linear(prev, h), nn.ReLU()]
+        prev = h
+    return nn.Sequential(*layers, nn.Linear(prev, o))
+
+
+def bare_update_fn(in_dim, act_dim, hidden, batch, gamma=0.95, tau=0.001):
+    actor, critic = mlp(in_dim, act_dim, hidden), mlp(in_dim + act_dim, 1, hidden)
+    actor_t, critic_t = mlp(in_dim, act_dim, hidden), mlp(in_dim + act_dim, 1, hidden)
+    actor_t.load_state_dict(actor.state_dict())
+    critic_t.load_state_dict(critic.state_dict())
+    opt_a, opt_c = torch.optim.Adam(actor.parameters(), 1e-3), torch.optim.Adam(critic.parameters(), 1e-3)
+    x, x2 = torch.randn(batch, in_dim), torch.randn(batch, in_dim)
+    a, r = torch.rand(batch, act_dim) * 2 - 1, -torch.rand(batch)
+    online = list(actor.parameters()) + list(critic.parameters())
+    target = list(actor_t.parameters()) + list(critic_t.parameters())
+
+    def update():
+        with torch.no_grad():
+            y = r + gamma * critic_t(torch.cat([x2, torch.tanh(actor_t(x2))], -1)).squeeze(-1)
+        lc = ((critic(torch.cat([x, a], -1)).squeeze(-1) - y) ** 2).mean()
+        opt_c.zero_grad()
+        lc.backward()
+        opt_c.step()
+        la = -critic(torch.cat([x, torch.tanh(actor(x))], -1)).mean()
+        opt_a.zero_grad()
+        la.backward()
+        opt_a.step()
+        with torch.no_grad():
+            for p, q in zip(target, online):
+                p.mul_(1 - tau).add_(q, alpha=tau)
+
+    return update
+
+
+def ours_update_fn(n_tubes, hidden, batch):
+    env = BatchedCtrReach(n_tubes, num_envs=8, seed=0)
+    obs = env.reset()
+    t_max = env.max_episode_steps
+    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(hidden_sizes=hidden))
+    buf = HerReplayBuffer(env.obs_dim, 3, env.action_dim, t_max, 100 * t_max, lambda g1, g2: sparse_reward(g1, g2, 1e-3), seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(4):  # fill with real episodes
+        o = np.empty((8, t_max + 1, env.obs_dim), np.float32)
+        ag = np.empty((8, t_max + 1, 3), np.float32)
+        g = np.empty((8, t_max, 3), np.float32)
+        act = rng.uniform(-1, 1, (8, t_max, env.action_dim)).astype(np.float32)
+        obs = env.reset()
+        for t in range(t_max):
+            o[:, t], ag[:, t], g[:, t] = obs["observation"], obs["achieved_goal"], obs["desired_goal"]
+            obs, *_ = env.step(act[:, t])
+        o[:, t_max], ag[:, t_max] = obs["observation"], obs["achieved_goal"]
+        buf.add_episodes(o, ag, g, act)
+        agent.features.update(o, ag, np.repeat(g[:, :1], t_max + 1, axis=1))
+    return (lambda: agent.update(buf.sample(batch))), agent.features.dim, env.action_dim
+
+
+def rate(fn, seconds):
+    for _ in range(50):
+        fn()
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        fn()
+        count += 1
+    return count / (time.perf_counter() - start)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tubes", type=int, default=4)
+    parser.add_argument("--batch", type=int, default=256)
+    parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    hidden = (128, 128, 128)
+    ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch)
+    bare = bare_update_fn(in_dim, act_dim, hidden, args.batch)
+    # interleave to share any drift in machine load
+    ours_rate, bare_rate = [], []
+    for _ in range(3):
+        ours_rate.append(rate(ours, args.seconds / 3))
+        bare_rate.append(rate(bare, args.seconds / 3))
+    o, b = float(np.median(ours_rate)), float(np.median(bare_rate))
+    print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden}")
+    print(f"ours (HER sample + normalise + DDPG update): {o:8.1f} updates/s  ({1e3 / o:.3f} ms/update)")
+    print(f"bare torch DDPG update:                      {b:8.1f} updates/s  ({1e3 / b:.3f} ms/update)")
+    print(f"time ratio ours/bare: {b / o:.3f}  (target <= 1.5)")
+    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o}))
+
+
+if __name__ == "__main__":
+    main()

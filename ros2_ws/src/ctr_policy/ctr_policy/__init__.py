@@ -1,0 +1,1 @@
+"""DDPG + HER learner, exploration strategies and ROS nodes for concentric tube robot control."""

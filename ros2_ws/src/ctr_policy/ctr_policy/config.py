@@ -1,0 +1,86 @@
+"""Training hyperparameters in one dataclass; each field's help text doubles as the CLI help.
+
+Defaults follow Table 2 of the paper except where a field says "override", with the reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from dataclasses import dataclass, field
+
+
+def _f(default, help_text: str):
+    return field(default=default, metadata={"help": help_text})
+
+
+@dataclass
+class TrainConfig:
+    """Hyperparameters of one DDPG + HER training run."""
+
+    tubes: str = _f("paper2", "tube set: paper2 / paper3 / paper4 (Table 1) or a YAML file")
+    step_preset: str = _f("release", "per-step limits: 'release' (5 deg, 1 mm; authors' released envs) or 'paper' (5 deg, 0.1 mm)")
+    episode_steps: int = _f(0, "steps per episode (0 = the preset's default: 150 release, 600 paper)")
+    noise_type: str = _f("type4", "exploration: type1 (one-sigma Gaussian), type2 (per-joint Gaussian), type3 (adaptive parameter noise), type4 (Ornstein-Uhlenbeck)")
+    total_steps: int = _f(500_000, "environment steps to train for")
+    num_envs: int = _f(8, "robots stepped together in one NumPy call")
+    seed: int = _f(1, "seed of the environment, the networks and the replay sampling")
+    buffer_size: int = _f(1_000_000, "replay capacity in transitions (override of Table 2's 10000, which holds only 67 episodes)")
+    batch_size: int = _f(256, "minibatch size (Table 2)")
+    gamma: float = _f(0.95, "discount (Table 2)")
+    tau: float = _f(0.001, "Polyak rate of the target networks (Table 2)")
+    learning_rate: float = _f(1e-3, "actor and critic Adam learning rate (Table 2)")
+    hidden_sizes: str = _f("128,128,128", "hidden layer widths of actor and critic (Table 2)")
+    future_k: int = _f(4, "HER future goals per real goal, k (Table 2)")
+    random_eps: float = _f(0.294, "probability of a uniformly random action (Table 2)")
+    action_l2: float = _f(1.0, "weight of the action L2 penalty in the actor loss (baselines HER; not in Table 2)")
+    goal_delta_input: bool = _f(True, "also feed the goal-minus-tip vector to the networks (addition to the paper)")
+    updates_per_step: float = _f(0.5, "gradient updates per environment step, done after every batch of episodes")
+    warmup_steps: int = _f(2_400, "environment steps collected before the first update")
+    sigma_single: float = _f(0.35, "type 1 sigma (normalised action units)")
+    sigma_rotation_rad: float = _f(0.025, "type 2/4 rotation sigma (rad per step)")
+    sigma_extension_m: float = _f(0.00065, "type 2 extension sigma (m per step)")
+    ou_sigma_extension_m: float = _f(0.00021, "type 4 extension sigma (m per step)")
+    ou_theta: float = _f(0.3, "type 4 mean-reversion rate")
+    param_sigma: float = _f(0.24, "type 3 initial weight std and target action distance (normalised units)")
+    param_adapt_interval: int = _f(10, "type 3: adapt sigma every this many episode batches")
+    tolerance_schedule: str = _f("constant", "goal tolerance schedule: constant, linear or exponential")
+    tolerance_initial_mm: float = _f(1.0, "training goal tolerance at step 0 (mm; paper: 1 mm)")
+    tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
+    tolerance_decay_steps: int = _f(200_000, "environment steps over which the tolerance decays")
+    eval_interval: int = _f(25_000, "environment steps between evaluations")
+    eval_goals: int = _f(500, "held-out evaluation goals")
+    eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
+    eval_tolerance_mm: float = _f(1.0, "success tolerance of the evaluation (mm)")
+    checkpoint_interval: int = _f(100_000, "environment steps between checkpoints")
+    out_dir: str = _f("", "run folder (default runs/<tubes>-<noise>-seed<seed>)")
+    resume: bool = _f(False, "resume from <out_dir>/checkpoint.pt if it exists")
+    threads: int = _f(1, "torch intra-op threads")
+    progress: bool = _f(True, "show a progress bar")
+
+    @property
+    def hidden(self) -> tuple[int, ...]:
+        return tuple(int(x) for x in self.hidden_sizes.split(",") if x.strip())
+
+    def run_name(self) -> str:
+        tubes = self.tubes.replace("/", "_").replace(".yaml", "")
+        return f"{tubes}-{self.noise_type}-{self.step_preset}-seed{self.seed}"
+
+
+def add_dataclass_arguments(parser: argparse.ArgumentParser, cls) -> None:
+    """Add ``--field-name`` options for every field of dataclass ``cls``."""
+    for f in dataclasses.fields(cls):
+        flag = "--" + f.name.replace("_", "-")
+        help_text = f.metadata.get("help", "") + f" (default: {f.default})"
+        if f.type in (bool, "bool"):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=help_text)
+        else:
+            kind = {"int": int, "float": float, "str": str}.get(f.type if isinstance(f.type, str) else f.type.__name__, str)
+            parser.add_argument(flag, type=kind, default=f.default, help=help_text)
+
+
+def config_from_args(argv=None) -> TrainConfig:
+    parser = argparse.ArgumentParser(description="Train a DDPG + HER policy for a concentric tube robot.")
+    add_dataclass_arguments(parser, TrainConfig)
+    args = parser.parse_args(argv)
+    return TrainConfig(**vars(args))

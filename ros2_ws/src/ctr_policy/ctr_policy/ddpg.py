@@ -1,0 +1,159 @@
+"""DDPG (Lillicrap et al. 2015) for goal-conditioned control, as used with HER in the paper.
+
+The actor and critic see ``features(obs, goal)``: the normalised observation (Eq. 2 joints and
+the tip), the normalised desired goal, and, with ``goal_delta_input`` (on by default, an
+addition to the paper), the normalised goal-minus-tip vector. Together these are the state of
+Eq. 6. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
+returns that the sparse reward of Eq. 9 allows, [-1 / (1 - gamma), 0].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+from ctr_policy.her_buffer import TransitionBatch
+from ctr_policy.networks import Actor, Critic
+from ctr_policy.normalizer import RunningNormalizer
+
+
+@dataclass(frozen=True)
+class DdpgSettings:
+    """DDPG hyperparameters; defaults are Table 2 of the paper."""
+
+    gamma: float = 0.95
+    tau: float = 0.001
+    actor_lr: float = 1e-3
+    critic_lr: float = 1e-3
+    hidden_sizes: tuple[int, ...] = (128, 128, 128)
+    action_l2: float = 1.0
+    goal_delta_input: bool = True
+    layer_norm: bool = False
+
+
+class GoalFeatures(nn.Module):
+    """Normalised network input from observations and goals (both float32 tensors)."""
+
+    def __init__(self, obs_dim: int, goal_dim: int, goal_delta_input: bool):
+        super().__init__()
+        self.obs_dim = obs_dim
+        self.goal_dim = goal_dim
+        self.goal_delta_input = goal_delta_input
+        self.obs_norm = RunningNormalizer(obs_dim)
+        self.goal_norm = RunningNormalizer(goal_dim)
+        self.delta_norm = RunningNormalizer(goal_dim)
+
+    @property
+    def dim(self) -> int:
+        return self.obs_dim + self.goal_dim * (2 if self.goal_delta_input else 1)
+
+    def update(self, obs: np.ndarray, achieved: np.ndarray, goal: np.ndarray) -> None:
+        self.obs_norm.update(obs)
+        self.goal_norm.update(goal)
+        self.delta_norm.update(goal - achieved)
+
+    def forward(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
+        parts = [self.obs_norm(obs), self.goal_norm(goal)]
+        if self.goal_delta_input:
+            parts.append(self.delta_norm(goal - obs[..., -self.goal_dim :]))
+        return torch.cat(parts, dim=-1)
+
+    def stats(self) -> dict:
+        return {"obs": self.obs_norm.state_dict(), "goal": self.goal_norm.state_dict(), "delta": self.delta_norm.state_dict()}
+
+    def load_stats(self, stats: dict) -> None:
+        self.obs_norm.load_state_dict(stats["obs"])
+        self.goal_norm.load_state_dict(stats["goal"])
+        self.delta_norm.load_state_dict(stats["delta"])
+
+
+class DdpgAgent:
+    """Actor, critic, their targets and optimisers, and the DDPG update."""
+
+    def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, settings: DdpgSettings):
+        self.settings = settings
+        self.features = GoalFeatures(obs_dim, goal_dim, settings.goal_delta_input)
+        hidden: Sequence[int] = settings.hidden_sizes
+        in_dim = self.features.dim
+        self.actor = Actor(in_dim, action_dim, hidden, settings.layer_norm)
+        self.critic = Critic(in_dim, action_dim, hidden)
+        self.actor_target = Actor(in_dim, action_dim, hidden, settings.layer_norm)
+        self.critic_target = Critic(in_dim, action_dim, hidden)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.actor_target.requires_grad_(False)
+        self.critic_target.requires_grad_(False)
+        # fused Adam: one kernel per step instead of one per tensor (about 20 % of the update on CPU)
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=settings.actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=settings.critic_lr, fused=True)
+        self._critic_params = list(self.critic.parameters())
+        self._online = list(self.actor.parameters()) + list(self.critic.parameters())
+        self._target = list(self.actor_target.parameters()) + list(self.critic_target.parameters())
+        self.return_floor = -1.0 / (1.0 - settings.gamma)
+
+    def act(self, obs: np.ndarray, goal: np.ndarray, actor: nn.Module | None = None) -> np.ndarray:
+        """Deterministic actions in [-1, 1] for a batch (NumPy in, NumPy out)."""
+        with torch.no_grad():
+            x = self.features(torch.from_numpy(np.asarray(obs, np.float32)), torch.from_numpy(np.asarray(goal, np.float32)))
+            return (actor or self.actor)(x).numpy()
+
+    def batch_tensors(self, batch: TransitionBatch) -> tuple[torch.Tensor, ...]:
+        """Torch views of a NumPy batch: (x, action, reward, x_next)."""
+        goal = torch.from_numpy(batch.goal)
+        x = self.features(torch.from_numpy(batch.obs), goal)
+        x_next = self.features(torch.from_numpy(batch.next_obs), goal)
+        return x, torch.from_numpy(batch.action), torch.from_numpy(batch.reward), x_next
+
+    def update(self, batch: TransitionBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        """One critic and one actor gradient step and a Polyak update; returns the (detached) losses."""
+        x, action, reward, x_next = self.batch_tensors(batch)
+        return self.update_tensors(x, action, reward, x_next)
+
+    def update_tensors(self, x, action, reward, x_next) -> tuple[torch.Tensor, torch.Tensor]:
+        s = self.settings
+        with torch.no_grad():
+            q_next = self.critic_target(x_next, self.actor_target(x_next))
+            target = torch.clamp(reward + s.gamma * q_next, self.return_floor, 0.0)
+        critic_loss = torch.mean((self.critic(x, action) - target) ** 2)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        # The actor step needs dQ/da but not the critic's weight gradients: freeze them meanwhile.
+        for p in self._critic_params:
+            p.requires_grad_(False)
+        pi = self.actor(x)
+        actor_loss = -self.critic(x, pi).mean() + s.action_l2 * torch.mean(pi**2)
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_opt.step()
+        for p in self._critic_params:
+            p.requires_grad_(True)
+
+        with torch.no_grad():
+            torch._foreach_lerp_(self._target, self._online, s.tau)
+        return critic_loss.detach(), actor_loss.detach()
+
+    def state_dict(self) -> dict:
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "features": self.features.stats(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.actor_target.load_state_dict(state["actor_target"])
+        self.critic_target.load_state_dict(state["critic_target"])
+        self.actor_opt.load_state_dict(state["actor_opt"])
+        self.critic_opt.load_state_dict(state["critic_opt"])
+        self.features.load_stats(state["features"])

@@ -1,0 +1,115 @@
+"""Saved policies: weights only, loadable with ``torch.load(weights_only=True)`` and without the trainer.
+
+A policy file holds the actor's weights, the normalisation statistics, the tube set it was
+trained on, the step limits and the network shape. :class:`Policy` runs it on NumPy inputs.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ctr_policy.ddpg import GoalFeatures
+from ctr_policy.networks import Actor
+
+POLICY_FORMAT = "ctr_policy.policy/1"
+
+
+class PolicyFileError(ValueError):
+    """A policy file that cannot be used; the message names the file and the field."""
+
+
+def atomic_torch_save(obj, path: str | Path) -> None:
+    """Write ``obj`` to ``path`` via a temporary file in the same folder and an atomic rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def policy_payload(features: GoalFeatures, actor: Actor, tubes: dict, env: dict, hidden_sizes, layer_norm: bool, extra: dict | None = None) -> dict:
+    """The dict stored in a policy file (tensors, numbers, strings, lists and dicts only)."""
+    return {
+        "format": POLICY_FORMAT,
+        "actor": {k: v.detach().clone() for k, v in actor.state_dict().items()},
+        "features": features.stats(),
+        "goal_delta_input": bool(features.goal_delta_input),
+        "obs_dim": int(features.obs_dim),
+        "goal_dim": int(features.goal_dim),
+        "action_dim": int(actor.body[-1].out_features),
+        "hidden_sizes": [int(h) for h in hidden_sizes],
+        "layer_norm": bool(layer_norm),
+        "tubes": tubes,
+        "env": env,
+        "extra": extra or {},
+    }
+
+
+class Policy:
+    """A trained deterministic policy: ``act(obs, goal)`` -> actions in [-1, 1]."""
+
+    def __init__(self, payload: dict, source: str = "<memory>"):
+        for key in ("format", "actor", "features", "obs_dim", "goal_dim", "action_dim", "hidden_sizes", "tubes", "env"):
+            if key not in payload:
+                raise PolicyFileError(f"policy {source}: field {key!r} is missing")
+        if payload["format"] != POLICY_FORMAT:
+            raise PolicyFileError(f"policy {source}: format {payload['format']!r} is not {POLICY_FORMAT!r}")
+        self.source = source
+        self.tubes = payload["tubes"]
+        self.env = payload["env"]
+        self.extra = payload.get("extra", {})
+        self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False))
+        self.features.load_stats(payload["features"])
+        self.actor = Actor(self.features.dim, payload["action_dim"], payload["hidden_sizes"], payload.get("layer_norm", False))
+        try:
+            self.actor.load_state_dict(payload["actor"])
+        except RuntimeError as exc:
+            raise PolicyFileError(f"policy {source}: field 'actor' does not match the stored network shape: {exc}") from exc
+        self.actor.eval()
+        self.obs_dim = payload["obs_dim"]
+        self.action_dim = payload["action_dim"]
+
+    @property
+    def n_tubes(self) -> int:
+        return self.action_dim // 2
+
+    def act(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Actions (..., 2n) in [-1, 1] for observations (..., 3n+3) and goals (..., 3) in metres."""
+        obs = np.asarray(obs, np.float32)
+        goal = np.asarray(goal, np.float32)
+        if obs.shape[-1] != self.obs_dim:
+            raise ValueError(f"obs: expected last dimension {self.obs_dim}, got {obs.shape}")
+        if goal.shape[-1] != 3:
+            raise ValueError(f"goal: expected last dimension 3, got {goal.shape}")
+        with torch.no_grad():
+            return self.actor(self.features(torch.from_numpy(obs), torch.from_numpy(goal))).numpy()
+
+
+def save_policy(payload: dict, path: str | Path) -> None:
+    """Atomically write a policy file."""
+    atomic_torch_save(payload, path)
+
+
+def load_policy(path: str | Path) -> Policy:
+    """Load a policy file safely (``weights_only=True``); raises :class:`PolicyFileError` naming the problem."""
+    path = Path(path)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError as exc:
+        raise PolicyFileError(f"policy {str(path)!r}: file not found") from exc
+    except Exception as exc:  # corrupted, truncated or not a torch file
+        raise PolicyFileError(f"policy {str(path)!r}: not a readable policy file ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(payload, dict):
+        raise PolicyFileError(f"policy {str(path)!r}: expected a dict payload, got {type(payload).__name__}")
+    return Policy(payload, source=repr(str(path)))

@@ -1,0 +1,256 @@
+"""``ctr-train``: DDPG + HER training of a reaching policy, readable top to bottom.
+
+Loop: a batch of ``num_envs`` episodes is collected in lock step (exploration: random actions
+with probability ``random_eps``, otherwise the actor plus the configured noise of Eqs. 12-15);
+the episodes go to the HER buffer and the normalisers; then ``updates_per_step`` gradient
+updates per collected step are made. Every ``eval_interval`` steps the deterministic actor is
+evaluated on a fixed held-out goal set. Outputs in the run folder: ``progress.csv``,
+``learning_curve.png``, ``config.json``, ``policy.pt`` (weights only, for deployment),
+``checkpoint.pt`` (+ ``replay.npz``) for resuming; all written atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ctr_policy.config import TrainConfig, config_from_args
+from ctr_policy.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.evaluation import evaluate_actions
+from ctr_policy.her_buffer import HerReplayBuffer
+from ctr_policy.noise import AdaptiveParameterNoise, NoiseSettings, make_action_noise
+from ctr_policy.policy_io import atomic_torch_save, policy_payload, save_policy
+from ctr_sim.env import BatchedCtrReach, sparse_reward
+from ctr_sim.goal_tolerance import GoalToleranceSchedule
+
+CSV_FIELDS = [
+    "env_steps", "episodes", "updates", "wall_s", "train_tolerance_mm", "train_success_rate",
+    "eval_success_rate", "eval_mean_error_mm", "eval_std_error_mm", "eval_median_error_mm",
+    "critic_loss", "actor_loss", "param_noise_sigma", "steps_per_s",
+]
+
+
+class Trainer:
+    """State of one training run; :meth:`run` trains to ``config.total_steps``."""
+
+    def __init__(self, config: TrainConfig):
+        self.config = c = config
+        torch.set_num_threads(c.threads)
+        torch.manual_seed(c.seed)
+        self.rng = np.random.default_rng(c.seed)
+        self.env = BatchedCtrReach(c.tubes, num_envs=c.num_envs, step_preset=c.step_preset, max_episode_steps=c.episode_steps or None, seed=c.seed)
+        env = self.env
+        self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps)
+        self.settings = DdpgSettings(
+            gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
+            action_l2=c.action_l2, goal_delta_input=c.goal_delta_input, layer_norm=(c.noise_type == "type3"),
+        )
+        self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
+        self.buffer = HerReplayBuffer(
+            env.obs_dim, 3, env.action_dim, env.max_episode_steps, c.buffer_size,
+            reward_fn=lambda achieved, goal: sparse_reward(achieved, goal, self.env.goal_tolerance_m),
+            future_k=c.future_k, seed=c.seed + 1,
+        )
+        noise_settings = NoiseSettings(c.sigma_single, c.sigma_rotation_rad, c.sigma_extension_m, c.ou_sigma_extension_m, c.ou_theta, c.param_sigma)
+        self.action_noise = make_action_noise(c.noise_type, env.n_tubes, env.limits.rotation_rad, env.limits.extension_m, noise_settings, self.rng)
+        self.param_noise = None
+        if c.noise_type == "type3":
+            gen = torch.Generator().manual_seed(c.seed + 2)
+            self.param_noise = AdaptiveParameterNoise(c.param_sigma, c.param_sigma, gen)
+        self.out_dir = Path(c.out_dir or f"runs/{c.run_name()}")
+        self.env_steps = 0
+        self.episodes = 0
+        self.updates = 0
+        self.wall_s = 0.0
+        self.rows: list[dict] = []
+        self.last_losses = (float("nan"), float("nan"))
+        self.recent_success: list[float] = []
+
+    # ----------------------------------------------------------------- collection
+    def collect_episodes(self) -> None:
+        """One batch of ``num_envs`` episodes with exploration, stored in the replay buffer."""
+        env, c = self.env, self.config
+        t_max = env.max_episode_steps
+        env.goal_tolerance_m = self.schedule.tolerance_m(self.env_steps)
+        obs = env.reset()
+        n = env.num_envs
+        ep_obs = np.empty((n, t_max + 1, env.obs_dim), np.float32)
+        ep_ag = np.empty((n, t_max + 1, 3), np.float32)
+        ep_g = np.empty((n, t_max, 3), np.float32)
+        ep_a = np.empty((n, t_max, env.action_dim), np.float32)
+        if self.action_noise is not None:
+            self.action_noise.reset(n)
+        explorer = self.param_noise.perturbed_copy(self.agent.actor) if self.param_noise else None
+        warm = self.env_steps < c.warmup_steps
+        for t in range(t_max):
+            ep_obs[:, t], ep_ag[:, t], ep_g[:, t] = obs["observation"], obs["achieved_goal"], obs["desired_goal"]
+            if warm:
+                action = self.rng.uniform(-1.0, 1.0, (n, env.action_dim))
+            else:
+                action = self.agent.act(obs["observation"], obs["desired_goal"], actor=explorer)
+                if self.action_noise is not None:
+                    action = self.action_noise(action)
+                random_rows = self.rng.random(n) < c.random_eps
+                action[random_rows] = self.rng.uniform(-1.0, 1.0, (int(random_rows.sum()), env.action_dim))
+            ep_a[:, t] = action
+            obs, _, _, _, info = env.step(action)
+        ep_obs[:, t_max], ep_ag[:, t_max] = obs["observation"], obs["achieved_goal"]
+        index = self.buffer.add_episodes(ep_obs, ep_ag, ep_g, ep_a)
+        # Normaliser statistics from relabelled samples of the new episodes (as baselines HER).
+        sample = self.buffer.sample(n * t_max, episodes=index)
+        self.agent.features.update(sample.obs, sample.achieved, sample.goal)
+        self.env_steps += n * t_max
+        self.episodes += n
+        self.recent_success = (self.recent_success + list(info["is_success"].astype(float)))[-100:]
+
+    # ------------------------------------------------------------------ learning
+    def train_batch(self, count: int) -> None:
+        """``count`` DDPG updates on HER-relabelled minibatches."""
+        critic_loss = actor_loss = None
+        for _ in range(count):
+            critic_loss, actor_loss = self.agent.update(self.buffer.sample(self.config.batch_size))
+        self.updates += count
+        if critic_loss is not None:
+            self.last_losses = (float(critic_loss), float(actor_loss))
+        if self.param_noise is not None and self.episodes // self.env.num_envs % self.config.param_adapt_interval == 0:
+            batch = self.buffer.sample(self.config.batch_size)
+            x, *_ = self.agent.batch_tensors(batch)
+            self.param_noise.adapt(self.agent.actor, x)
+
+    def evaluate(self) -> dict:
+        c = self.config
+        return evaluate_actions(
+            self.agent.act, self.env.tubes, goals=c.eval_goals, seed=c.eval_seed,
+            tolerance_m=c.eval_tolerance_mm * 1e-3, step_preset=c.step_preset, episode_steps=self.env.max_episode_steps,
+        )
+
+    # --------------------------------------------------------------- persistence
+    def policy_payload(self, evaluation: dict | None = None) -> dict:
+        env = self.env
+        return policy_payload(
+            self.agent.features, self.agent.actor, env.tubes.to_dict(),
+            {"step_preset": env.step_preset, "episode_steps": env.max_episode_steps,
+             "rotation_step_rad": env.limits.rotation_rad, "extension_step_m": env.limits.extension_m},
+            self.settings.hidden_sizes, self.settings.layer_norm,
+            extra={"config": dataclasses.asdict(self.config), "env_steps": self.env_steps, "evaluation": evaluation or {}},
+        )
+
+    def save_checkpoint(self) -> None:
+        state = {
+            "agent": self.agent.state_dict(), "env_steps": self.env_steps, "episodes": self.episodes, "updates": self.updates,
+            "wall_s": self.wall_s, "rows": self.rows, "config": dataclasses.asdict(self.config),
+            "param_sigma": self.param_noise.sigma if self.param_noise else 0.0,
+            "env_joints": (torch.as_tensor(self.env.alpha_rad), torch.as_tensor(self.env.beta_m)),
+            "rng": {"numpy": json.dumps(self.rng.bit_generator.state), "env": json.dumps(self.env.np_random.bit_generator.state),
+                    "buffer": json.dumps(self.buffer.rng.bit_generator.state), "torch": torch.get_rng_state()},
+        }
+        replay_tmp = self.out_dir / "replay.tmp.npz"
+        np.savez(replay_tmp, **self.buffer.state_dict())
+        os.replace(replay_tmp, self.out_dir / "replay.npz")
+        atomic_torch_save(state, self.out_dir / "checkpoint.pt")
+
+    def load_checkpoint(self) -> bool:
+        path = self.out_dir / "checkpoint.pt"
+        if not path.exists():
+            return False
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        self.agent.load_state_dict(state["agent"])
+        self.env_steps, self.episodes, self.updates = state["env_steps"], state["episodes"], state["updates"]
+        self.wall_s, self.rows = state["wall_s"], state["rows"]
+        if self.param_noise:
+            self.param_noise.sigma = state["param_sigma"]
+        alpha, beta = state["env_joints"]
+        self.env.set_joints(alpha.numpy(), beta.numpy())
+        self.rng.bit_generator.state = json.loads(state["rng"]["numpy"])
+        self.env.np_random.bit_generator.state = json.loads(state["rng"]["env"])
+        self.buffer.rng.bit_generator.state = json.loads(state["rng"]["buffer"])
+        torch.set_rng_state(state["rng"]["torch"])
+        with np.load(self.out_dir / "replay.npz") as replay:
+            self.buffer.load_state_dict(dict(replay))
+        return True
+
+    def write_log(self) -> None:
+        tmp = self.out_dir / "progress.csv.tmp"
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
+            writer.writeheader()
+            writer.writerows(self.rows)
+        os.replace(tmp, self.out_dir / "progress.csv")
+        from ctr_policy.plotting import plot_learning_curve
+
+        plot_learning_curve(self.rows, self.out_dir / "learning_curve.png", title=self.config.run_name())
+
+    # ---------------------------------------------------------------------- loop
+    def log_evaluation(self, steps_per_s: float) -> dict:
+        evaluation = self.evaluate()
+        row = {
+            "env_steps": self.env_steps, "episodes": self.episodes, "updates": self.updates, "wall_s": round(self.wall_s, 1),
+            "train_tolerance_mm": self.env.goal_tolerance_m * 1e3, "train_success_rate": float(np.mean(self.recent_success or [0.0])),
+            "eval_success_rate": evaluation["success_rate"], "eval_mean_error_mm": evaluation["mean_error_mm"],
+            "eval_std_error_mm": evaluation["std_error_mm"], "eval_median_error_mm": evaluation["median_error_mm"],
+            "critic_loss": self.last_losses[0], "actor_loss": self.last_losses[1],
+            "param_noise_sigma": self.param_noise.sigma if self.param_noise else "", "steps_per_s": round(steps_per_s, 1),
+        }
+        self.rows.append(row)
+        self.write_log()
+        return evaluation
+
+    def run(self) -> dict:
+        c = self.config
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        if c.resume and self.load_checkpoint():
+            print(f"resumed from {self.out_dir / 'checkpoint.pt'} at {self.env_steps} steps", file=sys.stderr)
+        (self.out_dir / "config.json").write_text(json.dumps(dataclasses.asdict(c), indent=2) + "\n")
+        from tqdm import tqdm
+
+        bar = tqdm(total=c.total_steps, initial=self.env_steps, unit="step", disable=not c.progress, dynamic_ncols=True)
+        next_eval = (self.env_steps // c.eval_interval + 1) * c.eval_interval
+        next_ckpt = (self.env_steps // c.checkpoint_interval + 1) * c.checkpoint_interval
+        evaluation: dict = {}
+        start = time.perf_counter() - self.wall_s
+        try:
+            while self.env_steps < c.total_steps:
+                before = self.env_steps
+                self.collect_episodes()
+                collected = self.env_steps - before
+                if self.env_steps >= c.warmup_steps:
+                    self.train_batch(int(round(c.updates_per_step * collected)))
+                self.wall_s = time.perf_counter() - start
+                bar.update(collected)
+                if self.env_steps >= next_eval or self.env_steps >= c.total_steps:
+                    evaluation = self.log_evaluation(self.env_steps / max(self.wall_s, 1e-9))
+                    bar.set_postfix(success=f"{evaluation['success_rate']:.3f}", err_mm=f"{evaluation['mean_error_mm']:.2f}")
+                    next_eval += c.eval_interval
+                if self.env_steps >= next_ckpt:
+                    self.save_checkpoint()
+                    next_ckpt += c.checkpoint_interval
+        except KeyboardInterrupt:
+            print("interrupted: writing checkpoint", file=sys.stderr)
+            self.save_checkpoint()
+            raise
+        finally:
+            bar.close()
+        self.save_checkpoint()
+        save_policy(self.policy_payload(evaluation), self.out_dir / "policy.pt")
+        summary = {"run": str(self.out_dir), "env_steps": self.env_steps, "updates": self.updates, "wall_s": round(self.wall_s, 1), **evaluation}
+        (self.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        return summary
+
+
+def main(argv=None) -> int:
+    config = config_from_args(argv)
+    summary = Trainer(config).run()
+    print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

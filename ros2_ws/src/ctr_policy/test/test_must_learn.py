@@ -1,0 +1,30 @@
+"""The learner really learns: a short 2-tube run with a loose tolerance must beat a success threshold.
+
+Budget: under three minutes on the 2-core CI machine. Untrained, the deterministic policy
+succeeds on about 1 % of the held-out goals at this tolerance (measured: see docs/learning.md).
+"""
+
+import json
+
+from ctr_policy.config import TrainConfig
+from ctr_policy.evaluation import main as evaluate_main
+from ctr_policy.train import Trainer
+
+MUST_LEARN_SUCCESS = 0.5
+
+
+def test_short_run_reaches_loose_goals(tmp_path, capsys):
+    config = TrainConfig(
+        tubes="paper2", noise_type="type4", total_steps=36_000, num_envs=8, seed=3,
+        tolerance_initial_mm=10.0, tolerance_final_mm=10.0, eval_tolerance_mm=10.0,
+        eval_interval=12_000, eval_goals=200, checkpoint_interval=100_000, out_dir=str(tmp_path), progress=False, threads=1,
+    )
+    summary = Trainer(config).run()
+    rows = summary["success_rate"]
+    assert rows >= MUST_LEARN_SUCCESS, summary
+    assert (tmp_path / "progress.csv").exists() and (tmp_path / "learning_curve.png").exists()
+    # the saved policy evaluates to the same figure through the evaluation command
+    code = evaluate_main(["--policy", str(tmp_path / "policy.pt"), "--goals", "200", "--seed", str(config.eval_seed), "--tolerance-mm", "10"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert abs(result["success_rate"] - summary["success_rate"]) < 1e-9

@@ -1,0 +1,308 @@
+"""Goal-conditioned concentric tube robot reaching environment (Iyengar et al. 2020, "MDP formulation").
+
+:class:`BatchedCtrReach` steps many robots in one NumPy call and holds the whole MDP;
+:class:`CtrReachEnv` is the single-robot Gymnasium environment on top of it.
+
+## Description
+An n-tube concentric tube robot (dominant-stiffness kinematics, :mod:`ctr_sim.kinematics`)
+must bring its tip to a desired Cartesian goal. Goals are tips of joints drawn uniformly from
+the valid joint space (Eqs. 4 and 5), so every goal is reachable.
+
+## Action Space
+``Box(-1, 1, (2n,), float32)`` ordered as Eq. 7, (d_alpha_1, d_beta_1, ..., d_alpha_n, d_beta_n).
+Rotation entries are scaled by ``max_rotation_step_rad`` (5 degrees), extension entries by
+``max_extension_step_m``: 1 mm in the ``"release"`` preset (what the authors' released
+environments used, the default here) or 0.1 mm in the ``"paper"`` preset (the paper's text).
+After the increment, alpha is wrapped to (-pi, pi] and beta projected onto Eqs. 4 and 5.
+
+## Observation Space
+A Dict (GoalEnv convention):
+* ``observation``: (cos alpha_i, sin alpha_i, beta_i) for each tube (Eq. 2, beta in m),
+  then the achieved tip g (m): shape (3n + 3,).
+* ``achieved_goal``: the tip g in m, shape (3,).
+* ``desired_goal``: the goal g_hat in m, shape (3,).
+The paper's state of Eq. 6 is ``observation`` followed by ``desired_goal``.
+
+## Rewards
+Sparse, Eq. 9: 0 when the Euclidean tip error (Eq. 8) is within the goal tolerance delta
+(default 1 mm), -1 otherwise. :func:`sparse_reward` is the pure, vectorised form used both
+by the environment and by hindsight relabelling.
+
+## Starting State
+The first reset draws joints uniformly from the valid joint space. As in the paper, later
+resets draw only a new goal and keep the joints where the last episode left them (this
+counters the joint-to-Cartesian sampling bias); ``full_reset=True`` also redraws the joints.
+
+## Episode End
+No termination on success by default (the policy learns to stay at the goal; set
+``terminate_on_success=True`` for the paper's early stop). Truncation after
+``max_episode_steps`` (default 150 with the release preset; see docs/environment.md for the
+measured distribution of steps needed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from ctr_sim.kinematics import project_extensions, sample_joints, tip_positions, wrap_angle_rad
+from ctr_sim.tubes import TubeSet, resolve_tubes
+
+ROTATION_STEP_RAD = math.radians(5.0)
+STEP_PRESETS_M = {"release": 1.0e-3, "paper": 1.0e-4}
+DEFAULT_EPISODE_STEPS = {"release": 150, "paper": 600}
+
+
+def sparse_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, tolerance_m: float | np.ndarray) -> np.ndarray:
+    """Eq. 9 for a batch: 0 where ||achieved - desired|| <= tolerance (m), else -1 (float32)."""
+    error = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+    return -(error > tolerance_m).astype(np.float32)
+
+
+def goal_errors_m(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+    """Eq. 8: Euclidean tip error in metres."""
+    return np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+
+
+def joint_observation(alpha_rad: np.ndarray, beta_m: np.ndarray, tip_m: np.ndarray) -> np.ndarray:
+    """Eq. 2 per tube, (cos a_i, sin a_i, beta_i) interleaved, followed by the tip: (..., 3n + 3)."""
+    trig = np.stack([np.cos(alpha_rad), np.sin(alpha_rad), beta_m], axis=-1)  # (..., n, 3)
+    flat = trig.reshape(trig.shape[:-2] + (-1,))
+    return np.concatenate([flat, tip_m], axis=-1).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """Per-step joint increments that an action of magnitude 1 commands."""
+
+    rotation_rad: float = ROTATION_STEP_RAD
+    extension_m: float = STEP_PRESETS_M["release"]
+
+    @classmethod
+    def preset(cls, name: str) -> "StepLimits":
+        """``"release"`` (5 deg, 1 mm; default) or ``"paper"`` (5 deg, 0.1 mm)."""
+        if name not in STEP_PRESETS_M:
+            raise ValueError(f"step_preset: must be one of {sorted(STEP_PRESETS_M)}, got {name!r}")
+        return cls(ROTATION_STEP_RAD, STEP_PRESETS_M[name])
+
+    def scale(self, n_tubes: int) -> np.ndarray:
+        """Per-action-index scale of Eq. 7's ordering: (rot, ext) repeated n times."""
+        return np.tile(np.array([self.rotation_rad, self.extension_m]), n_tubes)
+
+
+class BatchedCtrReach:
+    """``num_envs`` independent reaching MDPs stepped together in NumPy.
+
+    All robots share the tube set, step limits, episode length and goal tolerance. Every
+    episode has the same length, so the batch starts and ends episodes in lock step.
+    """
+
+    def __init__(
+        self,
+        tubes: TubeSet | str | int = "paper2",
+        num_envs: int = 1,
+        step_preset: str = "release",
+        max_episode_steps: int | None = None,
+        goal_tolerance_m: float = 1.0e-3,
+        full_reset: bool = False,
+        terminate_on_success: bool = False,
+        seed: int | None = None,
+    ) -> None:
+        self.tubes = resolve_tubes(tubes)
+        self.n_tubes = self.tubes.n_tubes
+        if num_envs < 1:
+            raise ValueError(f"num_envs: must be >= 1, got {num_envs}")
+        self.num_envs = int(num_envs)
+        self.step_preset = step_preset
+        self.limits = StepLimits.preset(step_preset)
+        self.max_episode_steps = int(max_episode_steps or DEFAULT_EPISODE_STEPS[step_preset])
+        if self.max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps: must be >= 1, got {max_episode_steps}")
+        self.goal_tolerance_m = float(goal_tolerance_m)
+        self.full_reset = bool(full_reset)
+        self.terminate_on_success = bool(terminate_on_success)
+        self.obs_dim = 3 * self.n_tubes + 3
+        self.action_dim = 2 * self.n_tubes
+        self._action_scale = self.limits.scale(self.n_tubes)
+        self.np_random = np.random.default_rng(seed)
+        self.alpha_rad: np.ndarray | None = None
+        self.beta_m: np.ndarray | None = None
+        self.tip_m = np.zeros((self.num_envs, 3))
+        self.goal_m = np.zeros((self.num_envs, 3))
+        self.elapsed_steps = np.zeros(self.num_envs, dtype=np.int64)
+
+    def seed(self, seed: int | None) -> None:
+        """Reseed the generator that draws joints and goals."""
+        self.np_random = np.random.default_rng(seed)
+
+    def sample_goals(self, count: int) -> np.ndarray:
+        """``count`` reachable goals (m): tips of uniformly drawn valid joints."""
+        alpha, beta = sample_joints(self.tubes, self.np_random, count)
+        return tip_positions(self.tubes, alpha, beta)
+
+    def set_joints(self, alpha_rad: np.ndarray, beta_m: np.ndarray) -> None:
+        """Put every robot at the given joints (wrapped and projected)."""
+        alpha = np.broadcast_to(np.asarray(alpha_rad, dtype=float), (self.num_envs, self.n_tubes))
+        beta = np.broadcast_to(np.asarray(beta_m, dtype=float), (self.num_envs, self.n_tubes))
+        self.alpha_rad = wrap_angle_rad(alpha.copy())
+        self.beta_m = project_extensions(self.tubes, beta)
+        self.tip_m = tip_positions(self.tubes, self.alpha_rad, self.beta_m)
+
+    def reset(self, goals_m: np.ndarray | None = None, full: bool | None = None) -> dict[str, np.ndarray]:
+        """Start new episodes: new goals, and new joints on the first reset or when ``full``."""
+        full = self.full_reset if full is None else full
+        if self.alpha_rad is None or full:
+            alpha, beta = sample_joints(self.tubes, self.np_random, self.num_envs)
+            self.set_joints(alpha, beta)
+        if goals_m is None:
+            goals_m = self.sample_goals(self.num_envs)
+        goals_m = np.asarray(goals_m, dtype=float)
+        if goals_m.shape != (self.num_envs, 3):
+            raise ValueError(f"goals_m: expected shape ({self.num_envs}, 3), got {goals_m.shape}")
+        if not np.all(np.isfinite(goals_m)):
+            raise ValueError("goals_m: must be finite")
+        self.goal_m = goals_m.copy()
+        self.elapsed_steps[:] = 0
+        return self.observe()
+
+    def observe(self) -> dict[str, np.ndarray]:
+        """The Dict observation of every robot (float32)."""
+        return {
+            "observation": joint_observation(self.alpha_rad, self.beta_m, self.tip_m),
+            "achieved_goal": self.tip_m.astype(np.float32),
+            "desired_goal": self.goal_m.astype(np.float32),
+        }
+
+    def apply_actions(self, actions: np.ndarray) -> None:
+        """Eq. 7: add the scaled increments, wrap alpha, project beta (Eqs. 4, 5), update the tips."""
+        actions = np.asarray(actions, dtype=float)
+        if actions.shape != (self.num_envs, self.action_dim):
+            raise ValueError(f"actions: expected shape ({self.num_envs}, {self.action_dim}), got {actions.shape}")
+        if not np.all(np.isfinite(actions)):
+            raise ValueError("actions: must be finite (no NaN or inf)")
+        delta = np.clip(actions, -1.0, 1.0) * self._action_scale
+        self.alpha_rad = wrap_angle_rad(self.alpha_rad + delta[:, 0::2])
+        self.beta_m = project_extensions(self.tubes, self.beta_m + delta[:, 1::2])
+        self.tip_m = tip_positions(self.tubes, self.alpha_rad, self.beta_m)
+
+    def step(self, actions: np.ndarray):
+        """One step of every robot: ``(obs, reward, terminated, truncated, info)`` arrays."""
+        self.apply_actions(actions)
+        self.elapsed_steps += 1
+        error = goal_errors_m(self.tip_m, self.goal_m)
+        success = error <= self.goal_tolerance_m
+        reward = np.where(success, 0.0, -1.0).astype(np.float32)
+        terminated = success & self.terminate_on_success
+        truncated = self.elapsed_steps >= self.max_episode_steps
+        info = {"is_success": success, "error_m": error}
+        return self.observe(), reward, terminated, truncated, info
+
+    def steps_needed_joint_space(self, goal_alpha: np.ndarray, goal_beta: np.ndarray) -> np.ndarray:
+        """Steps to reach given goal joints moving every joint at its limit (a lower bound in joint space)."""
+        d_alpha = np.abs(wrap_angle_rad(goal_alpha - self.alpha_rad)) / self.limits.rotation_rad
+        d_beta = np.abs(goal_beta - self.beta_m) / self.limits.extension_m
+        return np.ceil(np.maximum(d_alpha.max(axis=-1), d_beta.max(axis=-1)) - 1e-9).astype(int)
+
+
+class CtrReachEnv(gym.Env):
+    """Single-robot Gymnasium form of :class:`BatchedCtrReach` (see the module docstring)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        tubes: TubeSet | str | int = "paper2",
+        step_preset: str = "release",
+        max_episode_steps: int | None = None,
+        goal_tolerance_m: float = 1.0e-3,
+        full_reset: bool = False,
+        terminate_on_success: bool = False,
+    ) -> None:
+        super().__init__()
+        self._batch = BatchedCtrReach(
+            tubes,
+            num_envs=1,
+            step_preset=step_preset,
+            max_episode_steps=max_episode_steps,
+            goal_tolerance_m=goal_tolerance_m,
+            full_reset=full_reset,
+            terminate_on_success=terminate_on_success,
+        )
+        self.tubes = self._batch.tubes
+        n = self.tubes.n_tubes
+        lengths = np.asarray(self.tubes.lengths_m)
+        reach = float(lengths.max())
+        obs_low = np.concatenate([np.tile([-1.0, -1.0, 0.0], n), -np.full(3, reach)])
+        obs_low[2 : 3 * n : 3] = -lengths
+        obs_high = np.concatenate([np.tile([1.0, 1.0, 0.0], n), np.full(3, reach)])
+        goal_box = gym.spaces.Box(-reach, reach, (3,), np.float32)
+        self.observation_space = gym.spaces.Dict(
+            {
+                "observation": gym.spaces.Box(obs_low.astype(np.float32), obs_high.astype(np.float32), dtype=np.float32),
+                "achieved_goal": goal_box,
+                "desired_goal": goal_box,
+            }
+        )
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * n,), np.float32)
+
+    @property
+    def goal_tolerance_m(self) -> float:
+        """Current goal tolerance delta of Eq. 9, in metres."""
+        return self._batch.goal_tolerance_m
+
+    @goal_tolerance_m.setter
+    def goal_tolerance_m(self, value: float) -> None:
+        if not (math.isfinite(value) and value > 0.0):
+            raise ValueError(f"goal_tolerance_m: must be a finite tolerance > 0 m, got {value!r}")
+        self._batch.goal_tolerance_m = float(value)
+
+    @property
+    def max_episode_steps(self) -> int:
+        """Steps after which an episode is truncated."""
+        return self._batch.max_episode_steps
+
+    @property
+    def joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """Current ``(alpha_rad, beta_m)`` of the robot, shape (n,) each."""
+        return self._batch.alpha_rad[0].copy(), self._batch.beta_m[0].copy()
+
+    def compute_reward(self, achieved_goal, desired_goal, info=None) -> np.ndarray:
+        """Vectorised Eq. 9, equal to the step reward."""
+        return sparse_reward(achieved_goal, desired_goal, self._batch.goal_tolerance_m)
+
+    def _single(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return {key: value[0] for key, value in obs.items()}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._batch.np_random = self.np_random
+            self._batch.alpha_rad = None  # a seeded reset is a full reset: reproducible
+        options = options or {}
+        goal = options.get("goal_m")
+        goals = None if goal is None else np.asarray(goal, dtype=float).reshape(1, 3)
+        obs = self._batch.reset(goals_m=goals, full=options.get("full_reset"))
+        return self._single(obs), {"is_success": False, "error_m": float(goal_errors_m(self._batch.tip_m, self._batch.goal_m)[0])}
+
+    def step(self, action):
+        action = np.asarray(action, dtype=float).reshape(1, -1)
+        obs, reward, terminated, truncated, info = self._batch.step(action)
+        info_single = {"is_success": bool(info["is_success"][0]), "error_m": float(info["error_m"][0])}
+        return self._single(obs), float(reward[0]), bool(terminated[0]), bool(truncated[0]), info_single
+
+    def __getstate__(self):
+        return self.__dict__.copy()
+
+
+def register_envs() -> None:
+    """Register ``CtrReach{2,3,4}Tube-v0`` with Gymnasium (idempotent)."""
+    for n in (2, 3, 4):
+        env_id = f"CtrReach{n}Tube-v0"
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point="ctr_sim.env:CtrReachEnv", kwargs={"tubes": n})
+
+
+register_envs()
