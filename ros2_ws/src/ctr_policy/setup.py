@@ -1,3 +1,5 @@
+import glob
+
 from setuptools import setup
 
 package_name = 'ctr_policy'
@@ -9,6 +11,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # Shipped policies (policy_paths.default_policy_path): share/ctr_policy/policies/paper<n>.pt
+        ('share/' + package_name + '/policies', sorted(glob.glob('policies/*.pt'))),
     ],
     install_requires=['setuptools', 'numpy'],
     zip_safe=True,
@@ -19,6 +23,9 @@ setup(
     # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
     extras_require={'test': ['pytest']},
     entry_points={
-        'console_scripts': [],
+        'console_scripts': [
+            'policy_node = ctr_policy.policy_node:main',
+            'ctr = ctr_policy.cli:main',
+        ],
     },
 )
