@@ -7,8 +7,12 @@ export CMAKE_PREFIX_PATH="$_CTR_ROOT/.venv"
 export VIRTUAL_ENV="$_CTR_ROOT/.venv"
 case ":$PATH:" in *":$_CTR_ROOT/.venv/bin:"*) ;; *) export PATH="$_CTR_ROOT/.venv/bin:$PATH" ;; esac
 if [ -f "$_CTR_ROOT/ros2_ws/install/setup.bash" ]; then
+    # colcon's setup.bash reads unset variables: relax `set -u` while sourcing it.
+    case $- in *u*) _CTR_NOUNSET=1; set +u ;; *) _CTR_NOUNSET= ;; esac
     # shellcheck disable=SC1091
     source "$_CTR_ROOT/ros2_ws/install/setup.bash"
+    [ -n "$_CTR_NOUNSET" ] && set -u
+    unset _CTR_NOUNSET
 else
     echo "env.sh: ros2_ws/install/setup.bash missing; run scripts/setup.sh first" >&2
 fi

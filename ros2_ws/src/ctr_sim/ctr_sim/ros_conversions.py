@@ -67,7 +67,8 @@ def point_msg(xyz: Sequence[float]) -> Point:
 def pose_stamped_msg(stamp, tip_xyz: Sequence[float], frame_id: str = BASE_FRAME) -> PoseStamped:
     """The tip as a PoseStamped (identity orientation), position in metres."""
     msg = PoseStamped()
-    msg.header.stamp = stamp
+    if stamp is not None:
+        msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.pose.position = point_msg(tip_xyz)
     msg.pose.orientation.w = 1.0

@@ -53,7 +53,15 @@ from ctr_sim.command_validation import (
     validate_joint_delta,
     validate_joints,
 )
-from ctr_sim.ros_conversions import BASE_FRAME, joint_names, joint_state_msg, path_msg, point_msg, stamp_to_s
+from ctr_sim.ros_conversions import (
+    BASE_FRAME,
+    joint_names,
+    joint_state_msg,
+    path_msg,
+    point_msg,
+    pose_stamped_msg,
+    stamp_to_s,
+)
 
 BACKBONE_POINTS_PER_SECTION = 10
 _NUMBER = dict(dynamic_typing=True)  # accept both 100 and 100.0 from the command line; checked below
@@ -183,17 +191,14 @@ class SimNode(Node):
         self.extension_m = kinematics.project_extensions(self.tubes, np.asarray(extension_m, dtype=float))
         self.tip_m = kinematics.tip_positions(self.tubes, self.rotation_rad[None], self.extension_m[None])[0]
         self._joint_msg = joint_state_msg(None, self.rotation_rad, self.extension_m, self._names)
+        self._tip_msg = pose_stamped_msg(None, self.tip_m)
 
     def _publish_state(self) -> None:
         stamp = self.get_clock().now().to_msg()
         self._joint_msg.header.stamp = stamp
+        self._tip_msg.header.stamp = stamp
         self._joint_pub.publish(self._joint_msg)
-        tip = PoseStamped()
-        tip.header.stamp = stamp
-        tip.header.frame_id = BASE_FRAME
-        tip.pose.position = point_msg(self.tip_m)
-        tip.pose.orientation.w = 1.0
-        self._tip_pub.publish(tip)
+        self._tip_pub.publish(self._tip_msg)
 
     def _publish_backbone(self) -> None:
         points = kinematics.backbone_points(
@@ -290,6 +295,9 @@ def main(args=None) -> None:
     except ValueError as exc:
         print(f"sim_node: invalid configuration: {exc}", flush=True)
         raise SystemExit(2)
+    except Exception:  # noqa: BLE001 - rclpy may raise RCLError from the wait set after a SIGINT shutdown
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

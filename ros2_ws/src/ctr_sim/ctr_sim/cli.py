@@ -1,0 +1,162 @@
+"""A minimal stand-in for the ``ros2`` command where ROS 2 comes from wheels (no ros2cli).
+
+    python -m ctr_sim.cli pub-delta --rotation 0.05,0,0 --extension 0.001,0,0 [--times N --rate-hz R]
+    python -m ctr_sim.cli echo joint_states|tip_pose|backbone [--count N]
+    python -m ctr_sim.cli reset [--randomize]
+    python -m ctr_sim.cli set-joints --rotation=0,0,0 --extension=-0.05,-0.03,-0.01
+    python -m ctr_sim.cli sample-goal
+    python -m ctr_sim.cli param-set sim_node rate_hz 1000
+
+Values: rotations in rad, extensions in m, innermost tube first; write a list that starts with a
+minus sign as --extension=-0.05,... (argparse would take it for an option). Uses ROS_DOMAIN_ID from the
+environment (``source scripts/env.sh`` sets one); discovery stays on this machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import rclpy
+import yaml
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+
+
+def _floats(text: str) -> list[float]:
+    return [float(v) for v in text.split(",") if v.strip()] if text else []
+
+
+def _wait(node: Node, predicate, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not predicate():
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return predicate()
+
+
+def _to_plain(value):
+    """A message as nested dicts and lists (rosidl_runtime_py is not available as a wheel)."""
+    if hasattr(value, "get_fields_and_field_types"):
+        return {name: _to_plain(getattr(value, name)) for name in value.get_fields_and_field_types()}
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "ndarray" or type(value).__name__ == "array":
+        return [_to_plain(v) for v in value]
+    return value.item() if hasattr(value, "item") else value
+
+
+def _print(msg) -> None:
+    print(yaml.safe_dump(_to_plain(msg), sort_keys=False, default_flow_style=None).rstrip())
+    print("---", flush=True)
+
+
+def _pub_delta(node: Node, args) -> int:
+    from ctr_interfaces.msg import JointDelta
+
+    pub = node.create_publisher(JointDelta, "joint_delta", 10)
+    if not _wait(node, lambda: pub.get_subscription_count() > 0, args.wait_s):
+        print("no subscriber on joint_delta (is sim_node running on this ROS_DOMAIN_ID?)", file=sys.stderr)
+        return 1
+    for i in range(args.times):
+        msg = JointDelta(rotation_delta_rad=_floats(args.rotation), extension_delta_m=_floats(args.extension))
+        msg.header.stamp = node.get_clock().now().to_msg()
+        pub.publish(msg)
+        if i + 1 < args.times:
+            time.sleep(1.0 / args.rate_hz)
+    _wait(node, lambda: False, 0.2)  # let the reliable writer deliver before the process exits
+    print(f"published {args.times} JointDelta on joint_delta")
+    return 0
+
+
+def _echo(node: Node, args) -> int:
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from sensor_msgs.msg import JointState
+
+    types = {"joint_states": JointState, "tip_pose": PoseStamped, "backbone": Path}
+    received = []
+    qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL if args.topic == "backbone" else DurabilityPolicy.VOLATILE)
+
+    def on_msg(msg):
+        received.append(msg)
+        _print(msg)
+
+    node.create_subscription(types[args.topic], args.topic, on_msg, qos)
+    ok = _wait(node, lambda: len(received) >= args.count, args.wait_s)
+    return 0 if ok else 1
+
+
+def _call(node: Node, srv_type, name: str, request, wait_s: float) -> int:
+    client = node.create_client(srv_type, name)
+    if not client.wait_for_service(timeout_sec=wait_s):
+        print(f"service {name} not available", file=sys.stderr)
+        return 1
+    future = client.call_async(request)
+    rclpy.spin_until_future_complete(node, future, timeout_sec=wait_s)
+    if not future.done():
+        print(f"service {name} did not answer", file=sys.stderr)
+        return 1
+    result = future.result()
+    _print(result)
+    if hasattr(result, "results"):  # SetParameters
+        return 0 if all(r.successful for r in result.results) else 1
+    return 0 if getattr(result, "success", True) else 1
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m ctr_sim.cli", description=__doc__.splitlines()[0])
+    parser.add_argument("--wait-s", type=float, default=10.0, help="how long to wait for the graph (s)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("pub-delta", help="publish JointDelta on joint_delta (ros2 topic pub)")
+    p.add_argument("--rotation", default="", help="rotation increments (rad), comma-separated; empty = none")
+    p.add_argument("--extension", default="", help="extension increments (m), comma-separated; empty = none")
+    p.add_argument("--times", type=int, default=1, help="publish this many times")
+    p.add_argument("--rate-hz", type=float, default=10.0, help="publication rate with --times (Hz)")
+    p = sub.add_parser("echo", help="print messages of a sim_node topic (ros2 topic echo)")
+    p.add_argument("topic", choices=["joint_states", "tip_pose", "backbone"])
+    p.add_argument("--count", type=int, default=1, help="stop after this many messages")
+    p = sub.add_parser("reset", help="call reset_robot (ros2 service call)")
+    p.add_argument("--randomize", action="store_true", help="random feasible joints instead of the initial ones")
+    p = sub.add_parser("set-joints", help="call set_joints (ros2 service call)")
+    p.add_argument("--rotation", required=True, help="rotations (rad), comma-separated")
+    p.add_argument("--extension", required=True, help="extensions (m), comma-separated")
+    sub.add_parser("sample-goal", help="call sample_goal (ros2 service call)")
+    p = sub.add_parser("param-set", help="set a parameter of a node (ros2 param set)")
+    p.add_argument("node")
+    p.add_argument("name")
+    p.add_argument("value", help="YAML value: 1000, 0.5, clip, [0.1, 0.2]")
+    args = parser.parse_args(argv)
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    rclpy.init()
+    node = Node("ctr_cli")
+    try:
+        if args.command == "pub-delta":
+            return _pub_delta(node, args)
+        if args.command == "echo":
+            return _echo(node, args)
+        from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
+
+        if args.command == "reset":
+            return _call(node, ResetRobot, "reset_robot", ResetRobot.Request(randomize=args.randomize), args.wait_s)
+        if args.command == "set-joints":
+            request = SetJoints.Request(rotation_rad=_floats(args.rotation), extension_m=_floats(args.extension))
+            return _call(node, SetJoints, "set_joints", request, args.wait_s)
+        if args.command == "sample-goal":
+            return _call(node, SampleGoal, "sample_goal", SampleGoal.Request(), args.wait_s)
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        value = yaml.safe_load(args.value)
+        request = SetParameters.Request(parameters=[Parameter(args.name, value=value).to_parameter_msg()])
+        return _call(node, SetParameters, f"/{args.node.lstrip('/')}/set_parameters", request, args.wait_s)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

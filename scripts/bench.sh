@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Benchmarks (figures, not pass/fail): batched kinematics and sim_node's sustained rate.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck disable=SC1091
+source "$ROOT/scripts/env.sh"
+python "$ROOT/benchmarks/bench_kinematics.py"
+python "$ROOT/benchmarks/bench_sim_node_rate.py"
