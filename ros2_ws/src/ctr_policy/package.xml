@@ -8,6 +8,9 @@
   <license>MIT</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ctr_interfaces</exec_depend>
   <exec_depend>ctr_sim</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

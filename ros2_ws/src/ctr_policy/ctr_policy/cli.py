@@ -1,0 +1,367 @@
+"""``ctr``: what the missing ``ros2`` command would do for this system, from Python wheels.
+
+Subcommands (``ctr <subcommand> --help`` for options)::
+
+    ctr goal X Y Z            reach_goal action: send a goal (m, frame ctr_base), print feedback and result
+    ctr follow circle         follow_path action with a paper trajectory (circle|square|triangle)
+    ctr sample-goal           sim_node's sample_goal service: a reachable goal (optionally reach it)
+    ctr echo joint_states     print N messages of joint_states or tip_pose
+    ctr bag-info PATH         summary of an MCAP bag (what ``ros2 bag info`` prints)
+
+Full-ROS equivalents are listed in docs/ros_graph.md. Every subcommand keeps DDS discovery on
+this machine (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless set) and uses ``ROS_DOMAIN_ID``.
+:class:`GraphClient` is also the client side of the demo, the benchmark and the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+
+class GraphClient:
+    """A client node with helpers that spin until an answer arrives or a deadline passes."""
+
+    def __init__(self, name: str = "ctr_cli", context=None, domain_id: int | None = None):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self._owns_context = context is None
+        if context is None:
+            context = rclpy.Context()
+            kwargs = {"domain_id": domain_id} if domain_id is not None else {}
+            rclpy.init(context=context, **kwargs)
+        self.context = context
+        self.node = Node(name, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._action_clients = {}
+
+    def spin_until(self, predicate, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+
+    def spin_for(self, duration_s: float) -> None:
+        self.spin_until(lambda: False, duration_s)
+
+    def _action_client(self, action_type, name: str):
+        from rclpy.action import ActionClient
+
+        if name not in self._action_clients:
+            self._action_clients[name] = ActionClient(self.node, action_type, name)
+        return self._action_clients[name]
+
+    def wait_for_server(self, name: str, timeout_s: float = 30.0) -> bool:
+        from ctr_interfaces.action import FollowPath, ReachGoal
+
+        client = self._action_client({"reach_goal": ReachGoal, "follow_path": FollowPath}[name], name)
+        return self.spin_until(client.server_is_ready, timeout_s)
+
+    def _run_action(self, action_type, name: str, goal, timeout_s: float, on_feedback=None):
+        """Send ``goal``; returns ``(status_name, result)``; raises TimeoutError."""
+        from action_msgs.msg import GoalStatus
+
+        client = self._action_client(action_type, name)
+        if not self.spin_until(client.server_is_ready, min(timeout_s, 30.0)):
+            raise TimeoutError(f"action server '{name}' not available (is policy_node running on ROS_DOMAIN_ID "
+                               f"{os.environ.get('ROS_DOMAIN_ID', '0')}?)")
+        callback = (lambda fb: on_feedback(fb.feedback)) if on_feedback else None
+        sent = client.send_goal_async(goal, feedback_callback=callback)
+        if not self.spin_until(sent.done, 10.0):
+            raise TimeoutError(f"'{name}': no answer to the goal request")
+        handle = sent.result()
+        if not handle.accepted:
+            return "rejected", None
+        result_future = handle.get_result_async()
+        if not self.spin_until(result_future.done, timeout_s):
+            handle.cancel_goal_async()
+            self.spin_for(0.5)
+            raise TimeoutError(f"'{name}': no result within {timeout_s:.0f} s (goal cancelled)")
+        response = result_future.result()
+        names = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted", GoalStatus.STATUS_CANCELED: "canceled"}
+        return names.get(response.status, f"status {response.status}"), response.result
+
+    def reach(self, xyz_m, frame_id: str = "ctr_base", tolerance_m: float = 0.0, timeout_s: float = 0.0, on_feedback=None, wait_s: float = 60.0):
+        """reach_goal action; ``tolerance_m`` / ``timeout_s`` 0 = the server's defaults."""
+        from ctr_interfaces.action import ReachGoal
+
+        goal = ReachGoal.Goal()
+        goal.goal.header.frame_id = frame_id
+        goal.goal.header.stamp = self.node.get_clock().now().to_msg()
+        goal.goal.point.x, goal.goal.point.y, goal.goal.point.z = (float(v) for v in xyz_m)
+        goal.tolerance_m = float(tolerance_m)
+        goal.timeout_s = float(timeout_s)
+        return self._run_action(ReachGoal, "reach_goal", goal, (timeout_s or wait_s) + 10.0, on_feedback)
+
+    def follow(self, points_m, tolerance_m: float = 0.0, timeout_s: float = 0.0, on_feedback=None, wait_s: float = 180.0):
+        """follow_path action through ``points_m`` (k, 3) in frame ctr_base."""
+        from ctr_interfaces.action import FollowPath
+        from ctr_sim.ros_conversions import path_msg
+
+        goal = FollowPath.Goal()
+        goal.path = path_msg(self.node.get_clock().now().to_msg(), np.asarray(points_m, dtype=float))
+        goal.tolerance_m = float(tolerance_m)
+        goal.timeout_s = float(timeout_s)
+        return self._run_action(FollowPath, "follow_path", goal, (timeout_s or wait_s) + 10.0, on_feedback)
+
+    def sample_goal(self, timeout_s: float = 10.0):
+        """sim_node's sample_goal service response."""
+        from ctr_interfaces.srv import SampleGoal
+
+        client = self.node.create_client(SampleGoal, "sample_goal")
+        if not self.spin_until(client.service_is_ready, timeout_s):
+            raise TimeoutError("service 'sample_goal' not available (is sim_node running?)")
+        future = client.call_async(SampleGoal.Request())
+        if not self.spin_until(future.done, timeout_s):
+            raise TimeoutError("sample_goal: no response")
+        return future.result()
+
+    def set_parameters(self, node_name: str, values: dict, timeout_s: float = 10.0) -> list:
+        """Set parameters of another node (what ``ros2 param set`` does); returns the results
+        (``successful``, ``reason``) in the order of ``values``."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.node.create_client(SetParameters, f"/{node_name.lstrip('/')}/set_parameters")
+        try:
+            if not self.spin_until(client.service_is_ready, timeout_s):
+                raise TimeoutError(f"node '{node_name}' offers no set_parameters service")
+            request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()])
+            future = client.call_async(request)
+            if not self.spin_until(future.done, timeout_s):
+                raise TimeoutError(f"{node_name}/set_parameters: no response")
+            return list(future.result().results)
+        finally:
+            self.node.destroy_client(client)
+
+    def collect(self, topic: str, count: int, timeout_s: float = 10.0) -> list:
+        """The next ``count`` messages of ``joint_states`` or ``tip_pose``."""
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import JointState
+
+        types = {"joint_states": JointState, "tip_pose": PoseStamped}
+        if topic.lstrip("/") not in types:
+            raise ValueError(f"topic: one of {sorted(types)}, got {topic!r}")
+        received: list = []
+        sub = self.node.create_subscription(types[topic.lstrip("/")], topic, received.append, qos_profile_sensor_data)
+        self.spin_until(lambda: len(received) >= count, timeout_s)
+        self.node.destroy_subscription(sub)
+        return received[:count]
+
+    def close(self) -> None:
+        import rclpy
+
+        for client in self._action_clients.values():
+            client.destroy()
+        self.executor.shutdown()
+        self.node.destroy_node()
+        if self._owns_context:
+            rclpy.try_shutdown(context=self.context)
+
+
+def publish_path(points_m) -> int:
+    """Publish a nav_msgs/Path once on ``path`` (after a subscriber appears) and return 0."""
+    from nav_msgs.msg import Path
+    from rclpy.qos import QoSProfile
+
+    from ctr_sim.ros_conversions import path_msg
+
+    client = GraphClient("ctr_path_publisher")
+    try:
+        pub = client.node.create_publisher(Path, "path", QoSProfile(depth=1))
+        if not client.spin_until(lambda: pub.get_subscription_count() > 0, 10.0):
+            print("error: nobody subscribes to 'path' (is policy_node running?)", file=sys.stderr)
+            return 1
+        pub.publish(path_msg(client.node.get_clock().now().to_msg(), np.asarray(points_m)))
+        client.spin_for(0.3)
+        print(f"published a Path of {len(points_m)} waypoints on 'path'")
+        return 0
+    finally:
+        client.close()
+
+
+# --- subcommands -------------------------------------------------------------------------------
+def _print_reach_feedback(fb) -> None:
+    print(f"  feedback: error {fb.error_m * 1e3:8.3f} mm  tip ({fb.tip.x * 1e3:7.2f}, {fb.tip.y * 1e3:7.2f}, "
+          f"{fb.tip.z * 1e3:7.2f}) mm  steps {fb.steps}", flush=True)
+
+
+def cmd_goal(args) -> int:
+    xyz = np.asarray([args.x, args.y, args.z], dtype=float) * (1e-3 if args.mm else 1.0)
+    client = GraphClient()
+    try:
+        last = [0.0]
+
+        def feedback(fb):
+            now = time.monotonic()
+            if args.verbose or now - last[0] >= 0.25:
+                last[0] = now
+                _print_reach_feedback(fb)
+
+        status, result = client.reach(xyz, args.frame, args.tolerance_mm * 1e-3, args.timeout_s, feedback)
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+    if result is None:
+        print(f"goal {status}")
+        return 1
+    print(f"result: {status}, success {result.success}, final error {result.final_error_m * 1e3:.3f} mm, "
+          f"{result.steps} commands: {result.message}")
+    return 0 if result.success else 1
+
+
+def cmd_follow(args) -> int:
+    from ctr_policy.trajectories import plot_tracking, waypoints_from_args
+
+    try:
+        points = waypoints_from_args(args)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    client = GraphClient()
+    try:
+        def feedback(fb):
+            if args.verbose:
+                print(f"  waypoint {fb.waypoint_index:4d}: error {fb.error_m * 1e3:7.3f} mm", flush=True)
+
+        status, result = client.follow(points, args.tolerance_mm * 1e-3, args.timeout_s, feedback)
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+    if result is None:
+        print(f"path {status}")
+        return 1
+    print(f"result: {status}: {result.message}")
+    print(f"{args.shape}: mean {result.mean_error_m * 1e3:.3f} mm, std {result.std_error_m * 1e3:.3f} mm, "
+          f"max {result.max_error_m * 1e3:.3f} mm over {len(result.followed_tips)} waypoints")
+    if args.plot:
+        followed = np.array([[p.x, p.y, p.z] for p in result.followed_tips]).reshape(-1, 3)
+        print(f"plot: {plot_tracking(points, followed, args.plot, f'{args.shape} ({args.tubes})')}")
+    return 0 if status == "succeeded" or len(result.followed_tips) == len(points) else 1
+
+
+def cmd_sample_goal(args) -> int:
+    client = GraphClient()
+    try:
+        response = client.sample_goal()
+        p = response.goal.point
+        print(f"sampled goal: ({p.x:.6f}, {p.y:.6f}, {p.z:.6f}) m  [{response.message}]")
+        if not args.reach:
+            return 0
+        status, result = client.reach((p.x, p.y, p.z), "ctr_base", args.tolerance_mm * 1e-3, 0.0, _print_reach_feedback)
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+    print(f"result: {status}, final error {result.final_error_m * 1e3:.3f} mm: {result.message}")
+    return 0 if result.success else 1
+
+
+def cmd_echo(args) -> int:
+    client = GraphClient()
+    try:
+        messages = client.collect(args.topic, args.count, args.timeout_s)
+    finally:
+        client.close()
+    for msg in messages:
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if hasattr(msg, "position") and hasattr(msg, "name"):
+            values = ", ".join(f"{n}={v:.6f}" for n, v in zip(msg.name, msg.position))
+            print(f"[{stamp:.6f}] {values}")
+        else:
+            p = msg.pose.position
+            print(f"[{stamp:.6f}] {msg.header.frame_id}: x={p.x:.6f} y={p.y:.6f} z={p.z:.6f} m")
+    if len(messages) < args.count:
+        print(f"error: got {len(messages)} of {args.count} messages on {args.topic} within {args.timeout_s} s", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_bag_info(args) -> int:
+    try:
+        from ctr_policy import bag_io
+    except ImportError as exc:
+        print(f"error: bag support (ctr_policy.bag_io) is not available: {exc}", file=sys.stderr)
+        return 2
+    try:
+        summary = bag_io.bag_summary(args.path)
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if hasattr(bag_io, "format_summary"):
+        print(bag_io.format_summary(summary))
+    else:
+        import json
+
+        print(json.dumps(summary, indent=2, default=str))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from ctr_policy.trajectories import add_shape_arguments
+
+    parser = argparse.ArgumentParser(prog="ctr", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("goal", help="send a goal through the reach_goal action")
+    for axis in "xyz":
+        p.add_argument(axis, type=float, help=f"goal {axis} in metres (mm with --mm)")
+    p.add_argument("--mm", action="store_true", help="X Y Z are in millimetres")
+    p.add_argument("--frame", default="ctr_base", help="frame_id of the goal (policy_node accepts ctr_base or empty)")
+    p.add_argument("--tolerance-mm", type=float, default=0.0, help="goal tolerance in mm (0: the node's goal_tolerance_m)")
+    p.add_argument("--timeout-s", type=float, default=0.0, help="time limit in s (0: the node's goal_timeout_s)")
+    p.add_argument("-v", "--verbose", action="store_true", help="print every feedback message")
+    p.set_defaults(func=cmd_goal)
+
+    p = sub.add_parser("follow", help="follow a paper trajectory through the follow_path action")
+    add_shape_arguments(p)
+    p.add_argument("--tolerance-mm", type=float, default=0.0, help="waypoint tolerance in mm (0: the node's goal_tolerance_m)")
+    p.add_argument("--timeout-s", type=float, default=0.0, help="time limit of the whole path in s (0: the node's)")
+    p.add_argument("--plot", default="", help="write a PNG of target vs followed path here")
+    p.add_argument("-v", "--verbose", action="store_true", help="print the feedback of every waypoint")
+    p.set_defaults(func=cmd_follow)
+
+    p = sub.add_parser("sample-goal", help="ask sim_node for a reachable goal (sample_goal service)")
+    p.add_argument("--reach", action="store_true", help="then send it through reach_goal")
+    p.add_argument("--tolerance-mm", type=float, default=0.0, help="goal tolerance in mm (0: the node's)")
+    p.set_defaults(func=cmd_sample_goal)
+
+    p = sub.add_parser("echo", help="print messages of joint_states or tip_pose")
+    p.add_argument("topic", choices=("joint_states", "tip_pose"))
+    p.add_argument("-n", "--count", type=int, default=1, help="number of messages")
+    p.add_argument("--timeout-s", type=float, default=10.0, help="give up after this long")
+    p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser("bag-info", help="summary of an MCAP bag (ros2 bag info)")
+    p.add_argument("path", help="bag folder or .mcap file")
+    p.set_defaults(func=cmd_bag_info)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, "tolerance_mm", 0.0) and not (math.isfinite(args.tolerance_mm) and args.tolerance_mm > 0):
+        print("error: --tolerance-mm must be a finite number > 0", file=sys.stderr)
+        return 2
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

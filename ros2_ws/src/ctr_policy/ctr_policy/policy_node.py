@@ -1,0 +1,432 @@
+"""policy_node: a trained policy driving a concentric tube robot on the ROS graph (thin adapter).
+
+The control logic (goal checks, the stale-state gate, action scaling, the path schedule) lives in
+:mod:`ctr_policy.controller`; this node only translates between topics/actions and it.
+
+Subscribes
+    ``joint_states`` (sensor_msgs/JointState, names ``tube_<i>_rotation`` / ``tube_<i>_extension``)
+        and ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``): the robot state, best
+        effort (matches reliable and best-effort publishers).
+    ``goal`` (geometry_msgs/PointStamped, frame ``ctr_base`` or empty, metres): reach this point.
+    ``path`` (nav_msgs/Path, frame ``ctr_base`` or empty): follow its positions in order.
+Publishes
+    ``joint_delta`` (ctr_interfaces/JointDelta, reliable, stamped with the node clock): one policy
+        step per message, at most ``control_rate_hz``, only while a goal or path is active and the
+        state is fresh, and each computed from a state newer than the previous command.
+Actions
+    ``reach_goal`` (ctr_interfaces/ReachGoal) and ``follow_path`` (ctr_interfaces/FollowPath).
+    Invalid requests are accepted and aborted at once with ``message`` naming the field, so the
+    caller learns why. A new goal or path (topic or action) preempts the active one.
+
+A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
+after that no commands are sent and the robot holds still. Paths follow
+:class:`ctr_policy.controller.PathFollower`: the policy's goal is the current waypoint; the node
+advances when the tip is within tolerance of it or after ``path_steps_per_waypoint`` commands
+(``approach_steps`` for the first waypoint).
+
+Executor: the action callbacks are coroutines that await a future completed by the control
+timer, so one SingleThreadedExecutor serves subscriptions, timer and actions without blocking
+and without locks (a MultiThreadedExecutor would add thread hand-offs to every control step).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from ctr_interfaces.action import FollowPath, ReachGoal
+from ctr_interfaces.msg import JointDelta
+from geometry_msgs.msg import PointStamped, PoseStamped
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+
+from ctr_policy.controller import (
+    PathFollower,
+    StateGate,
+    check_goal,
+    error_stats_m,
+    policy_increments,
+    policy_step_sizes,
+    policy_tube_problem,
+)
+from ctr_sim.ros_conversions import joints_from_joint_state, point_msg, stamp_to_s
+from ctr_sim.tubes import TubeSetError, resolve_tubes
+
+_NUMBER = dict(dynamic_typing=True)  # accept 100 and 100.0 alike; checked in _problem
+PARAMETERS = {
+    "policy_path": ("", "policy file (.pt); empty = the shipped policy for 'tubes' (read-only)", {"read_only": True}),
+    "tubes": ("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)", {"read_only": True}),
+    "control_rate_hz": (100.0, "largest command rate (Hz)", _NUMBER),
+    "goal_tolerance_m": (0.001, "default goal / waypoint tolerance (m); may change at run time", _NUMBER),
+    "state_timeout_s": (0.5, "no joint_states within this long (s): the state is stale and no command is sent", _NUMBER),
+    "workspace_margin_m": (0.005, "goals farther than this from every sampled reachable tip are refused (m)", _NUMBER),
+    "goal_timeout_s": (30.0, "default time limit of a goal (s)", _NUMBER),
+    "path_timeout_s": (120.0, "default time limit of a whole path (s)", _NUMBER),
+    "path_steps_per_waypoint": (10, "commands on one waypoint before moving on to the next", {}),
+    "approach_steps": (300, "commands allowed to reach the first waypoint of a path", {}),
+    "settle_s": (0.02, "a command that changed no joint counts as applied after this long (s)", _NUMBER),
+}
+
+
+def _parameter_problem(name: str, value) -> str | None:
+    def number(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    limits = {
+        "control_rate_hz": (0.0, 2000.0, "Hz"),
+        "goal_tolerance_m": (0.0, 0.1, "m"),
+        "state_timeout_s": (0.0, 60.0, "s"),
+        "workspace_margin_m": (0.0, 0.05, "m"),
+        "goal_timeout_s": (0.0, 3600.0, "s"),
+        "path_timeout_s": (0.0, 36000.0, "s"),
+        "settle_s": (0.0, 1.0, "s"),
+    }
+    if name in limits:
+        low, high, unit = limits[name]
+        if not number(value) or not low < value <= high:
+            return f"{name}: must be a finite number in ({low:g}, {high:g}] {unit}, got {value!r}"
+    if name in ("path_steps_per_waypoint", "approach_steps"):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            return f"{name}: must be an integer >= 1, got {value!r}"
+    return None
+
+
+@dataclass
+class Task:
+    """The active goal or path: what the control timer works on."""
+
+    kind: str  # "reach" or "path"
+    goal_m: np.ndarray | None
+    tolerance_m: float
+    deadline_s: float
+    follower: PathFollower | None = None
+    goal_handle: object = None
+    done: Future | None = None
+    steps: int = 0
+    started_s: float = field(default_factory=time.monotonic)
+    last_feedback_s: float = 0.0
+
+
+class PolicyNode(Node):
+    """See the module docstring."""
+
+    FEEDBACK_PERIOD_S = 0.05
+
+    def __init__(self, **node_kwargs):
+        super().__init__("policy_node", **node_kwargs)
+        for name, (default, text, extra) in PARAMETERS.items():
+            self.declare_parameter(name, default, ParameterDescriptor(description=text, **extra))
+        problems = [p for p in (_parameter_problem(n, self._param(n)) for n in PARAMETERS) if p]
+        if problems:
+            raise ValueError("; ".join(problems))
+        from ctr_policy.policy_io import PolicyFileError, load_policy
+        from ctr_policy.policy_paths import default_policy_path
+        from ctr_policy.workspace import Workspace
+
+        try:
+            self.tubes = resolve_tubes(self._param("tubes"))
+        except TubeSetError as exc:
+            raise ValueError(f"tubes: {exc}") from exc
+        self.n_tubes = self.tubes.n_tubes
+        path = self._param("policy_path") or str(default_policy_path(self.n_tubes))
+        try:
+            import torch
+
+            torch.set_num_threads(1)  # one small MLP per step: threads only add hand-off latency
+            self.policy = load_policy(path)
+        except PolicyFileError as exc:
+            raise ValueError(f"policy_path: {exc}") from exc
+        problem = policy_tube_problem(self.policy, self.tubes)
+        if problem:
+            raise ValueError(f"policy_path / tubes: {problem}")
+        self.step_sizes = policy_step_sizes(self.policy)
+        self.workspace = Workspace(self.tubes, margin_m=float(self._param("workspace_margin_m")))
+        self.gate = StateGate(float(self._param("state_timeout_s")), float(self._param("settle_s")))
+        self.task: Task | None = None
+        self.commands_sent = 0
+        self.last_refusal = ""
+        self.last_outcome = ""
+
+        self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
+        self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
+        self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
+        self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
+        self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
+        for name, action_type, execute in (
+            ("reach_goal", ReachGoal, self._execute_reach),
+            ("follow_path", FollowPath, self._execute_path),
+        ):
+            ActionServer(
+                self, action_type, name, execute_callback=execute,
+                goal_callback=lambda _request: GoalResponse.ACCEPT,
+                cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+            )
+        self._timer = None
+        self._last_command_s = -math.inf
+        self._make_timer()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+        self.get_logger().info(
+            f"policy {path} ({self.n_tubes} tubes, {self._param('tubes')}), control at <= {self._param('control_rate_hz')} Hz, "
+            f"tolerance {self._param('goal_tolerance_m') * 1e3:.3g} mm"
+        )
+
+    # --- parameters ---------------------------------------------------------------------------
+    def _param(self, name: str):
+        return self.get_parameter(name).value
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            reason = _parameter_problem(p.name, p.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _after_set_parameters(self, params) -> None:
+        names = {p.name for p in params}
+        self.gate.state_timeout_s = float(self._param("state_timeout_s"))
+        self.gate.settle_s = float(self._param("settle_s"))
+        if "workspace_margin_m" in names:
+            self.workspace.set_margin(float(self._param("workspace_margin_m")))
+        if "control_rate_hz" in names:
+            self._make_timer()
+
+    def _make_timer(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._period_s = 1.0 / float(self._param("control_rate_hz"))
+        self._timer = self.create_timer(self._period_s, self._control_step)
+
+    # --- state --------------------------------------------------------------------------------
+    def _on_joint_states(self, msg: JointState) -> None:
+        try:
+            rotation, extension = joints_from_joint_state(msg, self.n_tubes)
+        except ValueError as exc:
+            self.get_logger().warning(f"joint_states ignored: {exc}", throttle_duration_sec=2.0)
+            return
+        self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), time.monotonic())
+
+    def _on_tip_pose(self, msg: PoseStamped) -> None:
+        p = msg.pose.position
+        now = time.monotonic()
+        self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
+        # The timer paces the commands; a state that arrives after a tick it missed is acted on at
+        # once instead of one period later, so the rate reaches control_rate_hz under jitter.
+        if self.task is not None and now - self._last_command_s >= 0.95 * self._period_s:
+            self._control_step()
+
+    # --- goals --------------------------------------------------------------------------------
+    def _refuse(self, text: str) -> None:
+        self.last_refusal = text
+        self.get_logger().error(f"refused: {text}")
+
+    def _check_point(self, point, frame_id: str, field_prefix: str):
+        return check_goal((point.x, point.y, point.z), frame_id, self.workspace, field_prefix=field_prefix)
+
+    def _check_path(self, path: Path, field_prefix: str = "path"):
+        """Waypoints (m, 3) of ``path``, or a refusal message naming the field."""
+        if not path.poses:
+            return None, f"{field_prefix}.poses: the path has no waypoints"
+        frame = path.header.frame_id
+        points = []
+        for i, pose in enumerate(path.poses):
+            pose_frame = pose.header.frame_id or frame
+            check = check_goal(
+                (pose.pose.position.x, pose.pose.position.y, pose.pose.position.z),
+                frame if pose_frame == "" else pose_frame, self.workspace, field_prefix=f"{field_prefix}.poses[{i}]",
+            )
+            if not check.accepted:
+                return None, check.message.replace(f"poses[{i}].point", f"poses[{i}].pose.position")
+            points.append(check.goal_m)
+        return np.asarray(points), ""
+
+    def _tolerance(self, requested: float) -> float:
+        return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param("goal_tolerance_m"))
+
+    def _timeout(self, requested: float, name: str) -> float:
+        return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param(name))
+
+    def _start(self, task: Task) -> None:
+        if self.task is not None:
+            self._finish(False, "preempted by a new goal")
+        self.task = task
+        self.gate.reset_commands()
+        self._control_step()  # the first command goes out at once when the state allows
+
+    def _on_goal_topic(self, msg: PointStamped) -> None:
+        check = self._check_point(msg.point, msg.header.frame_id, "goal")
+        if not check.accepted:
+            self._refuse(check.message)
+            return
+        tolerance = self._tolerance(0.0)
+        self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
+
+    def _on_path_topic(self, msg: Path) -> None:
+        points, message = self._check_path(msg)
+        if points is None:
+            self._refuse(message)
+            return
+        self._start(self._path_task(points, self._tolerance(0.0), self._timeout(0.0, "path_timeout_s")))
+
+    def _path_task(self, points: np.ndarray, tolerance: float, timeout_s: float) -> Task:
+        follower = PathFollower(points, tolerance, int(self._param("path_steps_per_waypoint")), int(self._param("approach_steps")))
+        return Task("path", None, tolerance, time.monotonic() + timeout_s, follower=follower)
+
+    # --- actions ------------------------------------------------------------------------------
+    async def _execute_reach(self, goal_handle):
+        request = goal_handle.request
+        check = self._check_point(request.goal.point, request.goal.header.frame_id, "goal")
+        if not check.accepted or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s):
+            message = check.message or "tolerance_m / timeout_s: must be finite"
+            self._refuse(message)
+            goal_handle.abort()
+            return ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message)
+        task = Task("reach", check.goal_m, self._tolerance(request.tolerance_m),
+                    time.monotonic() + self._timeout(request.timeout_s, "goal_timeout_s"), goal_handle=goal_handle, done=Future())
+        self._start(task)
+        return await self._await_task(task, goal_handle)
+
+    async def _execute_path(self, goal_handle):
+        request = goal_handle.request
+        points, message = self._check_path(request.path)
+        if points is None or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s):
+            message = message or "tolerance_m / timeout_s: must be finite"
+            self._refuse(message)
+            goal_handle.abort()
+            return FollowPath.Result(success=False, message=message)
+        task = self._path_task(points, self._tolerance(request.tolerance_m), self._timeout(request.timeout_s, "path_timeout_s"))
+        task.goal_handle, task.done = goal_handle, Future()
+        self._start(task)
+        return await self._await_task(task, goal_handle)
+
+    async def _await_task(self, task: Task, goal_handle):
+        status, result = await task.done
+        if status == "succeeded":
+            goal_handle.succeed()
+        elif status == "canceled":
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        return result
+
+    def _result(self, task: Task, success: bool, message: str):
+        state = self.gate.state()
+        if task.kind == "reach":
+            error = float(np.linalg.norm(state.tip_m - task.goal_m)) if state is not None else math.nan
+            return ReachGoal.Result(success=success, final_error_m=error, steps=task.steps, message=message)
+        stats = error_stats_m(task.follower.errors_m)
+        return FollowPath.Result(
+            success=success, mean_error_m=stats["mean_m"], std_error_m=stats["std_m"], max_error_m=stats["max_m"],
+            followed_tips=[point_msg(p) for p in task.follower.followed_m], message=message,
+        )
+
+    def _finish(self, success: bool, message: str, canceled: bool = False) -> None:
+        task, self.task = self.task, None
+        if task is None:
+            return
+        result = self._result(task, success, message)
+        self.last_outcome = message
+        self.get_logger().info(f"{task.kind} {'succeeded' if success else 'ended'}: {message} ({task.steps} commands)")
+        if task.done is not None and not task.done.done():
+            status = "succeeded" if success else ("canceled" if canceled else "aborted")
+            task.done.set_result((status, result))
+
+    # --- control ------------------------------------------------------------------------------
+    def _control_step(self) -> None:
+        task = self.task
+        if task is None:
+            return
+        now = time.monotonic()
+        if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
+            self._finish(False, "canceled", canceled=True)
+            return
+        ready, why = self.gate.ready(now)
+        if not ready:
+            if why in ("stale", "no_state"):
+                self.get_logger().warning(
+                    f"no joint_states for {self.gate.state_age_s(now):.2f} s (state_timeout_s "
+                    f"{self.gate.state_timeout_s} s): sending no commands", throttle_duration_sec=2.0,
+                )
+            if now > task.deadline_s:
+                self._finish(False, f"timed out after {task.steps} commands" + (
+                    " (no fresh robot state)" if why in ("stale", "no_state") else ""))
+            return
+        state = self.gate.state()
+        if task.kind == "path":
+            follower = task.follower
+            advanced = follower.update(state.tip_m)
+            if task.goal_handle is not None:
+                if advanced:
+                    self._path_feedback(task, follower.index - 1, follower.errors_m[-1])
+                elif now - task.last_feedback_s >= self.FEEDBACK_PERIOD_S and not follower.done:
+                    self._path_feedback(task, follower.index, follower.error_m(state.tip_m))
+            if follower.done:
+                stats = error_stats_m(follower.errors_m)
+                ok = follower.reached_all()
+                self._finish(ok, f"followed {len(follower.errors_m)} waypoints: mean error {stats['mean_m'] * 1e3:.3f} mm, "
+                             f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else " (some beyond tolerance)"))
+                return
+            goal = follower.goal_m
+        else:
+            goal = task.goal_m
+            error = float(np.linalg.norm(state.tip_m - goal))
+            if error <= task.tolerance_m:
+                self._finish(True, f"reached: error {error * 1e3:.3f} mm <= {task.tolerance_m * 1e3:.3f} mm")
+                return
+            if task.goal_handle is not None and now - task.last_feedback_s >= self.FEEDBACK_PERIOD_S:
+                task.last_feedback_s = now
+                task.goal_handle.publish_feedback(ReachGoal.Feedback(error_m=error, tip=point_msg(state.tip_m), steps=task.steps))
+        if now > task.deadline_s:
+            self._finish(False, f"timed out after {task.steps} commands")
+            return
+        rotation, extension = policy_increments(self.policy, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+        msg = JointDelta()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.rotation_delta_rad = rotation.tolist()
+        msg.extension_delta_m = extension.tolist()
+        self._delta_pub.publish(msg)
+        self.gate.on_command(now)
+        self._last_command_s = now
+        task.steps += 1
+        self.commands_sent += 1
+        if task.kind == "path":
+            task.follower.count_step()
+
+    def _path_feedback(self, task: Task, index: int, error_m: float) -> None:
+        task.last_feedback_s = time.monotonic()
+        task.goal_handle.publish_feedback(FollowPath.Feedback(waypoint_index=index, error_m=error_m))
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PolicyNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as exc:
+        print(f"policy_node: invalid configuration: {exc}", flush=True)
+        raise SystemExit(2)
+    except Exception:  # noqa: BLE001 - the wait set may raise after a SIGINT shutdown
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

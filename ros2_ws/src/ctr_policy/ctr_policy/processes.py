@@ -1,0 +1,105 @@
+"""Installed node executables as child processes (``ros2 run`` and launch, for a machine without them).
+
+Used by the demo, the closed-loop benchmark and the end-to-end tests: each node runs as its own
+process from ``<prefix>/lib/<package>/<executable>`` (what ``ros2 run`` starts), on the caller's
+``ROS_DOMAIN_ID`` with discovery kept on this machine, with its output in a log file. Stopping
+sends SIGINT, then SIGKILL after a grace period, to the whole process group (the wheels'
+bootstrapper re-executes Python once, so the node may be a child of the started process).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+
+def executable(package: str, name: str) -> Path:
+    """``<install prefix of package>/lib/<package>/<name>``; raises FileNotFoundError when missing."""
+    from ament_index_python.packages import get_package_prefix
+
+    path = Path(get_package_prefix(package)) / "lib" / package / name
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: not installed (run scripts/setup.sh)")
+    return path
+
+
+def ros_env(domain_id: int, **extra: str) -> dict:
+    """The environment of a child node: this one plus the domain id and localhost-only discovery."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1", **extra)
+
+
+class NodeProcess:
+    """One node started from its installed executable; use as a context manager or call :meth:`stop`."""
+
+    def __init__(self, package: str, name: str, parameters: dict | None = None, domain_id: int = 0,
+                 log_path: str | Path | None = None, log_level: str = "info"):
+        self.name = name
+        args = [str(executable(package, name)), "--ros-args", "--log-level", log_level]
+        for key, value in (parameters or {}).items():
+            args += ["-p", f"{key}:={value}"]
+        self.log_path = Path(log_path) if log_path else None
+        if self.log_path:
+            self.log_path.parent.mkdir(parents=True, exist_ok=True)
+            self._log = open(self.log_path, "ab")
+        else:
+            self._log = subprocess.DEVNULL
+        self.process = subprocess.Popen(args, env=ros_env(domain_id), stdout=self._log, stderr=subprocess.STDOUT,
+                                        start_new_session=True)
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def running(self) -> bool:
+        return self.process.poll() is None
+
+    def log_text(self) -> str:
+        if not self.log_path or not self.log_path.exists():
+            return ""
+        return self.log_path.read_text(errors="replace")
+
+    def kill9(self) -> None:
+        """SIGKILL the process group at once (a crash: no shutdown code runs)."""
+        self._signal(signal.SIGKILL)
+        self.process.wait(timeout=10)
+
+    def _signal(self, sig) -> None:
+        try:
+            os.killpg(self.process.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def stop(self, grace_s: float = 5.0) -> int | None:
+        """SIGINT, wait up to ``grace_s``, then SIGKILL; returns the exit code."""
+        if self.running():
+            self._signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=grace_s)
+            except subprocess.TimeoutExpired:
+                self._signal(signal.SIGKILL)
+                self.process.wait(timeout=5)
+        else:
+            self._signal(signal.SIGKILL)  # a surviving re-executed child, if any
+        if self._log is not subprocess.DEVNULL:
+            self._log.close()
+            self._log = subprocess.DEVNULL
+        return self.process.returncode
+
+    def __enter__(self) -> "NodeProcess":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+def wait_until(predicate, timeout_s: float, poll_s: float = 0.05) -> bool:
+    """Poll ``predicate`` (without spinning anything) until true or ``timeout_s`` passed."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return bool(predicate())

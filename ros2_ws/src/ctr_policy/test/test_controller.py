@@ -1,0 +1,158 @@
+"""policy_node's ROS-free control logic: goal checks, action scaling, the state gate, the path schedule."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ctr_policy.controller import (
+    PathFollower,
+    StateGate,
+    action_to_joint_delta,
+    check_goal,
+    error_stats_m,
+    policy_step_sizes,
+    policy_tube_problem,
+)
+from ctr_policy.workspace import Workspace
+from ctr_sim.kinematics import paper_tubes, sample_joints, tip_positions
+
+
+@pytest.fixture(scope="module")
+def workspace():
+    return Workspace("paper2", samples=50_000, margin_m=0.006)
+
+
+def test_goal_in_the_workspace_is_accepted(workspace):
+    alpha, beta = sample_joints(paper_tubes(2), np.random.default_rng(3), 20)
+    for goal in tip_positions(paper_tubes(2), alpha, beta):
+        for frame in ("ctr_base", ""):
+            check = check_goal(goal, frame, workspace)
+            assert check.accepted, check.message
+            np.testing.assert_allclose(check.goal_m, goal)
+
+
+@pytest.mark.parametrize("xyz,frame,field", [
+    ((math.nan, 0.0, 0.1), "ctr_base", "goal.point.x"),
+    ((0.0, math.inf, 0.1), "ctr_base", "goal.point.y"),
+    ((0.0, 0.0, -math.inf), "", "goal.point.z"),
+    ((0.05, 0.0, 0.1), "world", "goal.header.frame_id"),
+    ((0.0, 0.0, 0.3), "ctr_base", "outside the workspace"),
+    ((0.0, 0.0, -0.01), "ctr_base", "outside the workspace"),
+])
+def test_invalid_goals_are_refused_naming_the_field(workspace, xyz, frame, field):
+    check = check_goal(xyz, frame, workspace)
+    assert not check.accepted and check.goal_m is None
+    assert field in check.message
+
+
+def test_a_point_just_outside_the_margin_is_refused(workspace):
+    # Beyond the longest tube's reach along the axis by more than the margin.
+    assert not check_goal((0.0, 0.0, 0.150 + 0.007), "ctr_base", workspace).accepted
+
+
+def test_action_scaling_follows_eq7_ordering():
+    rotation, extension = action_to_joint_delta(np.array([1.0, -0.5, 0.25, 2.0]), math.radians(5.0), 1e-3)
+    np.testing.assert_allclose(rotation, [math.radians(5.0), 0.25 * math.radians(5.0)])
+    np.testing.assert_allclose(extension, [-0.5e-3, 1e-3])  # 2.0 clipped to 1
+    with pytest.raises(ValueError, match="finite"):
+        action_to_joint_delta(np.array([math.nan, 0.0]), 0.1, 1e-3)
+    with pytest.raises(ValueError, match="2n"):
+        action_to_joint_delta(np.zeros(3), 0.1, 1e-3)
+
+
+class FakePolicy:
+    def __init__(self, tubes, env=None, n=None):
+        self.tubes = tubes
+        self.env = env or {}
+        self.source = "'fake.pt'"
+        self.n_tubes = n if n is not None else len(tubes.get("tubes", []))
+
+
+def test_policy_tube_check():
+    assert policy_tube_problem(FakePolicy(paper_tubes(3).to_dict()), paper_tubes(3)) is None
+    assert "3 tubes, the robot has 2" in policy_tube_problem(FakePolicy(paper_tubes(3).to_dict()), paper_tubes(2))
+    other = paper_tubes(2).to_dict()
+    other["tubes"][0]["curvature_per_m"] = 10.0
+    assert "trained on tubes" in policy_tube_problem(FakePolicy(other), paper_tubes(2))
+
+
+def test_step_sizes_from_the_policy_env():
+    assert policy_step_sizes(FakePolicy({}, {"step_preset": "paper"})) == pytest.approx((math.radians(5.0), 1e-4))
+    assert policy_step_sizes(FakePolicy({}, {"rotation_step_rad": 0.05, "extension_step_m": 5e-4})) == (0.05, 5e-4)
+
+
+def feed(gate, rotation, t, stamp, tip=(0.0, 0.0, 0.1)):
+    gate.on_joints([rotation, 0.0], [-0.05, -0.02], stamp, t)
+    gate.on_tip(tip, stamp, t)
+
+
+def test_gate_needs_fresh_paired_state():
+    gate = StateGate(state_timeout_s=0.5, settle_s=0.02)
+    assert gate.ready(0.0) == (False, "no_state")
+    gate.on_joints([0.0, 0.0], [-0.05, -0.02], 1.0, 0.0)
+    assert gate.ready(0.0) == (False, "unpaired")
+    gate.on_tip((0, 0, 0.1), 0.9, 0.0)  # older than the joints
+    assert gate.ready(0.0) == (False, "unpaired")
+    gate.on_tip((0, 0, 0.1), 1.0, 0.0)
+    assert gate.ready(0.1) == (True, "")
+    assert gate.ready(0.6) == (False, "stale")  # no joint_states for longer than the timeout
+
+
+def test_gate_never_acts_twice_on_the_same_or_a_pre_command_state():
+    gate = StateGate(state_timeout_s=0.5, settle_s=0.02)
+    feed(gate, 0.0, 0.000, 1.000)
+    assert gate.ready(0.000)[0]
+    gate.on_command(0.000)
+    assert gate.ready(0.001) == (False, "waiting")  # nothing new since the command
+    # A timer message published before the command was applied: same joints, newer stamp.
+    feed(gate, 0.0, 0.002, 1.002)
+    assert gate.ready(0.003) == (False, "waiting")
+    # The state that reflects the command.
+    gate.on_joints([0.01, 0.0], [-0.05, -0.02], 1.003, 0.004)
+    assert gate.ready(0.004) == (False, "unpaired")  # its tip has not arrived yet
+    gate.on_tip((0.0, 0.001, 0.1), 1.003, 0.004)
+    assert gate.ready(0.004) == (True, "")
+
+
+def test_gate_accepts_an_unchanged_state_after_settle_s():
+    """A command that moved nothing (e.g. at a joint limit) must not stall the loop."""
+    gate = StateGate(state_timeout_s=0.5, settle_s=0.02)
+    feed(gate, 0.0, 0.0, 1.0)
+    gate.on_command(0.0)
+    feed(gate, 0.0, 0.01, 1.01)
+    assert not gate.ready(0.01)[0]
+    assert gate.ready(0.025) == (True, "")
+
+
+def test_gate_without_stamps_uses_receipt_order():
+    gate = StateGate()
+    gate.on_tip((0, 0, 0.1), 0.0, 0.0)
+    gate.on_joints([0.0], [-0.05], 0.0, 0.0)
+    assert gate.ready(0.0) == (False, "unpaired")
+    gate.on_tip((0, 0, 0.1), 0.0, 0.0)
+    assert gate.ready(0.0)[0]
+
+
+def test_path_follower_advances_on_tolerance_or_step_budget():
+    waypoints = np.array([[0.0, 0.0, 0.1], [0.01, 0.0, 0.1], [0.02, 0.0, 0.1]])
+    follower = PathFollower(waypoints, tolerance_m=1e-3, steps_per_waypoint=3, approach_steps=5)
+    assert not follower.update([0.0, 0.0, 0.0])  # 100 mm away from the first waypoint
+    for _ in range(5):
+        follower.count_step()
+    assert follower.update([0.0, 0.0, 0.05])  # approach budget spent: leave it with its error
+    assert follower.errors_m[-1] == pytest.approx(0.05)
+    assert follower.update([0.0105, 0.0, 0.1])  # within tolerance of waypoint 1
+    np.testing.assert_allclose(follower.goal_m, waypoints[2])
+    for _ in range(3):
+        assert not follower.update([0.0, 0.0, 0.1])
+        follower.count_step()
+    assert follower.update([0.0, 0.0, 0.1]) and follower.done
+    assert len(follower.followed_m) == 3 and not follower.reached_all()
+    stats = error_stats_m(follower.errors_m)
+    assert stats["max_m"] == pytest.approx(0.05) and stats["mean_m"] > 0
+
+
+def test_path_follower_refuses_an_empty_path():
+    with pytest.raises(ValueError, match="no waypoints"):
+        PathFollower(np.zeros((0, 3)), 1e-3)

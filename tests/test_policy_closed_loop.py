@@ -1,0 +1,178 @@
+"""sim_node and policy_node as separate processes (installed executables), driven over DDS.
+
+* end to end: the shipped policy reaches a held-out goal (sim_node's ``sample_goal`` with a seed
+  used neither in training nor in evaluation) to under 1 mm;
+* ``kill -9`` of policy_node: sim_node holds still after its ``command_timeout_s``; a restarted
+  policy_node drives the robot again;
+* invalid goals (NaN, wrong frame, outside the workspace) are refused and nothing is applied.
+
+The last two need any policy for the tube set, so they use an untrained network written here;
+only the first needs the shipped policy and skips when its file is missing.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import time
+
+import numpy as np
+import pytest
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+pytest.importorskip("rclpy")
+
+from ctr_policy.cli import GraphClient  # noqa: E402
+from ctr_policy.policy_paths import default_policy_path  # noqa: E402
+from ctr_policy.processes import NodeProcess  # noqa: E402
+
+pytestmark = pytest.mark.timeout(240)
+TUBES = "paper3"
+HELD_OUT_SEED = 31_337  # training uses seeds 0..10 and the evaluation set 20_201_000
+_COUNTER = itertools.count()
+
+
+def unique_domain_id() -> int:
+    return 1 + (os.getpid() * 7 + 31 + next(_COUNTER)) % 101
+
+
+def untrained_policy(path, n_tubes: int = 3) -> str:
+    """A policy file with random weights for the Table 1 tube set: it drives, it does not aim."""
+    import torch
+
+    from ctr_policy.ddpg import DdpgAgent, DdpgSettings
+    from ctr_policy.policy_io import policy_payload, save_policy
+    from ctr_sim.kinematics import paper_tubes
+
+    torch.manual_seed(0)
+    obs_dim = 3 * n_tubes + 3
+    agent = DdpgAgent(obs_dim, 3, 2 * n_tubes, DdpgSettings(hidden_sizes=(32, 32)))
+    env = {"step_preset": "release", "episode_steps": 150, "rotation_step_rad": math.radians(5.0), "extension_step_m": 1e-3}
+    save_policy(policy_payload(agent.features, agent.actor, paper_tubes(n_tubes).to_dict(), env, (32, 32), False), path)
+    return str(path)
+
+
+class Nodes:
+    """sim_node + policy_node processes and a client in this process, on a fresh domain id."""
+
+    def __init__(self, tmp_path, policy: str, sim_parameters=None, policy_parameters=None):
+        self.domain_id = unique_domain_id()
+        self.tmp_path = tmp_path
+        self.policy_path = policy
+        self.policy_parameters = dict(tubes=TUBES, policy_path=policy, **(policy_parameters or {}))
+        self.sim = NodeProcess("ctr_sim", "sim_node", dict(tubes=TUBES, seed=HELD_OUT_SEED, **(sim_parameters or {})),
+                               self.domain_id, tmp_path / "sim_node.log")
+        self.policy = self.start_policy()
+        self.client = GraphClient("test_closed_loop", domain_id=self.domain_id)
+        self.joints: list = []
+        from sensor_msgs.msg import JointState
+
+        self.client.node.create_subscription(JointState, "joint_states", lambda m: self.joints.append(np.array(m.position)), 50)
+        assert self.client.wait_for_server("reach_goal", 90.0), self.policy.log_text()
+        assert self.client.spin_until(lambda: self.joints, 30.0), self.sim.log_text()
+
+    def start_policy(self, log_name: str = "policy_node.log") -> NodeProcess:
+        return NodeProcess("ctr_policy", "policy_node", self.policy_parameters, self.domain_id, self.tmp_path / log_name)
+
+    def latest_joints(self, settle_s: float = 0.1) -> np.ndarray:
+        self.client.spin_for(settle_s)
+        return self.joints[-1].copy()
+
+    def publish_goal(self, xyz, frame="ctr_base") -> None:
+        from geometry_msgs.msg import PointStamped
+        from rclpy.qos import QoSProfile
+
+        if not hasattr(self, "_goal_pub"):
+            self._goal_pub = self.client.node.create_publisher(PointStamped, "goal", QoSProfile(depth=10))
+        assert self.client.spin_until(lambda: self._goal_pub.get_subscription_count() > 0, 30.0)
+        msg = PointStamped()
+        msg.header.frame_id = frame
+        msg.header.stamp = self.client.node.get_clock().now().to_msg()
+        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in xyz)
+        self._goal_pub.publish(msg)
+
+    def close(self) -> None:
+        self.client.close()
+        self.policy.stop()
+        self.sim.stop()
+
+
+@pytest.fixture
+def untrained(tmp_path):
+    return untrained_policy(tmp_path / "untrained_paper3.pt")
+
+
+def test_shipped_policy_reaches_a_held_out_goal_under_1mm(tmp_path):
+    policy = default_policy_path(3)
+    if not policy.exists():
+        pytest.skip(f"shipped policy {policy} is missing (train it and rebuild the workspace)")
+    nodes = Nodes(tmp_path, str(policy))
+    try:
+        goal = nodes.client.sample_goal().goal.point
+        status, result = nodes.client.reach((goal.x, goal.y, goal.z), tolerance_m=1e-3, timeout_s=60.0)
+        assert status == "succeeded" and result.success, f"{result.message}\n{nodes.policy.log_text()}"
+        assert result.final_error_m < 1e-3
+        tip = nodes.client.collect("tip_pose", 1)[0].pose.position
+        assert math.dist((tip.x, tip.y, tip.z), (goal.x, goal.y, goal.z)) < 1e-3  # as sim_node reports it
+    finally:
+        nodes.close()
+
+
+def test_kill_9_of_policy_node_leaves_the_robot_still_and_a_restart_takes_over(tmp_path, untrained):
+    command_timeout_s = 0.5
+    nodes = Nodes(tmp_path, untrained, sim_parameters={"command_timeout_s": command_timeout_s})
+    try:
+        goal = nodes.client.sample_goal().goal.point
+        start = nodes.latest_joints()
+        nodes.publish_goal((goal.x, goal.y, goal.z))
+        assert nodes.client.spin_until(lambda: not np.array_equal(nodes.joints[-1], start), 15.0), "policy_node never moved the robot"
+
+        nodes.policy.kill9()
+        nodes.client.spin_for(command_timeout_s + 0.3)
+        held = nodes.latest_joints()
+        count = len(nodes.joints)
+        nodes.client.spin_for(1.5)
+        assert len(nodes.joints) > count + 50, "sim_node stopped publishing"  # alive, at 100 Hz
+        for joints in nodes.joints[count:]:
+            np.testing.assert_array_equal(joints, held)  # holds still
+        assert "holding still" in nodes.sim.log_text()
+
+        nodes.policy = nodes.start_policy("policy_node_restarted.log")
+        assert nodes.client.wait_for_server("reach_goal", 90.0), nodes.policy.log_text()
+        # The killed node's subscription lingers in discovery for a while, so the goal is
+        # re-sent until the new node has matched it and moves the robot.
+        moved = False
+        for _ in range(30):
+            nodes.publish_goal((goal.x, goal.y, goal.z))
+            if nodes.client.spin_until(lambda: not np.array_equal(nodes.joints[-1], held), 0.5):
+                moved = True
+                break
+        assert moved, nodes.policy.log_text()
+    finally:
+        nodes.close()
+
+
+def test_invalid_goals_are_refused_with_nothing_applied(tmp_path, untrained):
+    nodes = Nodes(tmp_path, untrained)
+    try:
+        before = nodes.latest_joints()
+        cases = [((math.nan, 0.0, 0.1), "ctr_base", "goal.point.x: must be finite"),
+                 ((0.02, 0.0, 0.12), "world", "goal.header.frame_id: must be 'ctr_base'"),
+                 ((0.0, 0.0, 0.5), "ctr_base", "outside the workspace")]
+        for xyz, frame, text in cases:
+            nodes.publish_goal(xyz, frame)
+            status, result = nodes.client.reach(xyz, frame_id=frame, timeout_s=5.0)
+            assert status == "aborted" and not result.success and text in result.message, result.message
+        nodes.client.spin_for(1.0)
+        for joints in nodes.joints[-50:]:
+            np.testing.assert_array_equal(joints, before)
+        log = nodes.policy.log_text()
+        deadline = time.monotonic() + 5
+        while any(text not in log for _, _, text in cases) and time.monotonic() < deadline:
+            time.sleep(0.1)
+            log = nodes.policy.log_text()
+        for _, _, text in cases:
+            assert log.count(text) >= 2, log  # the topic goal and the action goal, each refused
+    finally:
+        nodes.close()
