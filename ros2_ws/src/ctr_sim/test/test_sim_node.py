@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 
-from conftest import spin_until, unique_domain_id
+from conftest import spin_until
 from ctr_sim import kinematics
 from ctr_sim.ros_conversions import joints_from_joint_state
 from ctr_sim.sim_node import SimNode
