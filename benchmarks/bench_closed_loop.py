@@ -134,36 +134,50 @@ def main() -> int:
     return 0
 
 
+TABLE_HEADER = "| run (date, load, policy) | latency median / p95 | rate, control_rate_hz 100 | rate, control_rate_hz 1000 |"
+
+
 def write_section(path: Path, lat: dict, rates: dict, args, policy: str) -> None:
-    """Replace (or append) this benchmark's section of ``path``; other sections stay as they are."""
-    cpu = os.cpu_count()
+    """Add this run as a row of the 'Closed loop' section of ``path`` (created if missing; earlier
+    rows are kept, the last 6); other sections stay as they are."""
     load = os.getloadavg()[0]
-    lines = [
-        SECTION, "",
-        "sim_node and policy_node as separate processes (installed executables), a third process measuring;",
-        f"tubes `{args.tubes}`, policy `{Path(policy).name}`, {cpu} CPU cores, load average {load:.1f} at the end of the run.",
-        "", "```", f"python benchmarks/bench_closed_loop.py --tubes {args.tubes} --goals {args.goals} --seconds {args.seconds:g}"
-        + (f" --policy {policy}" if args.policy else ""), "```", "",
-        "| Figure | Value |", "|---|---|",
-        f"| goal-to-first-command latency, median | {lat['median_ms']:.2f} ms |",
-        f"| goal-to-first-command latency, p95 | {lat['p95_ms']:.2f} ms ({lat['goals']} goals) |",
-    ]
-    for cap, r in rates.items():
-        lines.append(f"| sustained closed-loop command rate, control_rate_hz {cap:g} | {r['rate_hz']:.1f} Hz "
-                     f"(gap median {r['gap_median_ms']:.2f} ms, p95 {r['gap_p95_ms']:.2f} ms) |")
-    lines += ["", "Target: at least 100 Hz (the MLP approach the paper cites ran at 50 Hz). Latency is measured from",
-              "the publication of a `goal` to the receipt of the first `joint_delta` by the measuring process.", ""]
-    section = "\n".join(lines)
+    r100, r1000 = rates.get(100.0), rates.get(1000.0)
+    row = (f"| {time.strftime('%Y-%m-%d')}, load {load:.1f}, `{Path(policy).name}` | {lat['median_ms']:.2f} / {lat['p95_ms']:.2f} ms "
+           f"({lat['goals']} goals) | {r100['rate_hz']:.1f} Hz (gap p95 {r100['gap_p95_ms']:.1f} ms) | "
+           f"{r1000['rate_hz']:.1f} Hz (gap p95 {r1000['gap_p95_ms']:.1f} ms) |")
     text = path.read_text() if path.exists() else "# Benchmarks\n\n"
     start = text.find(SECTION)
+    end = -1
+    rows = []
     if start >= 0:
         end = text.find("\n## ", start + len(SECTION))
+        old = text[start:end if end >= 0 else len(text)]
+        if TABLE_HEADER in old:
+            rows = [line for line in old.split(TABLE_HEADER, 1)[1].splitlines()[2:] if line.startswith("| ")]
+    rows = (rows + [row])[-6:]
+    lines = [
+        SECTION, "",
+        "sim_node and policy_node as separate processes (installed executables, tubes `" + args.tubes + "`), a third",
+        f"process measuring, on {os.cpu_count()} CPU cores; the load average is `uptime`'s at the end of the run.",
+        "", "```bash", f"source scripts/env.sh && python benchmarks/bench_closed_loop.py --tubes {args.tubes} --goals {args.goals} "
+        f"--seconds {args.seconds:g} [--policy PATH] --write docs/benchmarks.md", "```", "",
+        TABLE_HEADER, "| --- | --- | --- | --- |", *rows, "",
+        "Latency: from the publication of a `goal` to the receipt of the first `joint_delta` by the measuring",
+        "process (DDS both ways, the goal checks including the workspace lookup, one policy forward pass).",
+        "Rate: `joint_delta` messages per second during a reach_goal that never meets its tolerance; each",
+        "command is computed from the state that reflects the previous one. Target: at least 100 Hz (the MLP",
+        "approach the paper cites ran at 50 Hz). At the default cap of 100 Hz the fixed command schedule",
+        "holds the rate; 1000 Hz shows the loop's own ceiling on this machine. Timings depend on the network's",
+        "shape (one forward pass per command), not on its weights.", "",
+    ]
+    section = "\n".join(lines)
+    if start >= 0:
         text = text[:start] + section + (text[end + 1:] if end >= 0 else "")
     else:
         text = text.rstrip("\n") + "\n\n" + section
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
-    print(f"wrote the '{SECTION[3:]}' section of {path}")
+    print(f"wrote a row of the '{SECTION[3:]}' section of {path}")
 
 
 if __name__ == "__main__":

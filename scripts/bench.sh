@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
-# Benchmarks (figures, not pass/fail): batched kinematics and sim_node's sustained rate.
+# Benchmarks (figures, not pass/fail): batched kinematics, sim_node's sustained rate, and the
+# sim_node <-> policy_node closed loop (latency, command rate; needs the shipped policy).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 source "$ROOT/scripts/env.sh"
 python "$ROOT/benchmarks/bench_kinematics.py"
 python "$ROOT/benchmarks/bench_sim_node_rate.py"
+python "$ROOT/benchmarks/bench_closed_loop.py"

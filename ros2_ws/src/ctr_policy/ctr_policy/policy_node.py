@@ -171,7 +171,7 @@ class PolicyNode(Node):
                 cancel_callback=lambda _handle: CancelResponse.ACCEPT,
             )
         self._timer = None
-        self._last_command_s = -math.inf
+        self._next_due_s = -math.inf  # earliest time of the next command (the rate schedule)
         self._make_timer()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
@@ -219,9 +219,9 @@ class PolicyNode(Node):
         p = msg.pose.position
         now = time.monotonic()
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
-        # The timer paces the commands; a state that arrives after a tick it missed is acted on at
-        # once instead of one period later, so the rate reaches control_rate_hz under jitter.
-        if self.task is not None and now - self._last_command_s >= 0.95 * self._period_s:
+        # A state that arrives after the command was due is acted on at once instead of at the
+        # next timer tick, so the loop keeps control_rate_hz under scheduling jitter.
+        if self.task is not None and now >= self._next_due_s:
             self._control_step()
 
     # --- goals --------------------------------------------------------------------------------
@@ -260,6 +260,8 @@ class PolicyNode(Node):
             self._finish(False, "preempted by a new goal")
         self.task = task
         self.gate.reset_commands()
+        self._next_due_s = -math.inf
+        self._timer.reset()  # ticks from now on fall on the command schedule
         self._control_step()  # the first command goes out at once when the state allows
 
     def _on_goal_topic(self, msg: PointStamped) -> None:
@@ -346,6 +348,8 @@ class PolicyNode(Node):
         if task is None:
             return
         now = time.monotonic()
+        if now < self._next_due_s - 1e-3:
+            return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
         if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
             self._finish(False, "canceled", canceled=True)
             return
@@ -395,7 +399,9 @@ class PolicyNode(Node):
         msg.extension_delta_m = extension.tolist()
         self._delta_pub.publish(msg)
         self.gate.on_command(now)
-        self._last_command_s = now
+        # Fixed schedule: a late command does not delay the ones after it (average rate =
+        # control_rate_hz while the loop can keep up); a backlog of over a period is dropped.
+        self._next_due_s = max(self._next_due_s + self._period_s, now - self._period_s) if math.isfinite(self._next_due_s) else now + self._period_s
         task.steps += 1
         self.commands_sent += 1
         if task.kind == "path":
