@@ -48,7 +48,8 @@ def markdown_table(rows: list[dict], title: str) -> str:
     lines = [f"### {title}", "", "| Shape | Mean (mm) | Std (mm) | Max (mm) | Waypoints | Reached within tolerance |",
              "|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['shape']} | {r['mean_mm']:.2f} | {r['std_mm']:.2f} | {r['max_mm']:.2f} | {r['waypoints']} | {r['reached']}/{r['waypoints']} |")
+        lines.append(f"| {r['shape']} | {r['mean_mm']:.2f} | {r['std_mm']:.2f} | {r['max_mm']:.2f} | {r['waypoints']} | "
+                     f"{r['reached']}/{r['waypoints']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -95,8 +96,8 @@ def main(argv=None) -> int:
     title = (f"{label}, z = {rows[0]['z_mm']:.0f} mm, {args.points} waypoints, tolerance {args.tolerance_mm:g} mm, "
              f"<= {args.steps_per_waypoint} commands per waypoint")
     table = markdown_table(rows, title)
-    (out / f"tracking_{label}.md").write_text(table + f"\nPolicy: `{path}`. Command: `python -m ctr_policy.track_shapes "
-                                             f"{' '.join(argv if argv is not None else sys.argv[1:])}`\n")
+    command = " ".join(argv if argv is not None else sys.argv[1:])
+    (out / f"tracking_{label}.md").write_text(table + f"\nPolicy: `{path}`. Command: `python -m ctr_policy.track_shapes {command}`\n")
     (out / f"tracking_{label}.json").write_text(json.dumps({"policy": path, "rows": rows}, indent=2))
     print(f"table: {out / f'tracking_{label}.md'}")
     return 0

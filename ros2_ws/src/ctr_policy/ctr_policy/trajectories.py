@@ -57,7 +57,8 @@ def circle(center_xy, radius_m: float, z_m: float, n_points: int = DEFAULT_POINT
     return np.column_stack([xy, np.full(n_points, z_m)])
 
 
-def regular_polygon(sides: int, center_xy, circumradius_m: float, z_m: float, n_points: int = DEFAULT_POINTS, rotation_rad: float = 0.0) -> np.ndarray:
+def regular_polygon(sides: int, center_xy, circumradius_m: float, z_m: float, n_points: int = DEFAULT_POINTS,
+                    rotation_rad: float = 0.0) -> np.ndarray:
     """A regular polygon (vertices on a circle of ``circumradius_m``) resampled to ``n_points``."""
     angle = rotation_rad + np.arange(sides) * 2.0 * np.pi / sides
     vertices = np.asarray(center_xy, dtype=float) + circumradius_m * np.stack([np.cos(angle), np.sin(angle)], axis=1)
