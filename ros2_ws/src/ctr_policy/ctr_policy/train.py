@@ -231,6 +231,7 @@ class Trainer:
                     next_eval += c.eval_interval
                 if self.env_steps >= next_ckpt:
                     self.save_checkpoint()
+                    save_policy(self.policy_payload(evaluation), self.out_dir / "policy.pt")
                     next_ckpt += c.checkpoint_interval
         except KeyboardInterrupt:
             print("interrupted: writing checkpoint", file=sys.stderr)

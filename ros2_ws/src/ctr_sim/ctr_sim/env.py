@@ -53,7 +53,7 @@ from ctr_sim.tubes import TubeSet, resolve_tubes
 
 ROTATION_STEP_RAD = math.radians(5.0)
 STEP_PRESETS_M = {"release": 1.0e-3, "paper": 1.0e-4}
-DEFAULT_EPISODE_STEPS = {"release": 150, "paper": 600}
+DEFAULT_EPISODE_STEPS = {"release": 150, "paper": 1100}
 
 
 def sparse_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, tolerance_m: float | np.ndarray) -> np.ndarray:
