@@ -21,6 +21,9 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- torch: a pip rosdep key; docker/Dockerfile skips it and pip-installs the pinned CPU wheel instead. -->
   <exec_depend>python3-pytorch-pip</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- MCAP bags (bag_io, trainer_node, recorder_node): mcap and mcap-ros2-support have no rosdep key;
+       pip-installed from requirements/python.txt (docker/Dockerfile does the same). -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -26,6 +26,8 @@ setup(
         'console_scripts': [
             'policy_node = ctr_policy.policy_node:main',
             'ctr = ctr_policy.cli:main',
+            'trainer_node = ctr_policy.trainer_node:main',
+            'recorder_node = ctr_policy.bag_recorder:main',
         ],
     },
 )

@@ -1,0 +1,208 @@
+"""trainer_node on a real ROS graph against sim_node: the bag it records, pre-fill from it, SIGTERM.
+
+In-process tests use a fresh rclpy Context on a domain id of their own; the SIGTERM test starts
+the installed executables (sim_node, trainer_node, recorder_node) as subprocesses.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+import torch
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from ctr_policy import bag_io
+from ctr_policy.policy_io import load_policy
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+pytestmark = pytest.mark.timeout(90)
+_COUNTER = itertools.count()
+TOPICS = {"/joint_states", "/tip_pose", "/goal", "/joint_delta", "/training_step"}
+SMALL = dict(episode_steps=15, warmup_steps=15, batch_size=32, hidden_sizes="32,32", buffer_size=3000,
+             checkpoint_interval_episodes=2, tubes="paper3", randomize_start=True)
+
+
+def unique_domain_id() -> int:
+    """A ROS domain id in 120..219 (away from ctr_sim's tests) that differs between tests and processes."""
+    return 120 + (os.getpid() * 13 + next(_COUNTER)) % 100
+
+
+@pytest.fixture
+def ros_context():
+    context = rclpy.Context()
+    domain_id = unique_domain_id()
+    rclpy.init(context=context, domain_id=domain_id)
+    context.test_domain_id = domain_id
+    try:
+        yield context
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def run_in_process(context, out_dir: Path, **parameters) -> dict:
+    """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here."""
+    from ctr_sim.sim_node import SimNode
+    from ctr_policy.trainer_node import GraphTrainer, TrainerNode
+
+    sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)])
+    values = {**SMALL, "output_dir": str(out_dir), **parameters}
+    trainer = TrainerNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(sim)
+    executor.add_node(trainer)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        graph_trainer = GraphTrainer(trainer)
+        summary = graph_trainer.run()
+        summary["buffer"] = graph_trainer.trainer.buffer
+    finally:
+        executor.shutdown(timeout_sec=2.0)
+        spinner.join(timeout=2.0)
+        trainer.destroy_node()
+        sim.destroy_node()
+    return summary
+
+
+def test_trainer_bag_has_every_topic_with_the_published_counts(ros_context, tmp_path):
+    summary = run_in_process(ros_context, tmp_path / "run", episodes=3, bag_split_episodes=2)
+    assert summary["error"] == "" and summary["episodes"] == 3 and summary["env_steps"] == 45
+    assert summary["published"] == {"/goal": 3, "/joint_delta": 45, "/training_step": 45}
+    assert summary["updates"] > 0 and summary["steps_per_s"] > 0
+    assert len(summary["bags"]) == 2  # episodes 0-1, then episode 2
+
+    counts = {topic: 0 for topic in TOPICS}
+    steps = []
+    for bag_dir in summary["bags"]:
+        (mcap_path,) = bag_io.mcap_files(bag_dir)
+        with open(mcap_path, "rb") as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            assert reader.get_header().profile == "ros2"
+            file_summary = reader.get_summary()
+            assert file_summary is not None  # summary section and footer written
+            channels = {c.topic: c for c in file_summary.channels.values()}
+            assert set(channels) == TOPICS
+            for channel in channels.values():
+                assert channel.message_encoding == "cdr"
+                assert file_summary.schemas[channel.schema_id].encoding == "ros2msg"
+                assert bag_io.yaml.safe_load(channel.metadata["offered_qos_profiles"]), channel.topic
+            for _, channel, _, decoded in reader.iter_decoded_messages():
+                counts[channel.topic] += 1
+                if channel.topic == "/training_step":
+                    steps.append((decoded.episode, decoded.step, decoded.reward, decoded.is_success))
+            assert any(m.name == "rosbag2" for m in reader.iter_metadata())
+        assert (Path(bag_dir) / "metadata.yaml").is_file()
+    expected = {**summary["published"], **summary["received"]}
+    assert counts == expected
+    assert summary["received"]["/joint_states"] >= 45  # one state per command at least (plus the 100 Hz timer)
+    assert [(e, s) for e, s, _, _ in steps] == [(e, s) for e in range(3) for s in range(15)]
+    assert all(r == (0.0 if ok else -1.0) for _, _, r, ok in steps)
+    meta = bag_io.bag_summary(summary["bags"][1])["rosbag2_metadata"]
+    assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}["/goal"] == 1
+    for name in ("checkpoint.pt", "replay.npz", "policy.pt", "config.json", "summary.json"):
+        assert (tmp_path / "run" / name).is_file(), name
+
+    # Pre-fill a new run from that bag: every recorded transition lands in the replay buffer,
+    # identical to what the first run stored (actions as executed, i.e. clipped to [-1, 1]).
+    prefilled = run_in_process(ros_context, tmp_path / "prefill", episodes=1, prefill_bags=[str(tmp_path / "run" / "bags")],
+                               warmup_steps=10_000)
+    assert prefilled["prefilled_transitions"] == 45 == len(steps)
+    assert prefilled["buffer_transitions"] == 45 + 15
+    buffer = prefilled["buffer"]
+    with np.load(tmp_path / "run" / "replay.npz") as replay:
+        np.testing.assert_array_equal(buffer.obs[:3], replay["obs"])
+        np.testing.assert_array_equal(buffer.goal[:3], replay["goal"])
+        np.testing.assert_allclose(buffer.action[:3], np.clip(replay["action"], -1.0, 1.0), atol=1e-6)
+
+
+def installed(package: str, executable: str) -> Path:
+    from ament_index_python.packages import get_package_prefix
+
+    return Path(get_package_prefix(package)) / "lib" / package / executable
+
+
+def _wait_for(predicate, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return bool(predicate())
+
+
+def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(unique_domain_id()), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONUNBUFFERED="1")
+    out = tmp_path / "run"
+    log = tmp_path / "trainer.log"
+    params = [f"{k}:={str(v).lower() if isinstance(v, bool) else v}" for k, v in {**SMALL, "episodes": 0, "output_dir": out}.items()]
+    sim = subprocess.Popen([str(installed("ctr_sim", "sim_node")), "--ros-args", "-p", "tubes:=paper3"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    recorder = subprocess.Popen([str(installed("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={tmp_path / 'rec'}",
+                                 "-p", "topics:=['/training_step', '/joint_states']"], env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+    with open(log, "w") as log_file:
+        trainer = subprocess.Popen([str(installed("ctr_policy", "trainer_node")), "--ros-args",
+                                    *itertools.chain.from_iterable(("-p", p) for p in params)],
+                                   env=env, stdout=log_file, stderr=subprocess.STDOUT)
+    try:
+        # Mid-run: after the second episode, so at least one checkpoint and some flushed data exist.
+        assert _wait_for(lambda: "episode 2:" in log.read_text() or trainer.poll() is not None, 60), log.read_text()
+        assert trainer.poll() is None, log.read_text()
+        trainer.send_signal(signal.SIGTERM)
+        trainer.wait(timeout=30)
+        recorder.send_signal(signal.SIGTERM)
+        recorder_out, _ = recorder.communicate(timeout=20)
+    finally:
+        for proc in (trainer, recorder, sim):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+                try:
+                    proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+    text = log.read_text()
+    assert trainer.returncode == 0, text
+    summary = json.loads([line for line in text.splitlines() if line.startswith("{")][-1])
+    assert summary["stopped_by_signal"] and summary["episodes"] >= 2
+
+    info = bag_io.bag_summary(summary["bags"][0])
+    assert info["summary_present"] and info["rosbag2_metadata"] is not None
+    counts = {t["topic"]: t["count"] for t in info["topics"]}
+    assert counts == {**summary["published"], **summary["received"]}  # nothing already recorded was lost
+    assert counts["/training_step"] >= 2 * 15
+
+    state = torch.load(out / "checkpoint.pt", map_location="cpu", weights_only=True)
+    assert state["episodes"] == summary["episodes"] and state["env_steps"] == summary["env_steps"]
+    policy = load_policy(out / "policy.pt")
+    assert policy.act(np.zeros(12, np.float32), np.zeros(3, np.float32)).shape == (6,)
+
+    assert recorder.returncode == 0, recorder_out
+    recorded = bag_io.bag_summary(tmp_path / "rec")
+    assert recorded["summary_present"]
+    rec_counts = {t["topic"]: t["count"] for t in recorded["topics"]}
+    assert set(rec_counts) == {"/training_step", "/joint_states"} and rec_counts["/training_step"] > 0
+    assert {t["topic"]: t["type"] for t in recorded["topics"]}["/training_step"] == "ctr_interfaces/msg/TrainingStep"
+
+
+def test_invalid_parameters_are_refused_with_the_reason(ros_context):
+    from ctr_policy.trainer_node import TrainerNode
+
+    for name, value, reason in (("noise_type", "type9", "noise_type"), ("episode_steps", -1, "episode_steps"),
+                                ("random_eps", 1.5, "random_eps"), ("tubes", "paper7", "tubes"),
+                                ("state_qos", "fast", "state_qos")):
+        with pytest.raises(Exception, match=reason):
+            TrainerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
