@@ -599,14 +599,15 @@ def episodes_from_bags(paths: Iterable[str | Path], n_tubes: int, rotation_step_
     resulted. Observations are :func:`ctr_sim.env.joint_observation` of those states; actions are
     the increments divided by the step limits (interleaved rotation/extension as Eq. 7), so they
     are the clipped actions the robot executed. Episodes of another length, or cut short (a run
-    stopped mid-episode), are skipped.
+    stopped mid-episode), are skipped. ``paths`` are read in the order given and the latest state
+    carries over from one file to the next, so give the bags of one run in recording order.
     """
     from ctr_sim.env import joint_observation
 
     scale = np.array([rotation_step_rad, extension_step_m], dtype=float)
     out = {"obs": [], "ach": [], "goal": [], "act": []}
+    joints = tip = None
     for path in paths:
-        joints = tip = None
         episode = None
         for topic, _, msg in read_messages(path, list(TRAINER_TOPICS), allow_truncated=True, log_time_order=False):
             if topic == "/joint_states":

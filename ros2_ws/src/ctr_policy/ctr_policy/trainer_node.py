@@ -58,7 +58,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
-from ctr_policy.bag_io import episodes_from_bags, mcap_files
+from ctr_policy.bag_io import BagError, episodes_from_bags, mcap_files
 from ctr_policy.bag_recorder import BagRecorder
 from ctr_policy.config import TrainConfig
 from ctr_policy.policy_io import save_policy
@@ -320,9 +320,11 @@ class TrainerNode(Node):
             self._tip = (np.array([p.x, p.y, p.z]), msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
             self._cv.notify_all()
 
-    def _wait_state(self, min_seq: int, previous: RobotState | None, timeout_s: float | None = None) -> RobotState:
+    def _wait_state(self, min_seq: int, previous: RobotState | None, timeout_s: float | None = None,
+                    settled_min_seq: int | None = None) -> RobotState:
         """The first state with joint seq >= ``min_seq`` that moved from ``previous`` (or, after the settle
-        time, the newest), with a tip stamped no earlier than its joints."""
+        time, the newest with seq >= ``settled_min_seq``, default ``min_seq``), with a tip stamped no
+        earlier than its joints."""
         start = time.monotonic()
         settle = start + float(self.param("settle_timeout_s"))
         deadline = start + float(timeout_s or self.param("state_timeout_s"))
@@ -331,9 +333,12 @@ class TrainerNode(Node):
                 if self.stop_event.is_set():
                     raise StopRequested()
                 joint, tip = self._joint, self._tip
-                if joint is not None and joint[3] >= min_seq and tip is not None and tip[1] >= joint[2]:
-                    moved = previous is None or not (np.array_equal(joint[0], previous.alpha) and np.array_equal(joint[1], previous.beta))
-                    if moved or time.monotonic() >= settle:
+                if joint is not None and tip is not None and tip[1] >= joint[2]:
+                    fresh = joint[3] >= min_seq
+                    moved = fresh and (previous is None or not (
+                        np.array_equal(joint[0], previous.alpha) and np.array_equal(joint[1], previous.beta)))
+                    settled = time.monotonic() >= settle and joint[3] >= (min_seq if settled_min_seq is None else settled_min_seq)
+                    if moved or settled:
                         return RobotState(joint[0].copy(), joint[1].copy(), tip[0].copy(), joint[2], joint[3])
                 if time.monotonic() >= deadline:
                     problem = f" ({self._state_problem})" if self._state_problem else ""
@@ -341,7 +346,12 @@ class TrainerNode(Node):
                 self._cv.wait(0.02)
 
     def current_state(self) -> RobotState:
-        return self._wait_state(1, None)
+        """The state at the start of an episode: one received from now on (so that it is in the bag, which
+        may have just been opened), or after the settle time the latest one (a driver that publishes
+        only on commands)."""
+        with self._cv:
+            seq = self._joint_seq
+        return self._wait_state(seq + 1, None, settled_min_seq=1)
 
     def command(self, rotation_delta_rad: np.ndarray, extension_delta_m: np.ndarray, previous: RobotState) -> RobotState:
         """Publish one joint increment and wait for the state that resulted."""
@@ -449,7 +459,7 @@ class GraphTrainer:
         self.error = ""
 
     def _bag_path(self, index: int) -> Path:
-        return self.out_dir / "bags" / f"{self.run_name}_{self._stamp}_{index}"
+        return self.out_dir / "bags" / f"{self.run_name}_{self._stamp}_{index:04d}"
 
     def prefill(self) -> int:
         files = prefill_paths(self.node.param("prefill_bags"))
@@ -515,7 +525,7 @@ class GraphTrainer:
         except StopRequested:
             self.stopped_by_signal = True
             node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
-        except GraphError as exc:
+        except (GraphError, BagError) as exc:
             self.error = str(exc)
             node.get_logger().error(self.error)
         finally:
