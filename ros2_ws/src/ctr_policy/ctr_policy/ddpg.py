@@ -3,7 +3,10 @@
 The actor and critic see ``features(obs, goal)``: the normalised observation (Eq. 2 joints and
 the tip), the normalised desired goal, and, with ``goal_delta_input`` (on by default, an
 addition to the paper), the normalised goal-minus-tip vector. Together these are the state of
-Eq. 6. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
+Eq. 6. With ``fine_delta_scale_m`` > 0 a second, fixed-scale view of that vector,
+tanh((g_hat - g) / scale), is appended: the running normalisation scales the goal error by
+its spread over the whole workspace (centimetres), so without it a 1 mm error is a tiny input
+change. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
 returns that the sparse reward of Eq. 9 allows, [-1 / (1 - gamma), 0].
 """
 
@@ -32,24 +35,26 @@ class DdpgSettings:
     hidden_sizes: tuple[int, ...] = (128, 128, 128)
     action_l2: float = 1.0
     goal_delta_input: bool = True
+    fine_delta_scale_m: float = 0.0
     layer_norm: bool = False
 
 
 class GoalFeatures(nn.Module):
     """Normalised network input from observations and goals (both float32 tensors)."""
 
-    def __init__(self, obs_dim: int, goal_dim: int, goal_delta_input: bool):
+    def __init__(self, obs_dim: int, goal_dim: int, goal_delta_input: bool, fine_delta_scale_m: float = 0.0):
         super().__init__()
         self.obs_dim = obs_dim
         self.goal_dim = goal_dim
         self.goal_delta_input = goal_delta_input
+        self.fine_delta_scale_m = float(fine_delta_scale_m)
         self.obs_norm = RunningNormalizer(obs_dim)
         self.goal_norm = RunningNormalizer(goal_dim)
         self.delta_norm = RunningNormalizer(goal_dim)
 
     @property
     def dim(self) -> int:
-        return self.obs_dim + self.goal_dim * (2 if self.goal_delta_input else 1)
+        return self.obs_dim + self.goal_dim * (1 + int(self.goal_delta_input) + int(self.fine_delta_scale_m > 0))
 
     def update(self, obs: np.ndarray, achieved: np.ndarray, goal: np.ndarray) -> None:
         self.obs_norm.update(obs)
@@ -58,8 +63,11 @@ class GoalFeatures(nn.Module):
 
     def forward(self, obs: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:
         parts = [self.obs_norm(obs), self.goal_norm(goal)]
+        delta = goal - obs[..., -self.goal_dim :]
         if self.goal_delta_input:
-            parts.append(self.delta_norm(goal - obs[..., -self.goal_dim :]))
+            parts.append(self.delta_norm(delta))
+        if self.fine_delta_scale_m > 0:
+            parts.append(torch.tanh(delta * (1.0 / self.fine_delta_scale_m)))
         return torch.cat(parts, dim=-1)
 
     def stats(self) -> dict:
@@ -76,7 +84,7 @@ class DdpgAgent:
 
     def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, settings: DdpgSettings):
         self.settings = settings
-        self.features = GoalFeatures(obs_dim, goal_dim, settings.goal_delta_input)
+        self.features = GoalFeatures(obs_dim, goal_dim, settings.goal_delta_input, settings.fine_delta_scale_m)
         hidden: Sequence[int] = settings.hidden_sizes
         in_dim = self.features.dim
         self.actor = Actor(in_dim, action_dim, hidden, settings.layer_norm)

@@ -2,7 +2,14 @@
 
 The held-out set is drawn from ``seed`` (start joints and goals both uniform over the valid
 joint space, so every goal is reachable). Each goal gets one deterministic episode from its own
-start joints; success means a final tip error within the tolerance. Figures are in millimetres.
+start joints. Two readings of success, both reported (figures in millimetres):
+
+* ``success_rate`` / ``mean_error_mm``: the paper's episode end ("before a reset is initiated or
+  the desired goal has been reached") and what ``policy_node``'s reach_goal action does: the
+  episode stops, and the robot holds still, at the first step whose tip error is within the
+  tolerance; the final error is the error at that stop (or after the last step).
+* ``held_success_rate`` / ``held_mean_error_mm``: the policy keeps acting for every step of the
+  episode and only the error after the last step counts (stricter: it must also stay).
 """
 
 from __future__ import annotations
@@ -34,23 +41,48 @@ def evaluate_actions(
     episode_steps: int | None = None,
 ) -> dict:
     """Run ``act(obs, goal)`` on the held-out set; success rate and final-error statistics (mm)."""
+    stop_error_mm, steps_to_stop = _rollout(act, held_out_env(tubes, goals, seed, step_preset, episode_steps), tolerance_m, stop_on_success=True)
     env = held_out_env(tubes, goals, seed, step_preset, episode_steps)
-    obs = env.observe()
-    for _ in range(env.max_episode_steps):
-        obs, *_ = env.step(act(obs["observation"], obs["desired_goal"]))
-    error_mm = goal_errors_m(env.tip_m, env.goal_m) * 1e3
+    held_error_mm, _ = _rollout(act, env, tolerance_m, stop_on_success=False)
+    reached = stop_error_mm <= tolerance_m * 1e3
     return {
-        "success_rate": float(np.mean(error_mm <= tolerance_m * 1e3)),
-        "mean_error_mm": float(np.mean(error_mm)),
-        "std_error_mm": float(np.std(error_mm)),
-        "median_error_mm": float(np.median(error_mm)),
-        "p95_error_mm": float(np.percentile(error_mm, 95)),
+        "success_rate": float(np.mean(reached)),
+        "mean_error_mm": float(np.mean(stop_error_mm)),
+        "std_error_mm": float(np.std(stop_error_mm)),
+        "median_error_mm": float(np.median(stop_error_mm)),
+        "p95_error_mm": float(np.percentile(stop_error_mm, 95)),
+        "median_steps_to_goal": float(np.median(steps_to_stop[reached])) if reached.any() else float("nan"),
+        "held_success_rate": float(np.mean(held_error_mm <= tolerance_m * 1e3)),
+        "held_mean_error_mm": float(np.mean(held_error_mm)),
+        "held_std_error_mm": float(np.std(held_error_mm)),
+        "held_median_error_mm": float(np.median(held_error_mm)),
         "goals": int(goals),
         "tolerance_mm": float(tolerance_m * 1e3),
         "episode_steps": int(env.max_episode_steps),
         "step_preset": step_preset,
         "seed": int(seed),
     }
+
+
+def _rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Deterministic episode of every held-out goal; final errors (mm) and steps taken."""
+    obs = env.observe()
+    stopped = np.zeros(env.num_envs, dtype=bool)
+    steps = np.full(env.num_envs, env.max_episode_steps)
+    for t in range(env.max_episode_steps):
+        if stop_on_success:
+            newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
+            steps[newly] = t
+            stopped |= newly
+            if stopped.all():
+                break
+        action = act(obs["observation"], obs["desired_goal"])
+        action[stopped] = 0.0  # a stopped episode: the robot holds still
+        obs, *_ = env.step(action)
+    if stop_on_success:
+        newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
+        steps[newly] = env.max_episode_steps
+    return goal_errors_m(env.tip_m, env.goal_m) * 1e3, steps
 
 
 def main(argv=None) -> int:

@@ -14,7 +14,9 @@ def plot_learning_curve(rows: list[dict], path: str | Path, title: str = "") -> 
     """Success rate (solid, left axis) and mean final error in mm (dashed, right axis) against steps, as Fig. 5."""
     steps = [r["env_steps"] for r in rows]
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
-    ax.plot(steps, [r["eval_success_rate"] for r in rows], "-", color="tab:orange", label="eval success (1 mm)")
+    ax.plot(steps, [r["eval_success_rate"] for r in rows], "-", color="tab:orange", label="eval success (1 mm, reached)")
+    if rows and "eval_held_success_rate" in rows[0]:
+        ax.plot(steps, [r["eval_held_success_rate"] for r in rows], "-", color="tab:green", label="eval success (1 mm, held to the end)")
     ax.plot(steps, [r["train_success_rate"] for r in rows], "-", color="tab:blue", alpha=0.5, label="train success")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success rate")

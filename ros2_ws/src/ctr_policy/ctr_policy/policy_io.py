@@ -45,6 +45,7 @@ def policy_payload(features: GoalFeatures, actor: Actor, tubes: dict, env: dict,
         "actor": {k: v.detach().clone() for k, v in actor.state_dict().items()},
         "features": features.stats(),
         "goal_delta_input": bool(features.goal_delta_input),
+        "fine_delta_scale_m": float(features.fine_delta_scale_m),
         "obs_dim": int(features.obs_dim),
         "goal_dim": int(features.goal_dim),
         "action_dim": int(actor.body[-1].out_features),
@@ -69,7 +70,7 @@ class Policy:
         self.tubes = payload["tubes"]
         self.env = payload["env"]
         self.extra = payload.get("extra", {})
-        self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False))
+        self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False), payload.get("fine_delta_scale_m", 0.0))
         self.features.load_stats(payload["features"])
         self.actor = Actor(self.features.dim, payload["action_dim"], payload["hidden_sizes"], payload.get("layer_norm", False))
         try:

@@ -34,6 +34,7 @@ from ctr_sim.goal_tolerance import GoalToleranceSchedule
 CSV_FIELDS = [
     "env_steps", "episodes", "updates", "wall_s", "train_tolerance_mm", "train_success_rate",
     "eval_success_rate", "eval_mean_error_mm", "eval_std_error_mm", "eval_median_error_mm",
+    "eval_held_success_rate", "eval_held_mean_error_mm",
     "critic_loss", "actor_loss", "param_noise_sigma", "steps_per_s",
 ]
 
@@ -51,7 +52,8 @@ class Trainer:
         self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps)
         self.settings = DdpgSettings(
             gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
-            action_l2=c.action_l2, goal_delta_input=c.goal_delta_input, layer_norm=(c.noise_type == "type3"),
+            action_l2=c.action_l2, goal_delta_input=c.goal_delta_input,
+            fine_delta_scale_m=c.fine_delta_scale_m, layer_norm=(c.noise_type == "type3"),
         )
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
         self.buffer = HerReplayBuffer(
@@ -196,6 +198,7 @@ class Trainer:
             "train_tolerance_mm": self.env.goal_tolerance_m * 1e3, "train_success_rate": float(np.mean(self.recent_success or [0.0])),
             "eval_success_rate": evaluation["success_rate"], "eval_mean_error_mm": evaluation["mean_error_mm"],
             "eval_std_error_mm": evaluation["std_error_mm"], "eval_median_error_mm": evaluation["median_error_mm"],
+            "eval_held_success_rate": evaluation["held_success_rate"], "eval_held_mean_error_mm": evaluation["held_mean_error_mm"],
             "critic_loss": self.last_losses[0], "actor_loss": self.last_losses[1],
             "param_noise_sigma": self.param_noise.sigma if self.param_noise else "", "steps_per_s": round(steps_per_s, 1),
         }
