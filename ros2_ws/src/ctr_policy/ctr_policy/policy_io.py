@@ -31,6 +31,7 @@ def atomic_torch_save(obj, path: str | Path) -> None:
     os.close(fd)
     try:
         torch.save(obj, tmp)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; policies and checkpoints are shared files
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

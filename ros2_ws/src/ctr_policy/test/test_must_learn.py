@@ -1,7 +1,8 @@
 """The learner really learns: a short 2-tube run with a loose tolerance must beat a success threshold.
 
-Budget: under three minutes on the 2-core CI machine. Untrained, the deterministic policy
-succeeds on about 1 % of the held-out goals at this tolerance (measured: see docs/learning.md).
+Budget: about 110 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
+untrained actor reaches 5.5-8 % of these 200 held-out goals at 10 mm (three seeds), holding
+still reaches 4 %; this run reaches 86.5 % (seed 3), against the threshold of 50 %.
 """
 
 import json
@@ -20,8 +21,7 @@ def test_short_run_reaches_loose_goals(tmp_path, capsys):
         eval_interval=12_000, eval_goals=200, checkpoint_interval=100_000, out_dir=str(tmp_path), progress=False, threads=1,
     )
     summary = Trainer(config).run()
-    rows = summary["success_rate"]
-    assert rows >= MUST_LEARN_SUCCESS, summary
+    assert summary["success_rate"] >= MUST_LEARN_SUCCESS, summary
     assert (tmp_path / "progress.csv").exists() and (tmp_path / "learning_curve.png").exists()
     # the saved policy evaluates to the same figure through the evaluation command
     code = evaluate_main(["--policy", str(tmp_path / "policy.pt"), "--goals", "200", "--seed", str(config.eval_seed), "--tolerance-mm", "10"])
