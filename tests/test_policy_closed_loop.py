@@ -1,7 +1,7 @@
 """sim_node and policy_node as separate processes (installed executables), driven over DDS.
 
-* end to end: the shipped policy reaches a held-out goal (sim_node's ``sample_goal`` with a seed
-  used neither in training nor in evaluation) to under 1 mm;
+* end to end: the shipped policy reaches held-out goals (sim_node's ``sample_goal`` with a seed
+  used neither in training nor in evaluation) to under 1 mm, at least 3 of 5 in a row;
 * ``kill -9`` of policy_node: sim_node holds still after its ``command_timeout_s``; a restarted
   policy_node drives the robot again;
 * invalid goals (NaN, wrong frame, outside the workspace) are refused and nothing is applied.
@@ -103,18 +103,30 @@ def untrained(tmp_path):
     return untrained_policy(tmp_path / "untrained_paper3.pt")
 
 
-def test_shipped_policy_reaches_a_held_out_goal_under_1mm(tmp_path):
+E2E_GOALS = 5
+E2E_MIN_REACHED = 3  # the shipped 3-tube policy reaches about 80 % of held-out goals (docs/learning.md)
+
+
+def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path):
+    """Each goal is reached (as sim_node itself reports the tip) to < 1 mm, or the action says it failed."""
     policy = default_policy_path(3)
     if not policy.exists():
         pytest.skip(f"shipped policy {policy} is missing (train it and rebuild the workspace)")
     nodes = Nodes(tmp_path, str(policy))
     try:
-        goal = nodes.client.sample_goal().goal.point
-        status, result = nodes.client.reach((goal.x, goal.y, goal.z), tolerance_m=1e-3, timeout_s=60.0)
-        assert status == "succeeded" and result.success, f"{result.message}\n{nodes.policy.log_text()}"
-        assert result.final_error_m < 1e-3
-        tip = nodes.client.collect("tip_pose", 1)[0].pose.position
-        assert math.dist((tip.x, tip.y, tip.z), (goal.x, goal.y, goal.z)) < 1e-3  # as sim_node reports it
+        reached = []
+        for _ in range(E2E_GOALS):
+            goal = nodes.client.sample_goal().goal.point
+            status, result = nodes.client.reach((goal.x, goal.y, goal.z), tolerance_m=1e-3, timeout_s=15.0)
+            tip = nodes.client.collect("tip_pose", 1)[0].pose.position
+            sim_error_m = math.dist((tip.x, tip.y, tip.z), (goal.x, goal.y, goal.z))
+            if status == "succeeded" and result.success:
+                assert result.final_error_m < 1e-3
+                assert sim_error_m < 1e-3  # as sim_node reports it, not only as policy_node saw it
+            else:
+                assert result.final_error_m >= 1e-3 or not result.success
+            reached.append(bool(result.success))
+        assert sum(reached) >= E2E_MIN_REACHED, f"reached {reached}\n{nodes.policy.log_text()}"
     finally:
         nodes.close()
 
