@@ -6,7 +6,8 @@ the episodes go to the HER buffer and the normalisers; then ``updates_per_step``
 updates per collected step are made. Every ``eval_interval`` steps the deterministic actor is
 evaluated on a fixed held-out goal set. Outputs in the run folder: ``progress.csv``,
 ``learning_curve.png``, ``config.json``, ``policy.pt`` (weights only, for deployment),
-``checkpoint.pt`` (+ ``replay.npz``) for resuming; all written atomically.
+``policy_best.pt`` (the policy of the best evaluation so far), ``checkpoint.pt`` (+ ``replay.npz``)
+for resuming; all written atomically.
 """
 
 from __future__ import annotations
@@ -75,6 +76,7 @@ class Trainer:
         self.rows: list[dict] = []
         self.last_losses = (float("nan"), float("nan"))
         self.recent_success: list[float] = []
+        self.best_success = -1.0
 
     # ----------------------------------------------------------------- collection
     def collect_episodes(self) -> None:
@@ -167,6 +169,7 @@ class Trainer:
         self.agent.load_state_dict(state["agent"])
         self.env_steps, self.episodes, self.updates = state["env_steps"], state["episodes"], state["updates"]
         self.wall_s, self.rows = state["wall_s"], state["rows"]
+        self.best_success = max((float(r["eval_success_rate"]) for r in self.rows), default=-1.0)
         if self.param_noise:
             self.param_noise.sigma = state["param_sigma"]
         alpha, beta = state["env_joints"]
@@ -204,6 +207,10 @@ class Trainer:
         }
         self.rows.append(row)
         self.write_log()
+        # Keep the best policy by the evaluation set (a validation set: report on another seed).
+        if evaluation["success_rate"] > self.best_success:
+            self.best_success = evaluation["success_rate"]
+            save_policy(self.policy_payload(evaluation), self.out_dir / "policy_best.pt")
         return evaluation
 
     def run(self) -> dict:

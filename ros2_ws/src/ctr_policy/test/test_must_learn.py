@@ -23,6 +23,7 @@ def test_short_run_reaches_loose_goals(tmp_path, capsys):
     summary = Trainer(config).run()
     assert summary["success_rate"] >= MUST_LEARN_SUCCESS, summary
     assert (tmp_path / "progress.csv").exists() and (tmp_path / "learning_curve.png").exists()
+    assert (tmp_path / "policy_best.pt").exists()
     # the saved policy evaluates to the same figure through the evaluation command
     code = evaluate_main(["--policy", str(tmp_path / "policy.pt"), "--goals", "200", "--seed", str(config.eval_seed), "--tolerance-mm", "10"])
     assert code == 0
