@@ -104,7 +104,7 @@ def untrained(tmp_path):
 
 
 E2E_GOALS = 5
-E2E_MIN_REACHED = 3  # the shipped 3-tube policy reaches about 80 % of held-out goals (docs/learning.md)
+E2E_MIN_REACHED = 3  # the shipped 3-tube policy reaches 92.6 % of held-out goals (docs/learning.md)
 
 
 def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path):
