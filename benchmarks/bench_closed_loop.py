@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import time
 from pathlib import Path
@@ -31,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ctr_policy.cli import GraphClient
-from ctr_policy.policy_paths import default_policy_path
+from ctr_policy.policy_paths import default_policy_for
 from ctr_policy.processes import NodeProcess
 
 SECTION = "## Closed loop"
@@ -53,8 +52,7 @@ def main() -> int:
     args = parser.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
-    n_tubes = int(re.sub(r"\D", "", args.tubes) or 3)
-    policy = args.policy or str(default_policy_path(n_tubes))
+    policy = args.policy or str(default_policy_for(args.tubes))
     if not Path(policy).exists():
         print(f"bench_closed_loop: policy {policy} not found", file=sys.stderr)
         return 2

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import signal
 import sys
@@ -43,12 +42,11 @@ def main() -> int:
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
-    from ctr_policy.policy_paths import default_policy_path
+    from ctr_policy.policy_paths import default_policy_for
     from ctr_policy.processes import NodeProcess
     from ctr_policy.trajectories import plot_tracking, shape_waypoints, tracking_stats_mm
 
-    n_tubes = int(re.sub(r"\D", "", args.tubes) or 3)
-    policy = args.policy or str(default_policy_path(n_tubes))
+    policy = args.policy or str(default_policy_for(args.tubes))
     if not Path(policy).exists():
         print(f"demo: policy {policy} not found; train one (python -m ctr_policy.train --tubes {args.tubes}) "
               f"and pass --policy PATH", file=sys.stderr)

@@ -32,3 +32,10 @@ def default_policy_path(n_tubes: int) -> Path:
     if n_tubes not in (2, 3, 4):
         raise ValueError(f"n_tubes: shipped policies exist for 2, 3 and 4 tubes, got {n_tubes!r}")
     return policies_dir() / f"paper{n_tubes}.pt"
+
+
+def default_policy_for(tubes_spec: str) -> Path:
+    """The shipped policy for a tube-set spec (preset name or YAML path), by its number of tubes."""
+    from ctr_sim.tubes import resolve_tubes
+
+    return default_policy_path(resolve_tubes(tubes_spec).n_tubes)

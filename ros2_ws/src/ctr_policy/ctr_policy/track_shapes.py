@@ -55,7 +55,7 @@ def markdown_table(rows: list[dict], title: str) -> str:
 
 def main(argv=None) -> int:
     from ctr_policy.policy_io import PolicyFileError, load_policy
-    from ctr_policy.policy_paths import default_policy_path
+    from ctr_policy.policy_paths import default_policy_for
     from ctr_sim.tubes import TubeSetError, resolve_tubes, tubes_from_dict
 
     parser = argparse.ArgumentParser(description="Follow circle, square and triangle offline; Table 3-like errors and Fig. 7-like plots.")
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="docs/figures", help="folder for the PNGs and the markdown table")
     args = parser.parse_args(argv)
     try:
-        path = args.policy or str(default_policy_path(resolve_tubes(args.tubes or "paper3").n_tubes))
+        path = args.policy or str(default_policy_for(args.tubes or "paper3"))
         policy = load_policy(path)
         stored = tubes_from_dict(policy.tubes, source=f"policy {path!r}")
         tubes = resolve_tubes(args.tubes) if args.tubes else stored

@@ -293,9 +293,6 @@ class CtrReachEnv(gym.Env):
         info_single = {"is_success": bool(info["is_success"][0]), "error_m": float(info["error_m"][0])}
         return self._single(obs), float(reward[0]), bool(terminated[0]), bool(truncated[0]), info_single
 
-    def __getstate__(self):
-        return self.__dict__.copy()
-
 
 def register_envs() -> None:
     """Register ``CtrReach{2,3,4}Tube-v0`` with Gymnasium (idempotent)."""
