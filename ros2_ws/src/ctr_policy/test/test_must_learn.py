@@ -2,7 +2,7 @@
 
 Budget: about 110 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
 untrained actor reaches 5.5-8 % of these 200 held-out goals at 10 mm (three seeds), holding
-still reaches 4 %; this run reaches 86.5 % (seed 3), against the threshold of 50 %.
+still reaches 4 % (python benchmarks/must_learn_baseline.py); this run reaches 86.5 % (seed 3), against the threshold of 50 %.
 """
 
 import json
