@@ -36,6 +36,7 @@ class TrainConfig:
     action_l2: float = _f(1.0, "weight of the action L2 penalty in the actor loss (baselines HER; not in Table 2)")
     goal_delta_input: bool = _f(True, "also feed the goal-minus-tip vector to the networks (addition to the paper)")
     fine_delta_scale_m: float = _f(0.002, "also feed tanh((goal - tip) / scale): millimetre resolution near the goal (0 = off; addition to the paper)")
+    extension_window_input: bool = _f(True, "also feed each extension's place in its feasible window of Eqs. 4-5, in [-1, 1] (addition to the paper; see docs/learning.md)")
     updates_per_step: float = _f(0.5, "gradient updates per environment step, done after every batch of episodes")
     warmup_steps: int = _f(2_400, "environment steps collected before the first update")
     sigma_single: float = _f(0.35, "type 1 sigma (normalised action units)")

@@ -6,7 +6,10 @@ addition to the paper), the normalised goal-minus-tip vector. Together these are
 Eq. 6. With ``fine_delta_scale_m`` > 0 a second, fixed-scale view of that vector,
 tanh((g_hat - g) / scale), is appended: the running normalisation scales the goal error by
 its spread over the whole workspace (centimetres), so without it a 1 mm error is a tiny input
-change. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
+change. With ``extension_windows_m`` (the tube lengths L_1..L_n; on by default in training, an
+addition to the paper) every extension is also given as its place in its feasible window of
+Eqs. 4 and 5, in [-1, 1] (:func:`extension_window_coordinates`): where a constraint binds is
+then one input at exactly -1 or +1, not a difference of two normalised inputs. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
 returns that the sparse reward of Eq. 9 allows, [-1 / (1 - gamma), 0].
 """
 
@@ -36,25 +39,46 @@ class DdpgSettings:
     action_l2: float = 1.0
     goal_delta_input: bool = True
     fine_delta_scale_m: float = 0.0
+    extension_windows_m: tuple[float, ...] = ()
     layer_norm: bool = False
+
+
+def extension_window_coordinates(beta_m: torch.Tensor, lengths_m: torch.Tensor) -> torch.Tensor:
+    """Each extension's place in its feasible window (Eqs. 4 and 5), mapped to [-1, 1].
+
+    The windows are those of :func:`ctr_sim.kinematics.project_extensions`: beta_n in
+    [-L_n, 0]; beta_i in [beta_{i+1} - (L_i - L_{i+1}), beta_{i+1}] for i < n. -1 is the lower
+    end (tube i retracted as far as the constraints allow), +1 the upper end. A window of zero
+    width (two tubes of equal length) gives 0.
+    """
+    n = lengths_m.shape[0]
+    upper = torch.cat([beta_m[..., 1:], torch.zeros_like(beta_m[..., :1])], dim=-1)
+    width = torch.cat([lengths_m[:-1] - lengths_m[1:], lengths_m[-1:]]) if n > 1 else lengths_m
+    safe = torch.where(width > 0, width, torch.ones_like(width))
+    coordinate = 2.0 * (beta_m - (upper - width)) / safe - 1.0
+    return torch.where(width > 0, coordinate, torch.zeros_like(coordinate))
 
 
 class GoalFeatures(nn.Module):
     """Normalised network input from observations and goals (both float32 tensors)."""
 
-    def __init__(self, obs_dim: int, goal_dim: int, goal_delta_input: bool, fine_delta_scale_m: float = 0.0):
+    def __init__(self, obs_dim: int, goal_dim: int, goal_delta_input: bool, fine_delta_scale_m: float = 0.0, extension_windows_m: Sequence[float] = ()):
         super().__init__()
         self.obs_dim = obs_dim
         self.goal_dim = goal_dim
         self.goal_delta_input = goal_delta_input
         self.fine_delta_scale_m = float(fine_delta_scale_m)
+        self.extension_windows_m = tuple(float(x) for x in extension_windows_m)
+        if self.extension_windows_m and 3 * len(self.extension_windows_m) + goal_dim != obs_dim:
+            raise ValueError(f"extension_windows_m: {len(self.extension_windows_m)} tube lengths do not fit an observation of size {obs_dim}")
+        self.register_buffer("_lengths_m", torch.tensor(self.extension_windows_m, dtype=torch.float32), persistent=False)
         self.obs_norm = RunningNormalizer(obs_dim)
         self.goal_norm = RunningNormalizer(goal_dim)
         self.delta_norm = RunningNormalizer(goal_dim)
 
     @property
     def dim(self) -> int:
-        return self.obs_dim + self.goal_dim * (1 + int(self.goal_delta_input) + int(self.fine_delta_scale_m > 0))
+        return self.obs_dim + self.goal_dim * (1 + int(self.goal_delta_input) + int(self.fine_delta_scale_m > 0)) + len(self.extension_windows_m)
 
     def update(self, obs: np.ndarray, achieved: np.ndarray, goal: np.ndarray) -> None:
         self.obs_norm.update(obs)
@@ -68,6 +92,9 @@ class GoalFeatures(nn.Module):
             parts.append(self.delta_norm(delta))
         if self.fine_delta_scale_m > 0:
             parts.append(torch.tanh(delta * (1.0 / self.fine_delta_scale_m)))
+        if self.extension_windows_m:
+            beta_m = obs[..., 2 : 3 * len(self.extension_windows_m) : 3]  # Eq. 2 layout: (cos, sin, beta) per tube
+            parts.append(extension_window_coordinates(beta_m, self._lengths_m))
         return torch.cat(parts, dim=-1)
 
     def stats(self) -> dict:
@@ -84,7 +111,7 @@ class DdpgAgent:
 
     def __init__(self, obs_dim: int, goal_dim: int, action_dim: int, settings: DdpgSettings):
         self.settings = settings
-        self.features = GoalFeatures(obs_dim, goal_dim, settings.goal_delta_input, settings.fine_delta_scale_m)
+        self.features = GoalFeatures(obs_dim, goal_dim, settings.goal_delta_input, settings.fine_delta_scale_m, settings.extension_windows_m)
         hidden: Sequence[int] = settings.hidden_sizes
         in_dim = self.features.dim
         self.actor = Actor(in_dim, action_dim, hidden, settings.layer_norm)

@@ -47,6 +47,7 @@ def policy_payload(features: GoalFeatures, actor: Actor, tubes: dict, env: dict,
         "features": features.stats(),
         "goal_delta_input": bool(features.goal_delta_input),
         "fine_delta_scale_m": float(features.fine_delta_scale_m),
+        "extension_windows_m": list(features.extension_windows_m),
         "obs_dim": int(features.obs_dim),
         "goal_dim": int(features.goal_dim),
         "action_dim": int(actor.body[-1].out_features),
@@ -71,7 +72,7 @@ class Policy:
         self.tubes = payload["tubes"]
         self.env = payload["env"]
         self.extra = payload.get("extra", {})
-        self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False), payload.get("fine_delta_scale_m", 0.0))
+        self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False), payload.get("fine_delta_scale_m", 0.0), payload.get("extension_windows_m", ()))
         self.features.load_stats(payload["features"])
         self.actor = Actor(self.features.dim, payload["action_dim"], payload["hidden_sizes"], payload.get("layer_norm", False))
         try:

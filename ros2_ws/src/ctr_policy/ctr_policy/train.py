@@ -51,10 +51,11 @@ class Trainer:
         self.env = BatchedCtrReach(c.tubes, num_envs=c.num_envs, step_preset=c.step_preset, max_episode_steps=c.episode_steps or None, seed=c.seed)
         env = self.env
         self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps)
+        window_lengths_m = self.env.tubes.lengths_m if c.extension_window_input else ()
         self.settings = DdpgSettings(
             gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
             action_l2=c.action_l2, goal_delta_input=c.goal_delta_input,
-            fine_delta_scale_m=c.fine_delta_scale_m, layer_norm=(c.noise_type == "type3"),
+            fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=window_lengths_m, layer_norm=(c.noise_type == "type3"),
         )
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
         self.buffer = HerReplayBuffer(
