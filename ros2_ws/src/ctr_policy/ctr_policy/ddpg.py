@@ -37,6 +37,7 @@ class DdpgSettings:
     critic_lr: float = 1e-3
     hidden_sizes: tuple[int, ...] = (128, 128, 128)
     action_l2: float = 1.0
+    action_l2_preactivation: bool = False
     goal_delta_input: bool = True
     fine_delta_scale_m: float = 0.0
     extension_windows_m: tuple[float, ...] = ()
@@ -148,6 +149,18 @@ class DdpgAgent:
         x, action, reward, x_next = self.batch_tensors(batch)
         return self.update_tensors(x, action, reward, x_next)
 
+    def actor_loss(self, x: torch.Tensor) -> torch.Tensor:
+        """-Q(s, mu(s)) plus the L2 action penalty, averaged over the batch.
+
+        The penalty on tanh's output (baselines HER) loses its gradient where an output
+        saturates; with ``action_l2_preactivation`` it acts on the pre-tanh value and keeps
+        pulling a saturated output back.
+        """
+        pre = self.actor.body(x)
+        pi = torch.tanh(pre)
+        penalised = pre if self.settings.action_l2_preactivation else pi
+        return -self.critic(x, pi).mean() + self.settings.action_l2 * torch.mean(penalised**2)
+
     def update_tensors(self, x, action, reward, x_next) -> tuple[torch.Tensor, torch.Tensor]:
         s = self.settings
         with torch.no_grad():
@@ -161,8 +174,7 @@ class DdpgAgent:
         # The actor step needs dQ/da but not the critic's weight gradients: freeze them meanwhile.
         for p in self._critic_params:
             p.requires_grad_(False)
-        pi = self.actor(x)
-        actor_loss = -self.critic(x, pi).mean() + s.action_l2 * torch.mean(pi**2)
+        actor_loss = self.actor_loss(x)
         self.actor_opt.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_opt.step()
