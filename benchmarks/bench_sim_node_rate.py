@@ -14,15 +14,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import signal
-import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from ctr_interfaces.msg import JointDelta
+from ctr_policy.processes import NodeProcess
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -37,9 +34,7 @@ def main() -> None:
     args = parser.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
-    exe = Path(get_package_prefix("ctr_sim")) / "lib" / "ctr_sim" / "sim_node"
-    sim = subprocess.Popen([str(exe), "--ros-args", "-p", f"rate_hz:={args.rate_hz}", "-p", "command_timeout_s:=0.0",
-                            "--log-level", "warn"], env=dict(os.environ, ROS_DOMAIN_ID=str(domain_id)))
+    sim = NodeProcess("ctr_sim", "sim_node", {"rate_hz": args.rate_hz, "command_timeout_s": 0.0}, domain_id=domain_id, log_level="warn")
     rclpy.init(domain_id=domain_id)
     node = Node("bench_sim_node_rate")
     executor = SingleThreadedExecutor()
@@ -97,11 +92,7 @@ def main() -> None:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-        sim.send_signal(signal.SIGINT)
-        try:
-            sim.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            sim.kill()
+        sim.stop()
 
 
 if __name__ == "__main__":

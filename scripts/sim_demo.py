@@ -12,21 +12,18 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import signal
-import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from ctr_interfaces.msg import JointDelta
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from ctr_policy.processes import NodeProcess
 from ctr_sim import kinematics
 from ctr_sim.ros_conversions import joints_from_joint_state
 
@@ -49,10 +46,8 @@ def main() -> int:
     args = parser.parse_args()
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
-    exe = Path(get_package_prefix("ctr_sim")) / "lib" / "ctr_sim" / "sim_node"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
-    print(f"starting {exe} (ROS_DOMAIN_ID={domain_id}, tubes paper3)", flush=True)
-    sim = subprocess.Popen([str(exe), "--ros-args", "-p", "tubes:=paper3"], env=env)
+    print(f"starting sim_node (ROS_DOMAIN_ID={domain_id}, tubes paper3)", flush=True)
+    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": "paper3"}, domain_id=domain_id)
     rclpy.init(domain_id=domain_id)
     node = Node("sim_demo")
     executor = SingleThreadedExecutor()
@@ -99,11 +94,7 @@ def main() -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-        sim.send_signal(signal.SIGINT)
-        try:
-            sim.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            sim.kill()
+        sim.stop()
 
 
 if __name__ == "__main__":
