@@ -30,6 +30,8 @@ class TrainConfig:
     gamma: float = _f(0.99, "discount (override of Table 2's 0.95: with 0.95 the return of goals 40+ steps away is flat, pilots left 40 % of goals > 5 mm off; see docs/learning.md)")
     tau: float = _f(0.01, "Polyak rate of the target networks (override of Table 2's 0.001, which learned several times slower in pilots; see docs/learning.md)")
     learning_rate: float = _f(1e-3, "actor and critic Adam learning rate (Table 2)")
+    lr_decay_start_steps: int = _f(0, "from this many env steps on, decay the learning rates linearly to lr_final_scale x at total_steps (0 = constant rates; addition to the paper)")
+    lr_final_scale: float = _f(0.1, "learning-rate factor reached at total_steps when lr_decay_start_steps > 0")
     hidden_sizes: str = _f("128,128,128", "hidden layer widths of actor and critic (Table 2)")
     future_k: int = _f(4, "HER future goals per real goal, k (Table 2)")
     random_eps: float = _f(0.294, "probability of a uniformly random action (Table 2)")
@@ -65,6 +67,14 @@ class TrainConfig:
     def hidden(self) -> tuple[int, ...]:
         return tuple(int(x) for x in self.hidden_sizes.split(",") if x.strip())
 
+    def learning_rate_scale(self, env_steps: int) -> float:
+        """Factor on the learning rates after ``env_steps`` steps: 1, then linear to lr_final_scale."""
+        start, end = self.lr_decay_start_steps, self.total_steps
+        if start <= 0 or env_steps <= start or end <= start:
+            return 1.0
+        progress = min(1.0, (env_steps - start) / (end - start))
+        return 1.0 + progress * (self.lr_final_scale - 1.0)
+
     def run_name(self) -> str:
         tubes = self.tubes.replace("/", "_").replace(".yaml", "")
         return f"{tubes}-{self.noise_type}-{self.step_preset}-seed{self.seed}"
@@ -86,4 +96,8 @@ def config_from_args(argv=None) -> TrainConfig:
     parser = argparse.ArgumentParser(description="Train a DDPG + HER policy for a concentric tube robot.")
     add_dataclass_arguments(parser, TrainConfig)
     args = parser.parse_args(argv)
+    if not args.lr_final_scale > 0.0:
+        parser.error(f"--lr-final-scale: must be > 0, got {args.lr_final_scale}")
+    if args.lr_decay_start_steps < 0:
+        parser.error(f"--lr-decay-start-steps: must be >= 0, got {args.lr_decay_start_steps}")
     return TrainConfig(**vars(args))

@@ -149,6 +149,12 @@ class DdpgAgent:
         x, action, reward, x_next = self.batch_tensors(batch)
         return self.update_tensors(x, action, reward, x_next)
 
+    def set_learning_rate_scale(self, scale: float) -> None:
+        """Set both optimisers' learning rates to ``scale`` times the configured ones."""
+        for opt, base in ((self.actor_opt, self.settings.actor_lr), (self.critic_opt, self.settings.critic_lr)):
+            for group in opt.param_groups:
+                group["lr"] = base * scale
+
     def actor_loss(self, x: torch.Tensor) -> torch.Tensor:
         """-Q(s, mu(s)) plus the L2 action penalty, averaged over the batch.
 

@@ -120,6 +120,7 @@ class Trainer:
     def train_batch(self, count: int) -> None:
         """``count`` DDPG updates on HER-relabelled minibatches."""
         critic_loss = actor_loss = None
+        self.agent.set_learning_rate_scale(self.config.learning_rate_scale(self.env_steps))
         for _ in range(count):
             critic_loss, actor_loss = self.agent.update(self.buffer.sample(self.config.batch_size))
         self.updates += count

@@ -1,5 +1,6 @@
 """The actor's action penalty: on the pre-activation it keeps a gradient on a saturated output."""
 
+import pytest
 import torch
 
 from ctr_policy.ddpg import DdpgAgent, DdpgSettings
@@ -35,3 +36,27 @@ def test_update_moves_the_actor_and_keeps_losses_finite():
     critic_loss, actor_loss = agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
     assert torch.isfinite(critic_loss) and torch.isfinite(actor_loss)
     assert any(not torch.equal(a, b) for a, b in zip(before, agent.actor.parameters()))
+
+
+def test_learning_rate_schedule_is_constant_then_linear_to_the_final_scale():
+    from ctr_policy.config import TrainConfig
+
+    config = TrainConfig(total_steps=500_000, lr_decay_start_steps=300_000, lr_final_scale=0.1)
+    assert config.learning_rate_scale(0) == 1.0 and config.learning_rate_scale(300_000) == 1.0
+    assert config.learning_rate_scale(400_000) == pytest.approx(0.55)
+    assert config.learning_rate_scale(500_000) == pytest.approx(0.1)
+    assert config.learning_rate_scale(600_000) == pytest.approx(0.1)
+    assert TrainConfig().learning_rate_scale(10**6) == 1.0  # off by default
+
+    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), actor_lr=1e-3, critic_lr=2e-3))
+    agent.set_learning_rate_scale(config.learning_rate_scale(400_000))
+    assert agent.actor_opt.param_groups[0]["lr"] == pytest.approx(5.5e-4)
+    assert agent.critic_opt.param_groups[0]["lr"] == pytest.approx(1.1e-3)
+
+
+def test_bad_learning_rate_schedule_is_refused_naming_the_option(capsys):
+    from ctr_policy.config import config_from_args
+
+    with pytest.raises(SystemExit):
+        config_from_args(["--lr-final-scale", "0"])
+    assert "--lr-final-scale" in capsys.readouterr().err
