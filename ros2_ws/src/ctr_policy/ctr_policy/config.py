@@ -37,6 +37,7 @@ class TrainConfig:
     random_eps: float = _f(0.294, "probability of a uniformly random action (Table 2)")
     action_l2: float = _f(1.0, "weight of the action L2 penalty in the actor loss (baselines HER; not in Table 2)")
     action_l2_preactivation: bool = _f(False, "apply the action L2 penalty to the actor's pre-tanh output (keeps a gradient on saturated actions; addition to the paper)")
+    twin_critics: bool = _f(False, "two critics, Bellman target from their minimum (TD3's clipped double Q; addition to the paper)")
     goal_delta_input: bool = _f(True, "also feed the goal-minus-tip vector to the networks (addition to the paper)")
     fine_delta_scale_m: float = _f(0.002, "also feed tanh((goal - tip) / scale): millimetre resolution near the goal (0 = off; addition to the paper)")
     extension_window_input: bool = _f(True, "also feed each extension's place in its feasible window of Eqs. 4-5, in [-1, 1] (addition to the paper; see docs/learning.md)")

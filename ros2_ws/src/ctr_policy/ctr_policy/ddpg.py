@@ -10,7 +10,10 @@ change. With ``extension_windows_m`` (the tube lengths L_1..L_n; on by default i
 addition to the paper) every extension is also given as its place in its feasible window of
 Eqs. 4 and 5, in [-1, 1] (:func:`extension_window_coordinates`): where a constraint binds is
 then one input at exactly -1 or +1, not a difference of two normalised inputs. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
-returns that the sparse reward of Eq. 9 allows, [-1 / (1 - gamma), 0].
+returns that the sparse reward of Eq. 9 allows, [-1 / (1 - gamma), 0]. With ``twin_critics`` (an
+addition to the paper) two critics are trained and the target uses their minimum (TD3's clipped
+double Q): a single critic valued states where the policy pushes a joint into a binding
+constraint and never moves again at about -9 (ten steps from the goal) instead of -100.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import torch
 from torch import nn
 
 from ctr_policy.her_buffer import TransitionBatch
-from ctr_policy.networks import Actor, Critic
+from ctr_policy.networks import Actor, Critic, TwinCritic
 from ctr_policy.normalizer import RunningNormalizer
 
 
@@ -38,6 +41,7 @@ class DdpgSettings:
     hidden_sizes: tuple[int, ...] = (128, 128, 128)
     action_l2: float = 1.0
     action_l2_preactivation: bool = False
+    twin_critics: bool = False
     goal_delta_input: bool = True
     fine_delta_scale_m: float = 0.0
     extension_windows_m: tuple[float, ...] = ()
@@ -116,9 +120,10 @@ class DdpgAgent:
         hidden: Sequence[int] = settings.hidden_sizes
         in_dim = self.features.dim
         self.actor = Actor(in_dim, action_dim, hidden, settings.layer_norm)
-        self.critic = Critic(in_dim, action_dim, hidden)
+        critic_class = TwinCritic if settings.twin_critics else Critic
+        self.critic = critic_class(in_dim, action_dim, hidden)
         self.actor_target = Actor(in_dim, action_dim, hidden, settings.layer_norm)
-        self.critic_target = Critic(in_dim, action_dim, hidden)
+        self.critic_target = critic_class(in_dim, action_dim, hidden)
         self.actor_target.load_state_dict(self.actor.state_dict())
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.actor_target.requires_grad_(False)
@@ -170,9 +175,17 @@ class DdpgAgent:
     def update_tensors(self, x, action, reward, x_next) -> tuple[torch.Tensor, torch.Tensor]:
         s = self.settings
         with torch.no_grad():
-            q_next = self.critic_target(x_next, self.actor_target(x_next))
+            a_next = self.actor_target(x_next)
+            if s.twin_critics:
+                q_next = torch.minimum(*self.critic_target.both(x_next, a_next))
+            else:
+                q_next = self.critic_target(x_next, a_next)
             target = torch.clamp(reward + s.gamma * q_next, self.return_floor, 0.0)
-        critic_loss = torch.mean((self.critic(x, action) - target) ** 2)
+        if s.twin_critics:
+            q1, q2 = self.critic.both(x, action)
+            critic_loss = torch.mean((q1 - target) ** 2) + torch.mean((q2 - target) ** 2)
+        else:
+            critic_loss = torch.mean((self.critic(x, action) - target) ** 2)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()

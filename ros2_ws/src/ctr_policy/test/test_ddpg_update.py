@@ -60,3 +60,23 @@ def test_bad_learning_rate_schedule_is_refused_naming_the_option(capsys):
     with pytest.raises(SystemExit):
         config_from_args(["--lr-final-scale", "0"])
     assert "--lr-final-scale" in capsys.readouterr().err
+
+
+def test_twin_critics_target_is_the_minimum_of_both():
+    torch.manual_seed(2)
+    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), twin_critics=True, gamma=0.5))
+    with torch.no_grad():  # first target critic says -1 everywhere, second -3
+        for critic, value in ((agent.critic_target.q1, -1.0), (agent.critic_target.q2, -3.0)):
+            critic.body[-1].weight.zero_()
+            critic.body[-1].bias.fill_(value)
+        for critic in (agent.critic.q1, agent.critic.q2):
+            critic.body[-1].weight.zero_()
+            critic.body[-1].bias.zero_()
+    x = torch.randn(8, agent.features.dim)
+    critic_loss, _ = agent.update_tensors(x, torch.zeros(8, 4), torch.zeros(8), x)
+    # target = 0 + 0.5 * min(-1, -3) = -1.5 for both online critics, which start at 0
+    assert float(critic_loss) == pytest.approx(2 * 1.5**2, rel=1e-5)
+    state = agent.state_dict()
+    clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), twin_critics=True))
+    clone.load_state_dict(state)
+    torch.testing.assert_close(clone.critic.both(x, torch.zeros(8, 4))[1], agent.critic.both(x, torch.zeros(8, 4))[1])
