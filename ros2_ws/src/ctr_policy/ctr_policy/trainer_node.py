@@ -137,7 +137,7 @@ def _check(name: str, value) -> str | None:
         return f"{name}: must be in (0, 1], got {value!r}"
     positive = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m",
                 "ou_theta", "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "state_timeout_s",
-                "settle_timeout_s", "connect_timeout_s")
+                "settle_timeout_s", "connect_timeout_s", "lr_final_scale")
     if name in positive and not (finite(value) and value > 0.0):
         return f"{name}: must be a finite value > 0, got {value!r}"
     if name in ("action_l2", "updates_per_step") and not (finite(value) and value >= 0.0):
