@@ -7,5 +7,6 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$ROOT/scripts/env.sh"
 python "$ROOT/benchmarks/bench_kinematics.py"
 python "$ROOT/benchmarks/bench_sim_node_rate.py"
-python "$ROOT/benchmarks/bench_learner.py"
+python "$ROOT/benchmarks/bench_learner.py" --twin-critics  # the trainer default
+python "$ROOT/benchmarks/bench_learner.py"  # one critic, as in the paper
 python "$ROOT/benchmarks/bench_closed_loop.py"
