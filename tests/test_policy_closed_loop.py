@@ -104,7 +104,7 @@ def untrained(tmp_path):
 
 
 E2E_GOALS = 5
-E2E_MIN_REACHED = 3  # the shipped 3-tube policy reaches 92.6 % of held-out goals (docs/learning.md)
+E2E_MIN_REACHED = 4  # the shipped 3-tube policy reaches 99.7 % of held-out goals offline (docs/learning.md); one miss allowed for timing over DDS
 
 
 def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path):
