@@ -1,8 +1,9 @@
 """The learner really learns: a short 2-tube run with a loose tolerance must beat a success threshold.
 
-Budget: about 110 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
+Budget: about 125 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
 untrained actor reaches 5.5-8 % of these 200 held-out goals at 10 mm (three seeds), holding
-still reaches 4 % (python benchmarks/must_learn_baseline.py); this run reaches 86.5 % (seed 3), against the threshold of 50 %.
+still reaches 4 % (python benchmarks/must_learn_baseline.py); this run, with the trainer's
+defaults (twin critics), reaches 90.0 % (seed 3), against the threshold of 50 %.
 """
 
 import json
