@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tubes", default="paper2", help="tube set of sim and policy (default paper2: the shipped policy that tracks at the paper's level, see docs/learning.md)")
+    parser.add_argument("--tubes", default="paper2", help="tube set of sim and policy (default paper2; tracking figures of every set in docs/learning.md)")
     parser.add_argument("--policy", default="", help="policy file (default: the shipped policy for --tubes)")
     parser.add_argument("--shape", default="circle", choices=("circle", "square", "triangle"))
     parser.add_argument("--points", type=int, default=100, help="waypoints of the shape")

@@ -1,7 +1,7 @@
 """sim_node and policy_node as separate processes (installed executables), driven over DDS.
 
 * end to end: the shipped policy reaches held-out goals (sim_node's ``sample_goal`` with a seed
-  used neither in training nor in evaluation) to under 1 mm, at least 3 of 5 in a row;
+  used neither in training nor in evaluation) to under 1 mm, at least 4 of 5;
 * ``kill -9`` of policy_node: sim_node holds still after its ``command_timeout_s``; a restarted
   policy_node drives the robot again;
 * invalid goals (NaN, wrong frame, outside the workspace) are refused and nothing is applied.

@@ -6,18 +6,20 @@ addition to the paper), the normalised goal-minus-tip vector. Together these are
 Eq. 6. With ``fine_delta_scale_m`` > 0 a second, fixed-scale view of that vector,
 tanh((g_hat - g) / scale), is appended: the running normalisation scales the goal error by
 its spread over the whole workspace (centimetres), so without it a 1 mm error is a tiny input
-change. With ``extension_windows_m`` (the tube lengths L_1..L_n; on by default in training, an
-addition to the paper) every extension is also given as its place in its feasible window of
-Eqs. 4 and 5, in [-1, 1] (:func:`extension_window_coordinates`): where a constraint binds is
-then one input at exactly -1 or +1, not a difference of two normalised inputs. Critic targets follow the Bellman equation (Eq. 1) and are clipped to the range of
-returns that the sparse reward of Eq. 9 allows, [-1 / (1 - gamma), 0]. With ``twin_critics`` (an
-addition to the paper) two critics are trained and the target uses their minimum (TD3's clipped
-double Q): a single critic valued states where the policy pushes a joint into a binding
-constraint and never moves again at about -9 (ten steps from the goal) instead of -100.
+change. With ``extension_windows_m`` (the tube lengths L_1..L_n; an addition to the paper, off
+by default in training because it gave no gain) every extension is also given as its place in
+its feasible window of Eqs. 4 and 5, in [-1, 1] (:func:`extension_window_coordinates`): where a
+constraint binds is then one input at exactly -1 or +1. Critic targets follow the Bellman
+equation (Eq. 1) and are clipped to the range of returns that the sparse reward of Eq. 9 allows,
+[-1 / (1 - gamma), 0]. With ``twin_critics`` (an addition to the paper, on by default in
+training) two critics are trained and the target uses their minimum (TD3's clipped double Q): a
+single critic valued states where the policy pushes a joint into a binding constraint and never
+moves again at about -7.5 (8 steps from the goal) instead of about -100 (docs/learning.md).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -56,9 +58,8 @@ def extension_window_coordinates(beta_m: torch.Tensor, lengths_m: torch.Tensor) 
     end (tube i retracted as far as the constraints allow), +1 the upper end. A window of zero
     width (two tubes of equal length) gives 0.
     """
-    n = lengths_m.shape[0]
     upper = torch.cat([beta_m[..., 1:], torch.zeros_like(beta_m[..., :1])], dim=-1)
-    width = torch.cat([lengths_m[:-1] - lengths_m[1:], lengths_m[-1:]]) if n > 1 else lengths_m
+    width = torch.cat([lengths_m[:-1] - lengths_m[1:], lengths_m[-1:]])
     safe = torch.where(width > 0, width, torch.ones_like(width))
     coordinate = 2.0 * (beta_m - (upper - width)) / safe - 1.0
     return torch.where(width > 0, coordinate, torch.zeros_like(coordinate))
@@ -175,17 +176,10 @@ class DdpgAgent:
     def update_tensors(self, x, action, reward, x_next) -> tuple[torch.Tensor, torch.Tensor]:
         s = self.settings
         with torch.no_grad():
-            a_next = self.actor_target(x_next)
-            if s.twin_critics:
-                q_next = torch.minimum(*self.critic_target.both(x_next, a_next))
-            else:
-                q_next = self.critic_target(x_next, a_next)
+            # one critic: its value; twin critics: the smaller of the two (clipped double Q)
+            q_next = functools.reduce(torch.minimum, self.critic_target.q_values(x_next, self.actor_target(x_next)))
             target = torch.clamp(reward + s.gamma * q_next, self.return_floor, 0.0)
-        if s.twin_critics:
-            q1, q2 = self.critic.both(x, action)
-            critic_loss = torch.mean((q1 - target) ** 2) + torch.mean((q2 - target) ** 2)
-        else:
-            critic_loss = torch.mean((self.critic(x, action) - target) ** 2)
+        critic_loss = sum(torch.mean((q - target) ** 2) for q in self.critic.q_values(x, action))
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()

@@ -43,12 +43,16 @@ class Critic(nn.Module):
     def forward(self, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.body(torch.cat([x, action], dim=-1)).squeeze(-1)
 
+    def q_values(self, x: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """Every estimate of Q(s, a) this critic holds: one (see :class:`TwinCritic`)."""
+        return (self(x, action),)
+
 
 class TwinCritic(nn.Module):
     """Two independent critics (clipped double Q, Fujimoto et al. 2018, "TD3").
 
-    ``forward`` is the first critic (what the actor ascends); :meth:`both` gives both, and the
-    Bellman target uses their minimum, which counters the over-estimation of a single critic.
+    ``forward`` is the first critic (what the actor ascends); :meth:`q_values` gives both, and
+    the Bellman target uses their minimum, which counters the over-estimation of a single critic.
     """
 
     def __init__(self, in_dim: int, action_dim: int, hidden: Sequence[int] = (128, 128, 128)):
@@ -59,5 +63,5 @@ class TwinCritic(nn.Module):
     def forward(self, x: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.q1(x, action)
 
-    def both(self, x: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def q_values(self, x: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.q1(x, action), self.q2(x, action)

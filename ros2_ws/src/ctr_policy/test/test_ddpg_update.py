@@ -79,4 +79,4 @@ def test_twin_critics_target_is_the_minimum_of_both():
     state = agent.state_dict()
     clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), twin_critics=True))
     clone.load_state_dict(state)
-    torch.testing.assert_close(clone.critic.both(x, torch.zeros(8, 4))[1], agent.critic.both(x, torch.zeros(8, 4))[1])
+    torch.testing.assert_close(clone.critic.q_values(x, torch.zeros(8, 4))[1], agent.critic.q_values(x, torch.zeros(8, 4))[1])
