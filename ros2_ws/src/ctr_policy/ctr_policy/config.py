@@ -38,6 +38,9 @@ class TrainConfig:
     action_l2: float = _f(1.0, "weight of the action L2 penalty in the actor loss (baselines HER; not in Table 2)")
     action_l2_preactivation: bool = _f(False, "apply the action L2 penalty to the actor's pre-tanh output (keeps a gradient on saturated actions; addition to the paper)")
     twin_critics: bool = _f(True, "two critics, Bellman target from their minimum (TD3's clipped double Q; addition to the paper: a single critic over-valued states stuck at a joint constraint, see docs/learning.md)")
+    target_policy_noise: float = _f(0.0, "TD3 target-policy smoothing: std of the Gaussian noise on the target actor's action, normalised units (0 = off; TD3 uses 0.2; addition to the paper)")
+    target_noise_clip: float = _f(0.5, "clip of the target-policy noise (normalised units; TD3: 0.5)")
+    policy_delay: int = _f(1, "critic updates per actor and target update (1 = DDPG; TD3 uses 2; addition to the paper)")
     goal_delta_input: bool = _f(True, "also feed the goal-minus-tip vector to the networks (addition to the paper)")
     fine_delta_scale_m: float = _f(0.002, "also feed tanh((goal - tip) / scale): millimetre resolution near the goal (0 = off; addition to the paper)")
     extension_window_input: bool = _f(False, "also feed each extension's place in its feasible window of Eqs. 4-5, in [-1, 1] (addition to the paper; no gain in pilots, see docs/learning.md)")
@@ -101,4 +104,8 @@ def config_from_args(argv=None) -> TrainConfig:
         parser.error(f"--lr-final-scale: must be > 0, got {args.lr_final_scale}")
     if args.lr_decay_start_steps < 0:
         parser.error(f"--lr-decay-start-steps: must be >= 0, got {args.lr_decay_start_steps}")
+    if args.target_policy_noise < 0.0 or not args.target_noise_clip > 0.0:
+        parser.error(f"--target-policy-noise must be >= 0 and --target-noise-clip > 0, got {args.target_policy_noise} and {args.target_noise_clip}")
+    if args.policy_delay < 1:
+        parser.error(f"--policy-delay: must be >= 1, got {args.policy_delay}")
     return TrainConfig(**vars(args))

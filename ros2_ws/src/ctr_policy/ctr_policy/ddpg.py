@@ -15,6 +15,10 @@ equation (Eq. 1) and are clipped to the range of returns that the sparse reward 
 training) two critics are trained and the target uses their minimum (TD3's clipped double Q): a
 single critic valued states where the policy pushes a joint into a binding constraint and never
 moves again at about -7.5 (8 steps from the goal) instead of about -100 (docs/learning.md).
+TD3's other two parts are options, off by default: ``target_noise`` (target-policy smoothing:
+Gaussian noise of that std, clipped to +-``target_noise_clip``, on the target actor's action in
+normalised units) and ``policy_delay`` (the actor and the targets are updated once every that
+many critic updates).
 """
 
 from __future__ import annotations
@@ -44,6 +48,9 @@ class DdpgSettings:
     action_l2: float = 1.0
     action_l2_preactivation: bool = False
     twin_critics: bool = False
+    target_noise: float = 0.0
+    target_noise_clip: float = 0.5
+    policy_delay: int = 1
     goal_delta_input: bool = True
     fine_delta_scale_m: float = 0.0
     extension_windows_m: tuple[float, ...] = ()
@@ -136,6 +143,8 @@ class DdpgAgent:
         self._online = list(self.actor.parameters()) + list(self.critic.parameters())
         self._target = list(self.actor_target.parameters()) + list(self.critic_target.parameters())
         self.return_floor = -1.0 / (1.0 - settings.gamma)
+        self.critic_updates = 0
+        self._last_actor_loss = torch.tensor(float("nan"))
 
     def act(self, obs: np.ndarray, goal: np.ndarray, actor: nn.Module | None = None) -> np.ndarray:
         """Deterministic actions in [-1, 1] for a batch (NumPy in, NumPy out)."""
@@ -177,12 +186,19 @@ class DdpgAgent:
         s = self.settings
         with torch.no_grad():
             # one critic: its value; twin critics: the smaller of the two (clipped double Q)
-            q_next = functools.reduce(torch.minimum, self.critic_target.q_values(x_next, self.actor_target(x_next)))
+            a_next = self.actor_target(x_next)
+            if s.target_noise > 0.0:  # TD3 target-policy smoothing
+                noise = torch.clamp(torch.randn_like(a_next) * s.target_noise, -s.target_noise_clip, s.target_noise_clip)
+                a_next = torch.clamp(a_next + noise, -1.0, 1.0)
+            q_next = functools.reduce(torch.minimum, self.critic_target.q_values(x_next, a_next))
             target = torch.clamp(reward + s.gamma * q_next, self.return_floor, 0.0)
         critic_loss = sum(torch.mean((q - target) ** 2) for q in self.critic.q_values(x, action))
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
+        self.critic_updates += 1
+        if self.critic_updates % s.policy_delay:  # TD3's delayed policy update
+            return critic_loss.detach(), self._last_actor_loss
 
         # The actor step needs dQ/da but not the critic's weight gradients: freeze them meanwhile.
         for p in self._critic_params:
@@ -196,7 +212,8 @@ class DdpgAgent:
 
         with torch.no_grad():
             torch._foreach_lerp_(self._target, self._online, s.tau)
-        return critic_loss.detach(), actor_loss.detach()
+        self._last_actor_loss = actor_loss.detach()
+        return critic_loss.detach(), self._last_actor_loss
 
     def state_dict(self) -> dict:
         return {
@@ -207,6 +224,7 @@ class DdpgAgent:
             "actor_opt": self.actor_opt.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
             "features": self.features.stats(),
+            "critic_updates": self.critic_updates,
         }
 
     def load_state_dict(self, state: dict) -> None:
@@ -217,3 +235,4 @@ class DdpgAgent:
         self.actor_opt.load_state_dict(state["actor_opt"])
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.features.load_stats(state["features"])
+        self.critic_updates = int(state.get("critic_updates", 0))  # absent in files written before the option

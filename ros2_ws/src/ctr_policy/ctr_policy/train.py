@@ -55,7 +55,8 @@ class Trainer:
         self.settings = DdpgSettings(
             gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
             action_l2=c.action_l2, action_l2_preactivation=c.action_l2_preactivation,
-            twin_critics=c.twin_critics, goal_delta_input=c.goal_delta_input,
+            twin_critics=c.twin_critics, target_noise=c.target_policy_noise, target_noise_clip=c.target_noise_clip,
+            policy_delay=c.policy_delay, goal_delta_input=c.goal_delta_input,
             fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=window_lengths_m, layer_norm=(c.noise_type == "type3"),
         )
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)

@@ -104,7 +104,7 @@ def _check(name: str, value) -> str | None:
 
     int_min = {"episodes": 0, "checkpoint_interval_episodes": 1, "bag_split_episodes": 0, "episode_steps": 0,
                "buffer_size": 1, "batch_size": 1, "future_k": 0, "warmup_steps": 0, "param_adapt_interval": 1,
-               "tolerance_decay_steps": 1, "threads": 1}
+               "tolerance_decay_steps": 1, "threads": 1, "policy_delay": 1}
     if name in int_min and not positive_int(value, int_min[name]):
         return f"{name}: must be an integer >= {int_min[name]}, got {value!r}"
     if name == "seed" and not (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
@@ -137,10 +137,10 @@ def _check(name: str, value) -> str | None:
         return f"{name}: must be in (0, 1], got {value!r}"
     positive = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m",
                 "ou_theta", "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "state_timeout_s",
-                "settle_timeout_s", "connect_timeout_s", "lr_final_scale")
+                "settle_timeout_s", "connect_timeout_s", "lr_final_scale", "target_noise_clip")
     if name in positive and not (finite(value) and value > 0.0):
         return f"{name}: must be a finite value > 0, got {value!r}"
-    if name in ("action_l2", "updates_per_step") and not (finite(value) and value >= 0.0):
+    if name in ("action_l2", "updates_per_step", "target_policy_noise") and not (finite(value) and value >= 0.0):
         return f"{name}: must be a finite value >= 0, got {value!r}"
     return None
 

@@ -1,8 +1,9 @@
-"""The actor's action penalty: on the pre-activation it keeps a gradient on a saturated output."""
+"""The DDPG update's options: action penalty, learning-rate schedule, twin critics, TD3 smoothing and delay."""
 
 import pytest
 import torch
 
+from ctr_policy.config import config_from_args
 from ctr_policy.ddpg import DdpgAgent, DdpgSettings
 
 
@@ -55,7 +56,6 @@ def test_learning_rate_schedule_is_constant_then_linear_to_the_final_scale():
 
 
 def test_bad_learning_rate_schedule_is_refused_naming_the_option(capsys):
-    from ctr_policy.config import config_from_args
 
     with pytest.raises(SystemExit):
         config_from_args(["--lr-final-scale", "0"])
@@ -80,3 +80,46 @@ def test_twin_critics_target_is_the_minimum_of_both():
     clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), twin_critics=True))
     clone.load_state_dict(state)
     torch.testing.assert_close(clone.critic.q_values(x, torch.zeros(8, 4))[1], agent.critic.q_values(x, torch.zeros(8, 4))[1])
+
+
+def test_target_policy_smoothing_adds_clipped_noise_to_the_target_action():
+    """With target_noise the target critic sees mu'(s') + clip(N(0, sigma^2), +-c), clipped to [-1, 1]."""
+    torch.manual_seed(4)
+    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), target_noise=10.0, target_noise_clip=0.25))
+    seen = []
+    agent.critic_target.q_values = lambda x, a: (seen.append(a.clone()) or torch.zeros(len(a)),)
+    x = torch.randn(64, agent.features.dim)
+    with torch.no_grad():
+        mu_target = agent.actor_target(x)  # before the update moves the target
+    agent.update_tensors(x, torch.zeros(64, 4), torch.zeros(64), x)
+    offset = seen[0] - mu_target
+    clipped = seen[0].abs() < 1.0  # where the sum was not clipped to the action range
+    assert bool(((seen[0] >= -1.0) & (seen[0] <= 1.0)).all())
+    assert float(offset[clipped].abs().max()) <= 0.25 + 1e-6
+    # sigma 10 >> clip: about 98 % of the noise draws are clipped to exactly +-0.25
+    at_clip = ((offset[clipped].abs() - 0.25).abs() < 1e-6).float().mean()
+    assert float(at_clip) > 0.9
+
+
+def test_policy_delay_updates_actor_and_targets_every_nth_critic_update():
+    torch.manual_seed(5)
+    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_delay=2))
+    x = torch.randn(32, agent.features.dim)
+    actor_before = [p.clone() for p in agent.actor.parameters()]
+    target_before = [p.clone() for p in agent.critic_target.parameters()]
+    agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
+    assert all(torch.equal(a, b) for a, b in zip(actor_before, agent.actor.parameters()))
+    assert all(torch.equal(a, b) for a, b in zip(target_before, agent.critic_target.parameters()))
+    agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
+    assert not all(torch.equal(a, b) for a, b in zip(actor_before, agent.actor.parameters()))
+    assert not all(torch.equal(a, b) for a, b in zip(target_before, agent.critic_target.parameters()))
+    clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_delay=2))
+    clone.load_state_dict(agent.state_dict())
+    assert clone.critic_updates == 2
+
+
+@pytest.mark.parametrize("flags", [["--target-policy-noise", "-0.1"], ["--target-noise-clip", "0"], ["--policy-delay", "0"]])
+def test_bad_td3_options_are_rejected_with_the_flag_named(flags, capsys):
+    with pytest.raises(SystemExit):
+        config_from_args(flags)
+    assert flags[0] in capsys.readouterr().err
