@@ -3,7 +3,8 @@
 Budget: about 125 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
 untrained actor reaches 5.5-8 % of these 200 held-out goals at 10 mm (three seeds), holding
 still reaches 4 % (python benchmarks/must_learn_baseline.py); this run, with the trainer's
-defaults (twin critics), reaches 90.0 % (seed 3), against the threshold of 50 %.
+defaults (twin critics), reaches 90.0 % (seed 3), against the threshold of 50 %
+(python benchmarks/must_learn_baseline.py --train runs this exact configuration and prints it).
 """
 
 import json
@@ -15,12 +16,17 @@ from ctr_policy.train import Trainer
 MUST_LEARN_SUCCESS = 0.5
 
 
-def test_short_run_reaches_loose_goals(tmp_path, capsys):
-    config = TrainConfig(
+def must_learn_config(out_dir) -> TrainConfig:
+    """The run of this test: 36k steps on 2 tubes at 10 mm, seed 3, otherwise the trainer's defaults."""
+    return TrainConfig(
         tubes="paper2", noise_type="type4", total_steps=36_000, num_envs=8, seed=3,
         tolerance_initial_mm=10.0, tolerance_final_mm=10.0, eval_tolerance_mm=10.0,
-        eval_interval=12_000, eval_goals=200, checkpoint_interval=100_000, out_dir=str(tmp_path), progress=False, threads=1,
+        eval_interval=12_000, eval_goals=200, checkpoint_interval=100_000, out_dir=str(out_dir), progress=False, threads=1,
     )
+
+
+def test_short_run_reaches_loose_goals(tmp_path, capsys):
+    config = must_learn_config(tmp_path)
     summary = Trainer(config).run()
     assert summary["success_rate"] >= MUST_LEARN_SUCCESS, summary
     assert (tmp_path / "progress.csv").exists() and (tmp_path / "learning_curve.png").exists()

@@ -1,0 +1,92 @@
+"""Where a saved policy's mean final error comes from: the far tail, stuck and still-moving goals.
+
+    python benchmarks/failure_breakdown.py --policy ros2_ws/src/ctr_policy/policies/paper2.pt [--goals 1000] [--seed 7] [--episode-steps 0]
+
+Runs the evaluation's episode (``ctr_policy.evaluation``: the episode stops at the first step
+within the tolerance) on the held-out set and prints, in millimetres,
+* the mean final error, the share of it owed to goals ending more than 10 mm off, and the mean of
+  the others;
+* the start-to-goal distance of the far goals against all goals;
+* of the goals not reached, how many are stuck (the tip moved less than 1 mm over the last 50
+  steps) and how many were still moving when the episode ended;
+* the distribution of the steps the policy needed to reach its goals (to choose episode lengths).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from ctr_policy.evaluation import held_out_env
+from ctr_policy.policy_io import load_policy
+from ctr_sim.env import goal_errors_m
+from ctr_sim.tubes import tubes_from_dict
+
+FAR_MM = 10.0
+STUCK_WINDOW_STEPS = 50
+STUCK_MOTION_MM = 1.0
+
+
+def rollout(policy, env, tolerance_m: float):
+    """The evaluation's stop-at-success episode, keeping the tip path: (errors_mm, steps, tips_m)."""
+    obs = env.observe()
+    n, t_max = env.num_envs, env.max_episode_steps
+    tips_m = np.empty((t_max + 1, n, 3))
+    stopped = np.zeros(n, dtype=bool)
+    steps = np.full(n, -1)
+    for t in range(t_max + 1):
+        tips_m[t] = env.tip_m
+        newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
+        steps[newly] = t
+        stopped |= newly
+        if t == t_max:
+            break
+        action = policy.act(obs["observation"], obs["desired_goal"])
+        action[stopped] = 0.0
+        obs, *_ = env.step(action)
+    return goal_errors_m(env.tip_m, env.goal_m) * 1e3, steps, tips_m
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--policy", required=True)
+    parser.add_argument("--goals", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--tolerance-mm", type=float, default=1.0)
+    parser.add_argument("--episode-steps", type=int, default=0, help="0: as trained")
+    args = parser.parse_args(argv)
+    policy = load_policy(args.policy)
+    tubes = tubes_from_dict(policy.tubes)
+    env = held_out_env(tubes, args.goals, args.seed, policy.env.get("step_preset", "release"), args.episode_steps or policy.env.get("episode_steps"))
+    start_mm = goal_errors_m(env.tip_m, env.goal_m) * 1e3
+    error_mm, steps, tips_m = rollout(policy, env, args.tolerance_mm * 1e-3)
+    reached = steps >= 0
+    far = error_mm > FAR_MM
+    window = min(STUCK_WINDOW_STEPS, env.max_episode_steps)
+    moved_mm = np.linalg.norm(tips_m[-1] - tips_m[-1 - window], axis=-1) * 1e3
+    stuck = ~reached & (moved_mm < STUCK_MOTION_MM)
+    result = {
+        "policy": args.policy, "goals": args.goals, "seed": args.seed, "episode_steps": int(env.max_episode_steps),
+        "reached": float(reached.mean()), "mean_error_mm": float(error_mm.mean()),
+        "far_goals": int(far.sum()), "far_share_of_mean_mm": float(error_mm[far].sum() / args.goals),
+        "mean_error_others_mm": float(error_mm[~far].mean()),
+        "start_distance_median_mm": {"far": float(np.median(start_mm[far])) if far.any() else None, "all": float(np.median(start_mm))},
+        "not_reached": int((~reached).sum()), "stuck": int(stuck.sum()), "still_moving": int((~reached & ~stuck).sum()),
+        "stuck_error_median_mm": float(np.median(error_mm[stuck])) if stuck.any() else None,
+        "steps_to_goal": {q: float(np.percentile(steps[reached], int(q[1:]))) for q in ("p50", "p90", "p95", "p99")} | {"max": int(steps[reached].max())},
+    }
+    print(f"{args.policy}: {args.goals} goals of seed {args.seed}, {env.max_episode_steps}-step episodes")
+    print(f"  reached {result['reached']:.1%}, mean final error {result['mean_error_mm']:.2f} mm")
+    print(f"  {result['far_goals']} goals end > {FAR_MM:.0f} mm off and add {result['far_share_of_mean_mm']:.2f} mm to the mean; the others average {result['mean_error_others_mm']:.2f} mm")
+    far_start = result["start_distance_median_mm"]["far"]
+    print(f"  start-to-goal distance, median: far goals {'-' if far_start is None else round(far_start)} mm, all goals {result['start_distance_median_mm']['all']:.0f} mm")
+    print(f"  not reached {result['not_reached']}: stuck (tip moved < {STUCK_MOTION_MM:.0f} mm over the last {window} steps) {result['stuck']}, still moving {result['still_moving']}")
+    print(f"  steps to goal of the reached: {result['steps_to_goal']}")
+    print(json.dumps(result))
+    return result
+
+
+if __name__ == "__main__":
+    main()
