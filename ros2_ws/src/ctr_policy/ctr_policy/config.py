@@ -41,6 +41,7 @@ class TrainConfig:
     target_policy_noise: float = _f(0.0, "TD3 target-policy smoothing: std of the Gaussian noise on the target actor's action, normalised units (0 = off; TD3 uses 0.2; addition to the paper)")
     target_noise_clip: float = _f(0.5, "clip of the target-policy noise (normalised units; TD3: 0.5)")
     policy_delay: int = _f(1, "critic updates per actor and target update (1 = DDPG; TD3 uses 2; addition to the paper)")
+    policy_average_tau: float = _f(0.0, "keep an exponential moving average of the actor's weights at this rate per actor update, and evaluate and save it instead of the actor (0 = off; weight averaging, addition to the paper)")
     goal_delta_input: bool = _f(True, "also feed the goal-minus-tip vector to the networks (addition to the paper)")
     fine_delta_scale_m: float = _f(0.002, "also feed tanh((goal - tip) / scale): millimetre resolution near the goal (0 = off; addition to the paper)")
     extension_window_input: bool = _f(False, "also feed each extension's place in its feasible window of Eqs. 4-5, in [-1, 1] (addition to the paper; no gain in pilots, see docs/learning.md)")
@@ -106,6 +107,8 @@ def config_from_args(argv=None) -> TrainConfig:
         parser.error(f"--lr-decay-start-steps: must be >= 0, got {args.lr_decay_start_steps}")
     if args.target_policy_noise < 0.0 or not args.target_noise_clip > 0.0:
         parser.error(f"--target-policy-noise must be >= 0 and --target-noise-clip > 0, got {args.target_policy_noise} and {args.target_noise_clip}")
+    if not 0.0 <= args.policy_average_tau < 1.0:
+        parser.error(f"--policy-average-tau: must be in [0, 1), got {args.policy_average_tau}")
     if args.policy_delay < 1:
         parser.error(f"--policy-delay: must be >= 1, got {args.policy_delay}")
     return TrainConfig(**vars(args))

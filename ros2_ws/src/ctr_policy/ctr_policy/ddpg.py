@@ -18,7 +18,10 @@ moves again at about -7.5 (8 steps from the goal) instead of about -100 (docs/le
 TD3's other two parts are options, off by default: ``target_noise`` (target-policy smoothing:
 Gaussian noise of that std, clipped to +-``target_noise_clip``, on the target actor's action in
 normalised units) and ``policy_delay`` (the actor and the targets are updated once every that
-many critic updates).
+many critic updates). With ``policy_average_tau`` > 0 the agent also keeps ``actor_average``, an
+exponential moving average of the actor's weights (rate ``policy_average_tau`` per actor update;
+weight averaging as in Nikishin et al. 2018, "Improving stability in deep RL with weight
+averaging"): it does not act during training and is what evaluation and saved policies use.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ class DdpgSettings:
     target_noise: float = 0.0
     target_noise_clip: float = 0.5
     policy_delay: int = 1
+    policy_average_tau: float = 0.0
     goal_delta_input: bool = True
     fine_delta_scale_m: float = 0.0
     extension_windows_m: tuple[float, ...] = ()
@@ -135,6 +139,11 @@ class DdpgAgent:
         self.actor_target.load_state_dict(self.actor.state_dict())
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.actor_target.requires_grad_(False)
+        self.actor_average = None
+        if settings.policy_average_tau > 0.0:
+            self.actor_average = Actor(in_dim, action_dim, hidden, settings.layer_norm)
+            self.actor_average.load_state_dict(self.actor.state_dict())
+            self.actor_average.requires_grad_(False)
         self.critic_target.requires_grad_(False)
         # fused Adam: one kernel per step instead of one per tensor (about 20 % of the update on CPU)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=settings.actor_lr, fused=True)
@@ -212,11 +221,18 @@ class DdpgAgent:
 
         with torch.no_grad():
             torch._foreach_lerp_(self._target, self._online, s.tau)
+            if self.actor_average is not None:
+                torch._foreach_lerp_(list(self.actor_average.parameters()), list(self.actor.parameters()), s.policy_average_tau)
         self._last_actor_loss = actor_loss.detach()
         return critic_loss.detach(), self._last_actor_loss
 
+    @property
+    def policy_actor(self) -> nn.Module:
+        """The actor to evaluate and ship: the weight average when kept, else the actor."""
+        return self.actor_average if self.actor_average is not None else self.actor
+
     def state_dict(self) -> dict:
-        return {
+        state = {
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),
             "actor_target": self.actor_target.state_dict(),
@@ -226,6 +242,9 @@ class DdpgAgent:
             "features": self.features.stats(),
             "critic_updates": self.critic_updates,
         }
+        if self.actor_average is not None:
+            state["actor_average"] = self.actor_average.state_dict()
+        return state
 
     def load_state_dict(self, state: dict) -> None:
         self.actor.load_state_dict(state["actor"])
@@ -236,3 +255,5 @@ class DdpgAgent:
         self.critic_opt.load_state_dict(state["critic_opt"])
         self.features.load_stats(state["features"])
         self.critic_updates = int(state.get("critic_updates", 0))  # absent in files written before the option
+        if self.actor_average is not None:
+            self.actor_average.load_state_dict(state.get("actor_average", state["actor"]))

@@ -36,6 +36,7 @@ CSV_FIELDS = [
     "env_steps", "episodes", "updates", "wall_s", "train_tolerance_mm", "train_success_rate",
     "eval_success_rate", "eval_mean_error_mm", "eval_std_error_mm", "eval_median_error_mm",
     "eval_held_success_rate", "eval_held_mean_error_mm",
+    "eval_online_success_rate", "eval_online_mean_error_mm",
     "critic_loss", "actor_loss", "param_noise_sigma", "steps_per_s",
 ]
 
@@ -56,7 +57,7 @@ class Trainer:
             gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
             action_l2=c.action_l2, action_l2_preactivation=c.action_l2_preactivation,
             twin_critics=c.twin_critics, target_noise=c.target_policy_noise, target_noise_clip=c.target_noise_clip,
-            policy_delay=c.policy_delay, goal_delta_input=c.goal_delta_input,
+            policy_delay=c.policy_delay, policy_average_tau=c.policy_average_tau, goal_delta_input=c.goal_delta_input,
             fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=window_lengths_m, layer_norm=(c.noise_type == "type3"),
         )
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
@@ -133,10 +134,12 @@ class Trainer:
             x, *_ = self.agent.batch_tensors(batch)
             self.param_noise.adapt(self.agent.actor, x)
 
-    def evaluate(self) -> dict:
+    def evaluate(self, actor=None) -> dict:
+        """The held-out evaluation of ``actor`` (default: the one that is saved, ``agent.policy_actor``)."""
         c = self.config
+        actor = actor or self.agent.policy_actor
         return evaluate_actions(
-            self.agent.act, self.env.tubes, goals=c.eval_goals, seed=c.eval_seed,
+            lambda obs, goal: self.agent.act(obs, goal, actor=actor), self.env.tubes, goals=c.eval_goals, seed=c.eval_seed,
             tolerance_m=c.eval_tolerance_mm * 1e-3, step_preset=c.step_preset, episode_steps=self.env.max_episode_steps,
         )
 
@@ -144,7 +147,7 @@ class Trainer:
     def policy_payload(self, evaluation: dict | None = None) -> dict:
         env = self.env
         return policy_payload(
-            self.agent.features, self.agent.actor, env.tubes.to_dict(),
+            self.agent.features, self.agent.policy_actor, env.tubes.to_dict(),
             {"step_preset": env.step_preset, "episode_steps": env.max_episode_steps,
              "rotation_step_rad": env.limits.rotation_rad, "extension_step_m": env.limits.extension_m},
             self.settings.hidden_sizes, self.settings.layer_norm,
@@ -200,12 +203,15 @@ class Trainer:
     # ---------------------------------------------------------------------- loop
     def log_evaluation(self, steps_per_s: float) -> dict:
         evaluation = self.evaluate()
+        # with weight averaging, the online actor too, for comparison (it is not saved)
+        online = self.evaluate(self.agent.actor) if self.agent.actor_average is not None else {}
         row = {
             "env_steps": self.env_steps, "episodes": self.episodes, "updates": self.updates, "wall_s": round(self.wall_s, 1),
             "train_tolerance_mm": self.env.goal_tolerance_m * 1e3, "train_success_rate": float(np.mean(self.recent_success or [0.0])),
             "eval_success_rate": evaluation["success_rate"], "eval_mean_error_mm": evaluation["mean_error_mm"],
             "eval_std_error_mm": evaluation["std_error_mm"], "eval_median_error_mm": evaluation["median_error_mm"],
             "eval_held_success_rate": evaluation["held_success_rate"], "eval_held_mean_error_mm": evaluation["held_mean_error_mm"],
+            "eval_online_success_rate": online.get("success_rate", ""), "eval_online_mean_error_mm": online.get("mean_error_mm", ""),
             "critic_loss": self.last_losses[0], "actor_loss": self.last_losses[1],
             "param_noise_sigma": self.param_noise.sigma if self.param_noise else "", "steps_per_s": round(steps_per_s, 1),
         }

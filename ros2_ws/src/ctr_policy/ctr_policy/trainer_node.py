@@ -131,6 +131,8 @@ def _check(name: str, value) -> str | None:
             sizes = []
         if not sizes or min(sizes) < 1:
             return f"hidden_sizes: must be comma-separated positive widths like '128,128,128', got {value!r}"
+    if name == "policy_average_tau" and not (finite(value) and 0.0 <= value < 1.0):
+        return f"policy_average_tau: must be in [0, 1), got {value!r}"
     if name in ("random_eps",) and not (finite(value) and 0.0 <= value <= 1.0):
         return f"{name}: must be a probability in [0, 1], got {value!r}"
     if name in ("gamma", "tau") and not (finite(value) and 0.0 < value <= 1.0):

@@ -123,3 +123,41 @@ def test_bad_td3_options_are_rejected_with_the_flag_named(flags, capsys):
     with pytest.raises(SystemExit):
         config_from_args(flags)
     assert flags[0] in capsys.readouterr().err
+
+
+def test_policy_average_is_an_exponential_moving_average_of_the_actor():
+    torch.manual_seed(6)
+    tau = 0.25
+    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_average_tau=tau))
+    x = torch.randn(32, agent.features.dim)
+    before = [p.clone() for p in agent.actor_average.parameters()]
+    agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
+    for old, avg, new in zip(before, agent.actor_average.parameters(), agent.actor.parameters()):
+        torch.testing.assert_close(avg, old + tau * (new - old))
+    assert agent.policy_actor is agent.actor_average
+    assert not torch.equal(agent.actor_average(x), agent.actor(x))
+    clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_average_tau=tau))
+    clone.load_state_dict(agent.state_dict())
+    torch.testing.assert_close(clone.actor_average(x), agent.actor_average(x))
+    plain = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,)))
+    assert plain.actor_average is None and plain.policy_actor is plain.actor
+
+
+def test_trainer_saves_and_evaluates_the_averaged_actor(tmp_path):
+    from ctr_policy.config import TrainConfig
+    from ctr_policy.policy_io import load_policy
+    from ctr_policy.train import Trainer
+
+    config = TrainConfig(tubes="paper2", total_steps=600, num_envs=2, episode_steps=30, warmup_steps=120, batch_size=32,
+                         hidden_sizes="16", eval_interval=600, eval_goals=10, policy_average_tau=0.01,
+                         out_dir=str(tmp_path), progress=False)
+    trainer = Trainer(config)
+    trainer.run()
+    x = torch.randn(5, trainer.agent.features.dim)
+    saved = load_policy(tmp_path / "policy.pt")
+    obs, goal = torch.randn(5, 9).numpy(), torch.randn(5, 3).numpy()
+    np_avg = trainer.agent.act(obs, goal, actor=trainer.agent.actor_average)
+    torch.testing.assert_close(torch.from_numpy(saved.act(obs, goal)), torch.from_numpy(np_avg))
+    row = trainer.rows[-1]
+    assert row["eval_online_success_rate"] != "" and row["eval_success_rate"] == trainer.evaluate()["success_rate"]
+    assert not torch.equal(trainer.agent.actor(x), trainer.agent.actor_average(x))
