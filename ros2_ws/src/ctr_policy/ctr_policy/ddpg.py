@@ -26,6 +26,7 @@ averaging"): it does not act during training and is what evaluation and saved po
 
 from __future__ import annotations
 
+import copy
 import functools
 from dataclasses import dataclass
 from typing import Sequence
@@ -141,9 +142,8 @@ class DdpgAgent:
         self.actor_target.requires_grad_(False)
         self.actor_average = None
         if settings.policy_average_tau > 0.0:
-            self.actor_average = Actor(in_dim, action_dim, hidden, settings.layer_norm)
-            self.actor_average.load_state_dict(self.actor.state_dict())
-            self.actor_average.requires_grad_(False)
+            # a copy, not a new Actor: no draw from torch's RNG, so training is the same with or without it
+            self.actor_average = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target.requires_grad_(False)
         # fused Adam: one kernel per step instead of one per tensor (about 20 % of the update on CPU)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=settings.actor_lr, fused=True)
