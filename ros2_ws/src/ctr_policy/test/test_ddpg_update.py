@@ -1,5 +1,7 @@
 """The DDPG update's options: action penalty, learning-rate schedule, twin critics, TD3 smoothing and delay."""
 
+import dataclasses
+
 import pytest
 import torch
 
@@ -161,3 +163,8 @@ def test_trainer_saves_and_evaluates_the_averaged_actor(tmp_path):
     row = trainer.rows[-1]
     assert row["eval_online_success_rate"] != "" and row["eval_success_rate"] == trainer.evaluate()["success_rate"]
     assert not torch.equal(trainer.agent.actor(x), trainer.agent.actor_average(x))
+    # averaging only watches: the same seed without it trains the very same actor
+    plain = Trainer(dataclasses.replace(config, policy_average_tau=0.0, out_dir=str(tmp_path / "plain")))
+    plain.run()
+    for a, b in zip(plain.agent.actor.parameters(), trainer.agent.actor.parameters()):
+        assert torch.equal(a, b)
