@@ -1,6 +1,6 @@
 """Where a saved policy's mean final error comes from: the far tail, stuck and still-moving goals.
 
-    python benchmarks/failure_breakdown.py --policy ros2_ws/src/ctr_policy/policies/paper2.pt [--goals 1000] [--seed 7] [--episode-steps 0]
+    python benchmarks/failure_breakdown.py --policy ros2_ws/src/ctr_policy/policies/paper2.pt [--goals 1000] [--seed 7] [--episode-steps 0] [--plot out.png]
 
 Runs the evaluation's episode (``ctr_policy.evaluation``: the episode stops at the first step
 within the tolerance) on the held-out set and prints, in millimetres,
@@ -9,7 +9,8 @@ within the tolerance) on the held-out set and prints, in millimetres,
 * the start-to-goal distance of the far goals against all goals;
 * of the goals not reached, how many are stuck (the tip moved less than 1 mm over the last 50
   steps) and how many were still moving when the episode ended;
-* the distribution of the steps the policy needed to reach its goals (to choose episode lengths).
+* the distribution of the steps the policy needed to reach its goals (to choose episode lengths);
+* with ``--plot``, a PNG: the histogram of those steps, and the final errors against start distance.
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--tolerance-mm", type=float, default=1.0)
     parser.add_argument("--episode-steps", type=int, default=0, help="0: as trained")
+    parser.add_argument("--plot", default="", help="write the steps histogram and error scatter to this PNG")
     args = parser.parse_args(argv)
     policy = load_policy(args.policy)
     tubes = tubes_from_dict(policy.tubes)
@@ -85,7 +87,36 @@ def main(argv=None) -> dict:
     print(f"  not reached {result['not_reached']}: stuck (tip moved < {STUCK_MOTION_MM:.0f} mm over the last {window} steps) {result['stuck']}, still moving {result['still_moving']}")
     print(f"  steps to goal of the reached: {result['steps_to_goal']}")
     print(json.dumps(result))
+    if args.plot:
+        plot(args.plot, result, steps[reached], start_mm, error_mm, stuck, reached, args.tolerance_mm)
     return result
+
+
+def plot(path: str, result: dict, steps_reached: np.ndarray, start_mm, error_mm, stuck, reached, tolerance_mm: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4), dpi=110)
+    left.hist(steps_reached, bins=np.arange(0, result["episode_steps"] + 6, 5), color="tab:blue")
+    left.axvline(result["episode_steps"], color="k", ls="--", label=f"episode limit ({result['episode_steps']} steps)")
+    left.set_xlabel("steps to reach the goal (within 1 mm)")
+    left.set_ylabel("goals")
+    left.legend(fontsize=8)
+    moving = ~reached & ~stuck
+    for mask, style, label in ((reached, dict(s=4, color="tab:green"), "reached"), (stuck, dict(s=18, color="tab:red", marker="x"), "stuck"),
+                               (moving, dict(s=18, color="tab:orange", marker="^"), "still moving at the end")):
+        right.scatter(start_mm[mask], error_mm[mask], label=f"{label} ({int(mask.sum())})", **style)
+    right.axhline(tolerance_mm, color="k", ls="--", lw=0.8)
+    right.set_yscale("log")
+    right.set_xlabel("start-to-goal distance (mm)")
+    right.set_ylabel("final error (mm)")
+    right.legend(fontsize=8)
+    fig.suptitle(f"{result['policy']}: {result['reached']:.1%} reached, mean {result['mean_error_mm']:.2f} mm ({result['goals']} goals, seed {result['seed']})", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

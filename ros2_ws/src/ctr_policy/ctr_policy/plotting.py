@@ -17,6 +17,9 @@ def plot_learning_curve(rows: list[dict], path: str | Path, title: str = "") -> 
     ax.plot(steps, [r["eval_success_rate"] for r in rows], "-", color="tab:orange", label="eval success (1 mm, reached)")
     if rows and "eval_held_success_rate" in rows[0]:
         ax.plot(steps, [r["eval_held_success_rate"] for r in rows], "-", color="tab:green", label="eval success (1 mm, held to the end)")
+    online = [(r["env_steps"], float(r["eval_online_success_rate"])) for r in rows if r.get("eval_online_success_rate") not in (None, "")]
+    if online:  # weight averaging on: the plotted eval is the average, this the actor it averages
+        ax.plot(*zip(*online), ":", color="tab:red", label="eval success (online actor, not saved)")
     ax.plot(steps, [r["train_success_rate"] for r in rows], "-", color="tab:blue", alpha=0.5, label="train success")
     ax.set_xlabel("environment steps")
     ax.set_ylabel("success rate")
