@@ -5,10 +5,12 @@ NumPy, reward recomputation, normalisation, critic + actor step, Polyak update.
 bare: the textbook DDPG update (two MLPs, Adam, MSE critic loss, -Q actor loss, Polyak) on
 pre-made random tensors of the same shapes: no sampling, no normalisation. With
 ``--twin-critics`` both sides train two critics and take the minimum in the target (TD3's
-clipped double Q, the trainer's default).
+clipped double Q, the trainer's default). ``--td3`` adds TD3's other two parts on both sides:
+target-policy smoothing (noise 0.2, clip 0.5) and an actor + target update every second critic
+update (the recipe of the shipped 2-tube policy).
 
 Prints updates/s of both after a burn-in and the ratio bare/ours (time per update of ours
-divided by bare's; target <= 1.5). Usage: python benchmarks/bench_learner.py [--tubes 4] [--twin-critics]
+divided by bare's; target <= 1.5). Usage: python benchmarks/bench_learner.py [--tubes 4] [--twin-critics] [--td3]
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def mlp(i, o, hidden):
     return nn.Sequential(*layers, nn.Linear(prev, o))
 
 
-def bare_update_fn(in_dim, act_dim, hidden, batch, twin=False, gamma=0.95, tau=0.001):
+def bare_update_fn(in_dim, act_dim, hidden, batch, twin=False, td3=False, gamma=0.95, tau=0.001):
     actor, actor_t = mlp(in_dim, act_dim, hidden), mlp(in_dim, act_dim, hidden)
     critics = [mlp(in_dim + act_dim, 1, hidden) for _ in range(2 if twin else 1)]
     critics_t = [mlp(in_dim + act_dim, 1, hidden) for _ in critics]
@@ -46,16 +48,23 @@ def bare_update_fn(in_dim, act_dim, hidden, batch, twin=False, gamma=0.95, tau=0
     a, r = torch.rand(batch, act_dim) * 2 - 1, -torch.rand(batch)
     online = list(actor.parameters()) + critic_params
     target = list(actor_t.parameters()) + [p for c in critics_t for p in c.parameters()]
+    count = [0]
 
     def update():
         with torch.no_grad():
-            xa2 = torch.cat([x2, torch.tanh(actor_t(x2))], -1)
+            a2 = torch.tanh(actor_t(x2))
+            if td3:
+                a2 = (a2 + (torch.randn_like(a2) * 0.2).clamp(-0.5, 0.5)).clamp(-1, 1)
+            xa2 = torch.cat([x2, a2], -1)
             y = r + gamma * torch.stack([c(xa2).squeeze(-1) for c in critics_t]).min(0).values
         xa = torch.cat([x, a], -1)
         lc = sum(((c(xa).squeeze(-1) - y) ** 2).mean() for c in critics)
         opt_c.zero_grad()
         lc.backward()
         opt_c.step()
+        count[0] += 1
+        if td3 and count[0] % 2:
+            return
         la = -critics[0](torch.cat([x, torch.tanh(actor(x))], -1)).mean()
         opt_a.zero_grad()
         la.backward()
@@ -67,11 +76,11 @@ def bare_update_fn(in_dim, act_dim, hidden, batch, twin=False, gamma=0.95, tau=0
     return update
 
 
-def ours_update_fn(n_tubes, hidden, batch, twin=False):
+def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False):
     env = BatchedCtrReach(n_tubes, num_envs=8, seed=0)
     obs = env.reset()
     t_max = env.max_episode_steps
-    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(hidden_sizes=hidden, twin_critics=twin))
+    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(hidden_sizes=hidden, twin_critics=twin, target_noise=0.2 if td3 else 0.0, policy_delay=2 if td3 else 1))
     buf = HerReplayBuffer(env.obs_dim, 3, env.action_dim, t_max, 100 * t_max, lambda g1, g2: sparse_reward(g1, g2, 1e-3), seed=0)
     rng = np.random.default_rng(0)
     for _ in range(4):  # fill with real episodes
@@ -106,22 +115,23 @@ def main():
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--twin-critics", action="store_true", help="two critics and a clipped double-Q target on both sides")
+    parser.add_argument("--td3", action="store_true", help="also target-policy smoothing and a policy delay of 2 on both sides")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     hidden = (128, 128, 128)
-    ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch, args.twin_critics)
-    bare = bare_update_fn(in_dim, act_dim, hidden, args.batch, args.twin_critics)
+    ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch, args.twin_critics, args.td3)
+    bare = bare_update_fn(in_dim, act_dim, hidden, args.batch, args.twin_critics, args.td3)
     # interleave to share any drift in machine load
     ours_rate, bare_rate = [], []
     for _ in range(3):
         ours_rate.append(rate(ours, args.seconds / 3))
         bare_rate.append(rate(bare, args.seconds / 3))
     o, b = float(np.median(ours_rate)), float(np.median(bare_rate))
-    print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden} twin_critics={args.twin_critics}")
+    print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden} twin_critics={args.twin_critics} td3={args.td3}")
     print(f"ours (HER sample + normalise + DDPG update): {o:8.1f} updates/s  ({1e3 / o:.3f} ms/update)")
     print(f"bare torch DDPG update:                      {b:8.1f} updates/s  ({1e3 / b:.3f} ms/update)")
     print(f"time ratio ours/bare: {b / o:.3f}  (target <= 1.5)")
-    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o, "twin_critics": args.twin_critics}))
+    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o, "twin_critics": args.twin_critics, "td3": args.td3}))
 
 
 if __name__ == "__main__":

@@ -8,5 +8,6 @@ source "$ROOT/scripts/env.sh"
 python "$ROOT/benchmarks/bench_kinematics.py"
 python "$ROOT/benchmarks/bench_sim_node_rate.py"
 python "$ROOT/benchmarks/bench_learner.py" --twin-critics  # the trainer default
+python "$ROOT/benchmarks/bench_learner.py" --twin-critics --td3 --tubes 2  # the shipped 2-tube recipe
 python "$ROOT/benchmarks/bench_learner.py"  # one critic, as in the paper
 python "$ROOT/benchmarks/bench_closed_loop.py"
