@@ -151,9 +151,11 @@ def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path):
     params = [f"{k}:={str(v).lower() if isinstance(v, bool) else v}" for k, v in {**SMALL, "episodes": 0, "output_dir": out}.items()]
     sim = subprocess.Popen([str(installed("ctr_sim", "sim_node")), "--ros-args", "-p", "tubes:=paper3"], env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    recorder = subprocess.Popen([str(installed("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={tmp_path / 'rec'}",
-                                 "-p", "topics:=['/training_step', '/joint_states']"], env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
+    rec_log = tmp_path / "recorder.log"
+    with open(rec_log, "w") as rec_log_file:
+        recorder = subprocess.Popen([str(installed("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={tmp_path / 'rec'}",
+                                     "-p", "topics:=['/training_step', '/joint_states']"], env=dict(env, RCUTILS_LOGGING_BUFFERED_STREAM="0"),
+                                    stdout=rec_log_file, stderr=subprocess.STDOUT, text=True)
     with open(log, "w") as log_file:
         trainer = subprocess.Popen([str(installed("ctr_policy", "trainer_node")), "--ros-args",
                                     *itertools.chain.from_iterable(("-p", p) for p in params)],
@@ -161,11 +163,16 @@ def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path):
     try:
         # Mid-run: after the second episode, so at least one checkpoint and some flushed data exist.
         assert _wait_for(lambda: "episode 2:" in log.read_text() or trainer.poll() is not None, 60), log.read_text()
+        # the recorder subscribes to a topic once it has discovered its type: wait for that too
+        assert _wait_for(lambda: "recording /training_step" in rec_log.read_text(), 30), rec_log.read_text()
+        episodes_then = log.read_text().count("episode ")
+        assert _wait_for(lambda: log.read_text().count("episode ") > episodes_then or trainer.poll() is not None, 60), log.read_text()
         assert trainer.poll() is None, log.read_text()
         trainer.send_signal(signal.SIGTERM)
         trainer.wait(timeout=30)
         recorder.send_signal(signal.SIGTERM)
-        recorder_out, _ = recorder.communicate(timeout=20)
+        recorder.wait(timeout=20)
+        recorder_out = rec_log.read_text()
     finally:
         for proc in (trainer, recorder, sim):
             if proc.poll() is None:
