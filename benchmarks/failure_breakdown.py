@@ -2,8 +2,8 @@
 
     python benchmarks/failure_breakdown.py --policy ros2_ws/src/ctr_policy/policies/paper2.pt [--goals 1000] [--seed 7] [--episode-steps 0] [--plot out.png]
 
-Runs the evaluation's episode (``ctr_policy.evaluation``: the episode stops at the first step
-within the tolerance) on the held-out set and prints, in millimetres,
+Runs the evaluation's episode (``ctr_policy.evaluation.rollout``: the episode stops at the first
+step within the tolerance) on the held-out set and prints, in millimetres,
 * the mean final error, the share of it owed to goals ending more than 10 mm off, and the mean of
   the others;
 * the start-to-goal distance of the far goals against all goals;
@@ -20,7 +20,7 @@ import json
 
 import numpy as np
 
-from ctr_policy.evaluation import held_out_env
+from ctr_policy.evaluation import held_out_env, rollout
 from ctr_policy.policy_io import load_policy
 from ctr_sim.env import goal_errors_m
 from ctr_sim.tubes import tubes_from_dict
@@ -28,26 +28,6 @@ from ctr_sim.tubes import tubes_from_dict
 FAR_MM = 10.0
 STUCK_WINDOW_STEPS = 50
 STUCK_MOTION_MM = 1.0
-
-
-def rollout(policy, env, tolerance_m: float):
-    """The evaluation's stop-at-success episode, keeping the tip path: (errors_mm, steps, tips_m)."""
-    obs = env.observe()
-    n, t_max = env.num_envs, env.max_episode_steps
-    tips_m = np.empty((t_max + 1, n, 3))
-    stopped = np.zeros(n, dtype=bool)
-    steps = np.full(n, -1)
-    for t in range(t_max + 1):
-        tips_m[t] = env.tip_m
-        newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
-        steps[newly] = t
-        stopped |= newly
-        if t == t_max:
-            break
-        action = policy.act(obs["observation"], obs["desired_goal"])
-        action[stopped] = 0.0
-        obs, *_ = env.step(action)
-    return goal_errors_m(env.tip_m, env.goal_m) * 1e3, steps, tips_m
 
 
 def main(argv=None) -> dict:
@@ -63,11 +43,12 @@ def main(argv=None) -> dict:
     tubes = tubes_from_dict(policy.tubes)
     env = held_out_env(tubes, args.goals, args.seed, policy.env.get("step_preset", "release"), args.episode_steps or policy.env.get("episode_steps"))
     start_mm = goal_errors_m(env.tip_m, env.goal_m) * 1e3
-    error_mm, steps, tips_m = rollout(policy, env, args.tolerance_mm * 1e-3)
-    reached = steps >= 0
+    tip_path_m: list = []
+    error_mm, steps = rollout(policy.act, env, args.tolerance_mm * 1e-3, stop_on_success=True, tip_path_m=tip_path_m)
+    reached = error_mm <= args.tolerance_mm  # as evaluate_actions reads success
     far = error_mm > FAR_MM
-    window = min(STUCK_WINDOW_STEPS, env.max_episode_steps)
-    moved_mm = np.linalg.norm(tips_m[-1] - tips_m[-1 - window], axis=-1) * 1e3
+    window = min(STUCK_WINDOW_STEPS, len(tip_path_m) - 1)  # the path is shorter when every goal was reached early
+    moved_mm = np.linalg.norm(tip_path_m[-1] - tip_path_m[-1 - window], axis=-1) * 1e3
     stuck = ~reached & (moved_mm < STUCK_MOTION_MM)
     result = {
         "policy": args.policy, "goals": args.goals, "seed": args.seed, "episode_steps": int(env.max_episode_steps),

@@ -140,11 +140,13 @@ class DdpgAgent:
         self.actor_target.load_state_dict(self.actor.state_dict())
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.actor_target.requires_grad_(False)
+        self.critic_target.requires_grad_(False)
         self.actor_average = None
+        self._average_pair: tuple[list, list] | None = None
         if settings.policy_average_tau > 0.0:
             # a copy, not a new Actor: no draw from torch's RNG, so training is the same with or without it
             self.actor_average = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic_target.requires_grad_(False)
+            self._average_pair = (list(self.actor_average.parameters()), list(self.actor.parameters()))
         # fused Adam: one kernel per step instead of one per tensor (about 20 % of the update on CPU)
         self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=settings.actor_lr, fused=True)
         self.critic_opt = torch.optim.Adam(self.critic.parameters(), lr=settings.critic_lr, fused=True)
@@ -221,8 +223,8 @@ class DdpgAgent:
 
         with torch.no_grad():
             torch._foreach_lerp_(self._target, self._online, s.tau)
-            if self.actor_average is not None:
-                torch._foreach_lerp_(list(self.actor_average.parameters()), list(self.actor.parameters()), s.policy_average_tau)
+            if self._average_pair is not None:
+                torch._foreach_lerp_(*self._average_pair, s.policy_average_tau)
         self._last_actor_loss = actor_loss.detach()
         return critic_loss.detach(), self._last_actor_loss
 

@@ -41,9 +41,9 @@ def evaluate_actions(
     episode_steps: int | None = None,
 ) -> dict:
     """Run ``act(obs, goal)`` on the held-out set; success rate and final-error statistics (mm)."""
-    stop_error_mm, steps_to_stop = _rollout(act, held_out_env(tubes, goals, seed, step_preset, episode_steps), tolerance_m, stop_on_success=True)
+    stop_error_mm, steps_to_stop = rollout(act, held_out_env(tubes, goals, seed, step_preset, episode_steps), tolerance_m, stop_on_success=True)
     env = held_out_env(tubes, goals, seed, step_preset, episode_steps)
-    held_error_mm, _ = _rollout(act, env, tolerance_m, stop_on_success=False)
+    held_error_mm, _ = rollout(act, env, tolerance_m, stop_on_success=False)
     reached = stop_error_mm <= tolerance_m * 1e3
     return {
         "success_rate": float(np.mean(reached)),
@@ -64,8 +64,12 @@ def evaluate_actions(
     }
 
 
-def _rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Deterministic episode of every held-out goal; final errors (mm) and steps taken."""
+def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool, tip_path_m: list | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Deterministic episode of every held-out goal; final errors (mm) and steps taken.
+
+    With ``tip_path_m`` (a list), the tip positions (m, (num_envs, 3)) before every step and after
+    the last one are appended to it; the path ends early when every episode has stopped.
+    """
     obs = env.observe()
     stopped = np.zeros(env.num_envs, dtype=bool)
     steps = np.full(env.num_envs, env.max_episode_steps)
@@ -76,12 +80,16 @@ def _rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: boo
             stopped |= newly
             if stopped.all():
                 break
+        if tip_path_m is not None:
+            tip_path_m.append(env.tip_m.copy())
         action = act(obs["observation"], obs["desired_goal"])
         action[stopped] = 0.0  # a stopped episode: the robot holds still
         obs, *_ = env.step(action)
     if stop_on_success:
         newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
         steps[newly] = env.max_episode_steps
+    if tip_path_m is not None:
+        tip_path_m.append(env.tip_m.copy())
     return goal_errors_m(env.tip_m, env.goal_m) * 1e3, steps
 
 

@@ -137,7 +137,7 @@ class Trainer:
     def evaluate(self, actor=None) -> dict:
         """The held-out evaluation of ``actor`` (default: the one that is saved, ``agent.policy_actor``)."""
         c = self.config
-        actor = actor or self.agent.policy_actor
+        actor = actor if actor is not None else self.agent.policy_actor
         return evaluate_actions(
             lambda obs, goal: self.agent.act(obs, goal, actor=actor), self.env.tubes, goals=c.eval_goals, seed=c.eval_seed,
             tolerance_m=c.eval_tolerance_mm * 1e-3, step_preset=c.step_preset, episode_steps=self.env.max_episode_steps,
