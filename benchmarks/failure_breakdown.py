@@ -10,6 +10,8 @@ step within the tolerance) on the held-out set and prints, in millimetres,
 * of the goals not reached, how many are stuck (the tip moved less than 1 mm over the last 50
   steps) and how many were still moving when the episode ended;
 * the distribution of the steps the policy needed to reach its goals (to choose episode lengths);
+* how fast it moves far from the goal: the mean |action| of each joint (Eq. 7 order, a fraction
+  of the step limit) over the steps taken more than 30 mm from the goal;
 * with ``--plot``, a PNG: the histogram of those steps, and the final errors against start distance.
 """
 
@@ -28,6 +30,17 @@ from ctr_sim.tubes import tubes_from_dict
 FAR_MM = 10.0
 STUCK_WINDOW_STEPS = 50
 STUCK_MOTION_MM = 1.0
+FAR_FROM_GOAL_M = 0.03
+
+
+def recording_far_actions(act, far_actions: list):
+    """``act`` that also appends |action| of the rows more than FAR_FROM_GOAL_M from their goal."""
+    def wrapped(obs, goal):
+        action = act(obs, goal)
+        far = np.linalg.norm(obs[:, -3:] - goal, axis=-1) > FAR_FROM_GOAL_M  # the tip is the last 3 of the observation
+        far_actions.append(np.abs(action[far]))
+        return action
+    return wrapped
 
 
 def main(argv=None) -> dict:
@@ -44,7 +57,8 @@ def main(argv=None) -> dict:
     env = held_out_env(tubes, args.goals, args.seed, policy.env.get("step_preset", "release"), args.episode_steps or policy.env.get("episode_steps"))
     start_mm = goal_errors_m(env.tip_m, env.goal_m) * 1e3
     tip_path_m: list = []
-    error_mm, steps = rollout(policy.act, env, args.tolerance_mm * 1e-3, stop_on_success=True, tip_path_m=tip_path_m)
+    far_actions: list = []
+    error_mm, steps = rollout(recording_far_actions(policy.act, far_actions), env, args.tolerance_mm * 1e-3, stop_on_success=True, tip_path_m=tip_path_m)
     reached = error_mm <= args.tolerance_mm  # as evaluate_actions reads success
     far = error_mm > FAR_MM
     window = min(STUCK_WINDOW_STEPS, len(tip_path_m) - 1)  # the path is shorter when every goal was reached early
@@ -58,6 +72,7 @@ def main(argv=None) -> dict:
         "start_distance_median_mm": {"far": float(np.median(start_mm[far])) if far.any() else None, "all": float(np.median(start_mm))},
         "not_reached": int((~reached).sum()), "stuck": int(stuck.sum()), "still_moving": int((~reached & ~stuck).sum()),
         "stuck_error_median_mm": float(np.median(error_mm[stuck])) if stuck.any() else None,
+        "mean_abs_action_far_from_goal": [round(float(v), 3) for v in np.concatenate(far_actions).mean(0)] if sum(map(len, far_actions)) else None,
         "steps_to_goal": {q: float(np.percentile(steps[reached], int(q[1:]))) for q in ("p50", "p90", "p95", "p99")} | {"max": int(steps[reached].max())},
     }
     print(f"{args.policy}: {args.goals} goals of seed {args.seed}, {env.max_episode_steps}-step episodes")
@@ -67,6 +82,7 @@ def main(argv=None) -> dict:
     print(f"  start-to-goal distance, median: far goals {'-' if far_start is None else round(far_start)} mm, all goals {result['start_distance_median_mm']['all']:.0f} mm")
     print(f"  not reached {result['not_reached']}: stuck (tip moved < {STUCK_MOTION_MM:.0f} mm over the last {window} steps) {result['stuck']}, still moving {result['still_moving']}")
     print(f"  steps to goal of the reached: {result['steps_to_goal']}")
+    print(f"  mean |action| per joint (fraction of the step limit) while > {FAR_FROM_GOAL_M * 1e3:.0f} mm from the goal: {result['mean_abs_action_far_from_goal']}")
     print(json.dumps(result))
     if args.plot:
         plot(args.plot, result, steps[reached], start_mm, error_mm, stuck, reached, args.tolerance_mm)
