@@ -57,7 +57,8 @@ class TrainConfig:
     tolerance_schedule: str = _f("exponential", "goal tolerance schedule: constant, linear or exponential (the paper trains at a constant 1 mm and proposes a decay)")
     tolerance_initial_mm: float = _f(10.0, "training goal tolerance at step 0 (mm; paper: constant 1 mm)")
     tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
-    tolerance_decay_steps: int = _f(300_000, "environment steps over which the tolerance decays")
+    tolerance_decay_steps: int = _f(0, "environment steps over which the tolerance decays (0 = tolerance_decay_fraction x total_steps, so the curriculum follows the run's budget; the shipped policies used 300000 of 500000)")
+    tolerance_decay_fraction: float = _f(0.6, "with tolerance_decay_steps 0: the fraction of total_steps over which the tolerance decays")
     eval_interval: int = _f(25_000, "environment steps between evaluations")
     eval_goals: int = _f(500, "held-out evaluation goals")
     eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
@@ -71,6 +72,12 @@ class TrainConfig:
     @property
     def hidden(self) -> tuple[int, ...]:
         return tuple(int(x) for x in self.hidden_sizes.split(",") if x.strip())
+
+    def tolerance_decay_steps_for_run(self) -> int:
+        """Steps over which the goal tolerance decays: the explicit value, else a fraction of the budget."""
+        if self.tolerance_decay_steps > 0:
+            return self.tolerance_decay_steps
+        return max(1, int(round(self.tolerance_decay_fraction * self.total_steps)))
 
     def learning_rate_scale(self, env_steps: int) -> float:
         """Factor on the learning rates after ``env_steps`` steps: 1, then linear to lr_final_scale."""
@@ -109,6 +116,10 @@ def config_from_args(argv=None) -> TrainConfig:
         parser.error(f"--target-policy-noise must be >= 0 and --target-noise-clip > 0, got {args.target_policy_noise} and {args.target_noise_clip}")
     if not 0.0 <= args.policy_average_tau < 1.0:
         parser.error(f"--policy-average-tau: must be in [0, 1), got {args.policy_average_tau}")
+    if args.tolerance_decay_steps < 0:
+        parser.error(f"--tolerance-decay-steps: must be >= 0 (0 = follow the budget), got {args.tolerance_decay_steps}")
+    if not 0.0 < args.tolerance_decay_fraction <= 1.0:
+        parser.error(f"--tolerance-decay-fraction: must be in (0, 1], got {args.tolerance_decay_fraction}")
     if args.policy_delay < 1:
         parser.error(f"--policy-delay: must be >= 1, got {args.policy_delay}")
     return TrainConfig(**vars(args))

@@ -51,7 +51,7 @@ class Trainer:
         self.rng = np.random.default_rng(c.seed)
         self.env = BatchedCtrReach(c.tubes, num_envs=c.num_envs, step_preset=c.step_preset, max_episode_steps=c.episode_steps or None, seed=c.seed)
         env = self.env
-        self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps)
+        self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps_for_run())
         window_lengths_m = self.env.tubes.lengths_m if c.extension_window_input else ()
         self.settings = DdpgSettings(
             gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,

@@ -69,7 +69,8 @@ from ctr_sim.ros_conversions import BASE_FRAME, joints_from_joint_state
 # simulator evaluation, output_dir / checkpoint_interval_episodes instead.
 EXCLUDED_FIELDS = {"num_envs", "total_steps", "eval_interval", "eval_goals", "eval_seed", "eval_tolerance_mm",
                    "checkpoint_interval", "out_dir", "progress"}
-FIELD_DEFAULTS = {"tubes": "paper3"}  # sim_node's default tube set
+# sim_node's default tube set; a run here has no step budget, so the tolerance decay has a fixed length
+FIELD_DEFAULTS = {"tubes": "paper3", "tolerance_decay_steps": 300_000}
 NOISE_TYPES = ("type1", "type2", "type3", "type4")
 SCHEDULES = ("constant", "linear", "exponential")
 NODE_PARAMETERS = {
