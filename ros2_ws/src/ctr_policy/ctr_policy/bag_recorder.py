@@ -116,8 +116,9 @@ class BagRecorder:
         type_name = type_name_of(cls)
 
         def on_message(data: bytes, info) -> None:
-            self._record(topic, type_name, data, info)
-            if callback is not None:
+            # Only what went into the bag reaches the callback: a node that counts what it used
+            # (trainer_node) then agrees with the bag even for a message in flight at close().
+            if self._record(topic, type_name, data, info) and callback is not None:
                 callback(deserialize_message(data, cls))
 
         subscription = self.node.create_subscription(cls, topic, on_message, qos or self._adapted_qos(topic), raw=True)
@@ -145,10 +146,11 @@ class BagRecorder:
                 offered = [i.qos_profile for i in self.node.get_publishers_info_by_topic(topic)]
             self.writer.add_topic(topic, type_name, offered)
 
-    def _record(self, topic: str, type_name: str, data: bytes, info) -> None:
+    def _record(self, topic: str, type_name: str, data: bytes, info) -> bool:
+        """Write one received message; False if the bag was already closed (the message is dropped)."""
         if self._closed:
             self.dropped_after_close += 1
-            return
+            return False
         info = info or {}
         log_ns = int(info.get("received_timestamp") or 0) or time.time_ns()
         try:
@@ -159,6 +161,8 @@ class BagRecorder:
             if not self.writer.closed:
                 raise
             self.dropped_after_close += 1
+            return False
+        return True
 
     def add_publisher(self, publisher) -> None:
         """Register the topic of one of the node's own publishers (its QoS as the offered profile)."""

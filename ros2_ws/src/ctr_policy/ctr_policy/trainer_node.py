@@ -525,12 +525,16 @@ class GraphTrainer:
                     f"episode {trainer.episodes}: success at the end {success:.0f}, "
                     f"{self.steps_this_run / max(self.collect_s, 1e-9):.0f} steps/s, buffer {trainer.buffer.transitions} transitions")
         except StopRequested:
-            self.stopped_by_signal = True
-            node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
+            pass
         except (GraphError, BagError) as exc:
             self.error = str(exc)
             node.get_logger().error(self.error)
         finally:
+            # A signal between episodes (during the updates or a checkpoint) ends the loop by its
+            # condition, not by StopRequested: it is a stop by signal all the same.
+            self.stopped_by_signal = node.stop_event.is_set()
+            if self.stopped_by_signal:
+                node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
             node.close_bag()
             self.checkpoint()
         summary = {

@@ -52,8 +52,10 @@ def ros_context():
         rclpy.try_shutdown(context=context)
 
 
-def run_in_process(context, out_dir: Path, **parameters) -> dict:
-    """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here."""
+def run_in_process(context, out_dir: Path, prepare=None, **parameters) -> dict:
+    """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here.
+
+    ``prepare(graph_trainer)``, if given, runs just before ``run()`` (to inject events)."""
     from ctr_sim.sim_node import SimNode
     from ctr_policy.trainer_node import GraphTrainer, TrainerNode
 
@@ -67,6 +69,8 @@ def run_in_process(context, out_dir: Path, **parameters) -> dict:
     spinner.start()
     try:
         graph_trainer = GraphTrainer(trainer)
+        if prepare is not None:
+            prepare(graph_trainer)
         summary = graph_trainer.run()
         summary["buffer"] = graph_trainer.trainer.buffer
     finally:
@@ -126,6 +130,24 @@ def test_trainer_bag_has_every_topic_with_the_published_counts(ros_context, tmp_
         np.testing.assert_array_equal(buffer.obs[:3], replay["obs"])
         np.testing.assert_array_equal(buffer.goal[:3], replay["goal"])
         np.testing.assert_allclose(buffer.action[:3], np.clip(replay["action"], -1.0, 1.0), atol=1e-6)
+
+
+def test_a_signal_between_episodes_is_recorded_as_stopped_by_signal(ros_context, tmp_path):
+    """SIGTERM's handler only sets stop_event; set it during the updates after episode 1 (between
+    episodes, where no StopRequested is raised): the run still reports a stop by signal."""
+    def prepare(graph_trainer):
+        train_batch = graph_trainer.trainer.train_batch
+
+        def train_then_signal(count):
+            train_batch(count)
+            graph_trainer.node.stop_event.set()
+
+        graph_trainer.trainer.train_batch = train_then_signal
+
+    summary = run_in_process(ros_context, tmp_path / "run", prepare=prepare, episodes=5, warmup_steps=0)
+    assert summary["error"] == ""
+    assert summary["episodes"] == 1 and summary["stopped_by_signal"]
+    assert torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["episodes"] == 1
 
 
 def installed(package: str, executable: str) -> Path:
