@@ -12,9 +12,9 @@ import json
 import sys
 from pathlib import Path
 
-import torch
-
+from ctr_policy.checkpoint_io import CheckpointError, load_checkpoint_state
 from ctr_policy.config import TrainConfig
+from ctr_policy.file_checks import NonFiniteError
 from ctr_policy.policy_io import save_policy
 from ctr_policy.train import Trainer
 
@@ -24,10 +24,16 @@ LEGACY_DEFAULTS = {"fine_delta_scale_m": 0.0}
 
 
 def export(run_dir: Path, out: Path) -> dict:
-    state = torch.load(run_dir / "checkpoint.pt", map_location="cpu", weights_only=True)
+    loaded = load_checkpoint_state(run_dir)
+    if loaded is None:
+        raise CheckpointError(f"checkpoint {str(run_dir / 'checkpoint.pt')!r}: file not found")
+    _, state = loaded
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
     stored = {**LEGACY_DEFAULTS, **state["config"]}
-    config = TrainConfig(**{k: v for k, v in stored.items() if k in fields})
+    try:
+        config = TrainConfig(**{k: v for k, v in stored.items() if k in fields})
+    except (TypeError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {str(run_dir / 'checkpoint.pt')!r}: field 'config' is invalid ({exc})") from None
     config.out_dir = str(run_dir)
     config.progress = False
     trainer = Trainer(config)
@@ -42,7 +48,11 @@ def main(argv=None) -> int:
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--out", type=Path, default=None, help="default: RUN_DIR/policy.pt")
     args = parser.parse_args(argv)
-    print(json.dumps(export(args.run_dir, args.out or args.run_dir / "policy.pt")))
+    try:
+        print(json.dumps(export(args.run_dir, args.out or args.run_dir / "policy.pt")))
+    except (CheckpointError, NonFiniteError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 

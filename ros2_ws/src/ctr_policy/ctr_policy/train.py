@@ -23,12 +23,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from ctr_policy.checkpoint_io import CheckpointError, load_checkpoint_state, load_replay, save_unit
 from ctr_policy.config import TrainConfig, config_from_args
+from ctr_policy.file_checks import NonFiniteError, require_finite
 from ctr_policy.ddpg import DdpgAgent, DdpgSettings
 from ctr_policy.evaluation import evaluate_actions
 from ctr_policy.her_buffer import HerReplayBuffer
 from ctr_policy.noise import AdaptiveParameterNoise, NoiseSettings, make_action_noise
-from ctr_policy.policy_io import atomic_torch_save, policy_payload, save_policy
+from ctr_policy.policy_io import policy_payload, save_policy
 from ctr_sim.env import BatchedCtrReach, sparse_reward
 from ctr_sim.goal_tolerance import GoalToleranceSchedule
 
@@ -81,6 +83,7 @@ class Trainer:
         self.last_losses = (float("nan"), float("nan"))
         self.recent_success: list[float] = []
         self.best_success = -1.0
+        self.last_evaluation: dict = {}
 
     # ----------------------------------------------------------------- collection
     def collect_episodes(self) -> None:
@@ -154,7 +157,10 @@ class Trainer:
             extra={"config": dataclasses.asdict(self.config), "env_steps": self.env_steps, "evaluation": evaluation or {}},
         )
 
-    def save_checkpoint(self) -> None:
+    def save_checkpoint(self, evaluation: dict | None = None) -> None:
+        """``checkpoint.pt``, ``replay.npz`` and ``policy.pt`` (with ``evaluation``, default the latest)
+        as one atomic unit (:func:`ctr_policy.checkpoint_io.save_unit`). Refuses non-finite tensors
+        (:class:`NonFiniteError` naming the tensor) before anything is written."""
         state = {
             "agent": self.agent.state_dict(), "env_steps": self.env_steps, "episodes": self.episodes, "updates": self.updates,
             "wall_s": self.wall_s, "rows": self.rows, "config": dataclasses.asdict(self.config),
@@ -163,16 +169,41 @@ class Trainer:
             "rng": {"numpy": json.dumps(self.rng.bit_generator.state), "env": json.dumps(self.env.np_random.bit_generator.state),
                     "buffer": json.dumps(self.buffer.rng.bit_generator.state), "torch": torch.get_rng_state()},
         }
-        replay_tmp = self.out_dir / "replay.tmp.npz"
-        np.savez(replay_tmp, **self.buffer.state_dict())
-        os.replace(replay_tmp, self.out_dir / "replay.npz")
-        atomic_torch_save(state, self.out_dir / "checkpoint.pt")
+        state["replay_episodes_added"] = self.buffer.episodes_added
+        replay = self.buffer.state_dict()
+        policy = self.policy_payload(self.last_evaluation if evaluation is None else evaluation)
+        where = f"checkpoint of {str(self.out_dir)!r}: refusing to save"
+        require_finite(state["agent"], where, "agent")
+        require_finite(replay, where, "replay")
+        require_finite({"actor": policy["actor"], "features": policy["features"]}, where, "policy")
+        save_unit(self.out_dir, f"step_{self.env_steps:012d}", {
+            "checkpoint.pt": lambda path: torch.save(state, path),
+            "replay.npz": lambda path: np.savez(path, **replay),
+            "policy.pt": lambda path: save_policy(policy, path),
+        }, info={"env_steps": self.env_steps, "episodes": self.episodes, "replay_episodes_added": self.buffer.episodes_added})
 
     def load_checkpoint(self) -> bool:
-        path = self.out_dir / "checkpoint.pt"
-        if not path.exists():
+        """Resume from the run folder's verified checkpoint unit; False if there is none.
+
+        Raises :class:`CheckpointError` naming the file and the field for anything malformed,
+        truncated, inconsistent or not plain data (loaded with ``weights_only=True``)."""
+        loaded = load_checkpoint_state(self.out_dir)
+        if loaded is None:
             return False
-        state = torch.load(path, map_location="cpu", weights_only=True)
+        unit, state = loaded
+        replay = load_replay(unit / "replay.npz", self.buffer)
+        expected = state.get("replay_episodes_added")  # absent in checkpoints written before the unit layout
+        if expected is not None and int(replay["meta"][2]) != int(expected):
+            raise CheckpointError(f"replay {str(unit / 'replay.npz')!r}: {int(replay['meta'][2])} episodes added, "
+                                  f"checkpoint.pt was written with {int(expected)} (files of different saves)")
+        try:
+            self._apply_checkpoint(state, replay)
+        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError, IndexError) as exc:
+            raise CheckpointError(f"checkpoint {str(unit / 'checkpoint.pt')!r}: does not fit this configuration or is "
+                                  f"malformed ({type(exc).__name__}: {str(exc).splitlines()[0][:300] if str(exc) else ''})") from None
+        return True
+
+    def _apply_checkpoint(self, state: dict, replay: dict) -> None:
         self.agent.load_state_dict(state["agent"])
         self.env_steps, self.episodes, self.updates = state["env_steps"], state["episodes"], state["updates"]
         self.wall_s, self.rows = state["wall_s"], state["rows"]
@@ -185,9 +216,7 @@ class Trainer:
         self.env.np_random.bit_generator.state = json.loads(state["rng"]["env"])
         self.buffer.rng.bit_generator.state = json.loads(state["rng"]["buffer"])
         torch.set_rng_state(state["rng"]["torch"])
-        with np.load(self.out_dir / "replay.npz") as replay:
-            self.buffer.load_state_dict(dict(replay))
-        return True
+        self.buffer.load_state_dict(replay)
 
     def write_log(self) -> None:
         tmp = self.out_dir / "progress.csv.tmp"
@@ -202,7 +231,7 @@ class Trainer:
 
     # ---------------------------------------------------------------------- loop
     def log_evaluation(self, steps_per_s: float) -> dict:
-        evaluation = self.evaluate()
+        evaluation = self.last_evaluation = self.evaluate()
         # with weight averaging, the online actor too, for comparison (it is not saved)
         online = self.evaluate(self.agent.actor) if self.agent.actor_average is not None else {}
         row = {
@@ -250,8 +279,7 @@ class Trainer:
                     bar.set_postfix(success=f"{evaluation['success_rate']:.3f}", err_mm=f"{evaluation['mean_error_mm']:.2f}")
                     next_eval += c.eval_interval
                 if self.env_steps >= next_ckpt:
-                    self.save_checkpoint()
-                    save_policy(self.policy_payload(evaluation), self.out_dir / "policy.pt")
+                    self.save_checkpoint(evaluation)
                     next_ckpt += c.checkpoint_interval
         except KeyboardInterrupt:
             print("interrupted: writing checkpoint", file=sys.stderr)
@@ -259,8 +287,7 @@ class Trainer:
             raise
         finally:
             bar.close()
-        self.save_checkpoint()
-        save_policy(self.policy_payload(evaluation), self.out_dir / "policy.pt")
+        self.save_checkpoint(evaluation)
         summary = {"run": str(self.out_dir), "env_steps": self.env_steps, "updates": self.updates, "wall_s": round(self.wall_s, 1), **evaluation}
         (self.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         return summary
@@ -268,7 +295,11 @@ class Trainer:
 
 def main(argv=None) -> int:
     config = config_from_args(argv)
-    summary = Trainer(config).run()
+    try:
+        summary = Trainer(config).run()
+    except (CheckpointError, NonFiniteError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(json.dumps(summary))
     return 0
 

@@ -60,8 +60,9 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.bag_io import BagError, episodes_from_bags, mcap_files
 from ctr_policy.bag_recorder import BagRecorder
+from ctr_policy.checkpoint_io import CheckpointError
 from ctr_policy.config import TrainConfig
-from ctr_policy.policy_io import save_policy
+from ctr_policy.file_checks import NonFiniteError
 from ctr_sim.env import STEP_PRESETS_M, joint_observation, sparse_reward
 from ctr_sim.ros_conversions import BASE_FRAME, joints_from_joint_state
 
@@ -459,6 +460,7 @@ class GraphTrainer:
         self.prefilled_transitions = 0
         self.stopped_by_signal = False
         self.error = ""
+        self._checkpoint_refused = False
 
     def _bag_path(self, index: int) -> Path:
         return self.out_dir / "bags" / f"{self.run_name}_{self._stamp}_{index:04d}"
@@ -480,9 +482,18 @@ class GraphTrainer:
         self.node.get_logger().info(f"prefill: {len(obs)} episodes ({self.prefilled_transitions} transitions) from {len(files)} bag file(s)")
         return self.prefilled_transitions
 
-    def checkpoint(self) -> None:
-        self.trainer.save_checkpoint()
-        save_policy(self.trainer.policy_payload({}), self.out_dir / "policy.pt")
+    def checkpoint(self) -> bool:
+        """checkpoint.pt + replay.npz + policy.pt as one unit; False (and ``error`` set) if refused."""
+        if self._checkpoint_refused:
+            return False
+        try:
+            self.trainer.save_checkpoint({})
+        except NonFiniteError as exc:
+            self._checkpoint_refused = True
+            self.error = f"checkpoint not written: {exc}"
+            self.node.get_logger().error(self.error)
+            return False
+        return True
 
     def run(self) -> dict:
         node, trainer, c = self.node, self.trainer, self.config
@@ -518,8 +529,8 @@ class GraphTrainer:
                 node.recorder.flush()
                 if trainer.env_steps >= c.warmup_steps:
                     trainer.train_batch(int(round(c.updates_per_step * collected)))
-                if (trainer.episodes - start_episodes) % every == 0:
-                    self.checkpoint()
+                if (trainer.episodes - start_episodes) % every == 0 and not self.checkpoint():
+                    break
                 success = float(trainer.recent_success[-1]) if trainer.recent_success else 0.0
                 node.get_logger().info(
                     f"episode {trainer.episodes}: success at the end {success:.0f}, "
@@ -575,9 +586,14 @@ def main(args=None) -> None:
         executor.add_node(node)
         spinner = threading.Thread(target=executor.spin, name="trainer_node_executor", daemon=True)
         spinner.start()
-        summary = graph_trainer.run()
-        print(json.dumps(summary), flush=True)
-        code = 1 if summary["error"] else 0
+        try:
+            summary = graph_trainer.run()
+        except CheckpointError as exc:  # resume=true with a checkpoint that cannot be used
+            print(f"trainer_node: {exc}", file=sys.stderr, flush=True)
+            code = 2
+        else:
+            print(json.dumps(summary), flush=True)
+            code = 1 if summary["error"] else 0
     finally:
         executor.shutdown(timeout_sec=1.0)
         if spinner is not None:
