@@ -58,7 +58,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
-from ctr_policy.bag_io import BagError, episodes_from_bags, mcap_files
+from ctr_policy.bag_io import BagError, episodes_from_bags, format_skipped, mcap_files
 from ctr_policy.bag_recorder import BagRecorder
 from ctr_policy.checkpoint_io import CheckpointError
 from ctr_policy.config import TrainConfig
@@ -458,6 +458,7 @@ class GraphTrainer:
         self.collect_s = 0.0
         self.steps_this_run = 0
         self.prefilled_transitions = 0
+        self.prefill_skipped: dict[str, int] = {}
         self.stopped_by_signal = False
         self.error = ""
         self._checkpoint_refused = False
@@ -470,8 +471,13 @@ class GraphTrainer:
         if not files:
             return 0
         env, buffer = self.trainer.env, self.trainer.buffer
+        report: dict = {}
         obs, achieved, goal, action = episodes_from_bags(files, env.n_tubes, env.limits.rotation_rad, env.limits.extension_m,
-                                                         env.max_episode_steps)
+                                                         env.max_episode_steps, lengths_m=env.tubes.lengths_m, report=report)
+        if report["skipped"]:
+            self.node.get_logger().warning(f"prefill: skipped {sum(report['skipped'].values())} episode(s) or file(s): "
+                                           f"{format_skipped(report)}")
+        self.prefill_skipped = dict(report["skipped"])
         if len(obs) > buffer.capacity:
             obs, achieved, goal, action = (a[-buffer.capacity:] for a in (obs, achieved, goal, action))
         if len(obs):
@@ -552,7 +558,7 @@ class GraphTrainer:
             "run": str(self.out_dir), "episodes": trainer.episodes, "env_steps": trainer.env_steps, "updates": trainer.updates,
             "steps_this_run": self.steps_this_run, "collect_s": round(self.collect_s, 3),
             "steps_per_s": round(self.steps_this_run / self.collect_s, 1) if self.collect_s else 0.0,
-            "prefilled_transitions": self.prefilled_transitions, "buffer_transitions": trainer.buffer.transitions,
+            "prefilled_transitions": self.prefilled_transitions, "prefill_skipped": self.prefill_skipped, "buffer_transitions": trainer.buffer.transitions,
             "bags": [str(p) for p in node.bag_paths], "received": dict(node.received), "published": dict(node.published),
             "stopped_by_signal": self.stopped_by_signal, "error": self.error,
         }
