@@ -184,6 +184,54 @@ def qos_profiles_yaml(profiles: Iterable) -> str:
     return yaml.safe_dump([qos_profile_dict(p) for p in profiles], sort_keys=False, default_flow_style=False)
 
 
+def rosbag2_metadata(topics: Sequence[tuple], start_ns: int | None, end_ns: int, file_names: Sequence[str],
+                     ros_distro: str, file_stats: Sequence[tuple] | None = None) -> dict:
+    """rosbag2's ``BagMetadata`` (version 9) as a dict.
+
+    ``topics``: ``(name, type, offered_qos_profiles, type_hash, count)`` tuples; ``start_ns`` None
+    when no message was written; ``file_stats``: ``(start_ns, end_ns, count)`` per file (default:
+    one file holding everything)."""
+    start = start_ns or 0
+    duration = max(end_ns - start, 0) if start_ns is not None else 0
+    total = sum(int(t[4]) for t in topics)
+    if file_stats is None:
+        file_stats = [(start_ns, end_ns, total)] * len(file_names)
+    files = []
+    for name, (f_start, f_end, f_count) in zip(file_names, file_stats):
+        files.append({
+            "path": name,
+            "starting_time": {"nanoseconds_since_epoch": f_start or 0},
+            "duration": {"nanoseconds": max(f_end - (f_start or 0), 0) if f_start is not None else 0},
+            "message_count": int(f_count),
+        })
+    return {
+        "version": METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": total,
+        "topics_with_message_count": [
+            {
+                "topic_metadata": {
+                    "name": name,
+                    "type": type_name,
+                    "serialization_format": "cdr",
+                    "offered_qos_profiles": list(qos),
+                    "type_description_hash": digest,
+                },
+                "message_count": int(count),
+            }
+            for name, type_name, qos, digest, count in topics
+        ],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": list(file_names),
+        "files": files,
+        "custom_data": {},
+        "ros_distro": ros_distro,
+    }
+
+
 # ---------------------------------------------------------------------------------- writer
 @dataclass
 class _Topic:
@@ -298,41 +346,8 @@ class BagWriter:
     def bag_metadata(self) -> dict:
         """rosbag2's ``BagMetadata`` (version 9) of what was written so far, as a dict."""
         with self._lock:
-            start = self._start_ns or 0
-            duration = max(self._end_ns - start, 0) if self._start_ns is not None else 0
-            total = sum(t.count for t in self._topics.values())
-            topics = [
-                {
-                    "topic_metadata": {
-                        "name": t.name,
-                        "type": t.type_name,
-                        "serialization_format": "cdr",
-                        "offered_qos_profiles": t.qos_profiles,
-                        "type_description_hash": t.type_hash,
-                    },
-                    "message_count": t.count,
-                }
-                for t in self._topics.values()
-            ]
-            return {
-                "version": METADATA_VERSION,
-                "storage_identifier": "mcap",
-                "duration": {"nanoseconds": duration},
-                "starting_time": {"nanoseconds_since_epoch": start},
-                "message_count": total,
-                "topics_with_message_count": topics,
-                "compression_format": "",
-                "compression_mode": "",
-                "relative_file_paths": [self.path.name],
-                "files": [{
-                    "path": self.path.name,
-                    "starting_time": {"nanoseconds_since_epoch": start},
-                    "duration": {"nanoseconds": duration},
-                    "message_count": total,
-                }],
-                "custom_data": {},
-                "ros_distro": self.ros_distro,
-            }
+            topics = [(t.name, t.type_name, t.qos_profiles, t.type_hash, t.count) for t in self._topics.values()]
+            return rosbag2_metadata(topics, self._start_ns, self._end_ns, [self.path.name], self.ros_distro)
 
     def close(self) -> None:
         """Write the rosbag2 metadata record, the summary and the footer; close the file. Idempotent."""

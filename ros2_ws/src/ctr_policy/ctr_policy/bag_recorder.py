@@ -22,6 +22,7 @@ ending in ``.mcap`` is written as that single file.
 from __future__ import annotations
 
 import importlib
+import math
 import signal
 import threading
 import time
@@ -225,7 +226,9 @@ class RecorderNode(Node):
         self.declare_parameter("topics", ["/joint_states", "/tip_pose"], ParameterDescriptor(
             description="topics to record (types discovered from the graph)", read_only=True))
         self.declare_parameter("flush_interval_s", 1.0, ParameterDescriptor(
-            description="seconds between flushes of the bag (what was flushed survives a crash)", read_only=True))
+            description="seconds between flushes of the bag: a kill -9 loses at most the messages of the last "
+                        "flush_interval_s (and of at most one 1 MiB chunk); 0 = flush only when a chunk is full",
+            read_only=True))
         output = self.get_parameter("output").value or time.strftime("bags/recording_%Y%m%d_%H%M%S")
         self.recorder = BagRecorder(self, output, list(self.get_parameter("topics").value),
                                     flush_interval_s=float(self.get_parameter("flush_interval_s").value))
@@ -236,7 +239,8 @@ class RecorderNode(Node):
         for p in params:
             if p.name == "topics" and (not isinstance(p.value, (list, tuple)) or not p.value or not all(isinstance(t, str) and t for t in p.value)):
                 return SetParametersResult(successful=False, reason="topics: must be a non-empty list of topic names")
-            if p.name == "flush_interval_s" and not (isinstance(p.value, (int, float)) and p.value >= 0):
+            if p.name == "flush_interval_s" and not (isinstance(p.value, (int, float)) and not isinstance(p.value, bool)
+                                                     and math.isfinite(p.value) and p.value >= 0):
                 return SetParametersResult(successful=False, reason=f"flush_interval_s: must be >= 0 s, got {p.value!r}")
             if p.name == "output" and not isinstance(p.value, str):
                 return SetParametersResult(successful=False, reason="output: must be a string path")

@@ -7,6 +7,7 @@ Subcommands (``ctr <subcommand> --help`` for options)::
     ctr sample-goal           sim_node's sample_goal service: a reachable goal (optionally reach it)
     ctr echo joint_states     print N messages of joint_states or tip_pose
     ctr bag-info PATH         summary of an MCAP bag (what ``ros2 bag info`` prints)
+    ctr bag reindex PATH      repair a bag cut off by kill -9 (what ``ros2 bag reindex`` does)
 
 Full-ROS equivalents are listed in docs/ros_graph.md. Every subcommand keeps DDS discovery on
 this machine (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless set) and uses ``ROS_DOMAIN_ID``.
@@ -314,6 +315,12 @@ def cmd_bag_info(args) -> int:
     return 0
 
 
+def cmd_bag_reindex(args) -> int:
+    from ctr_policy.bag_reindex import main as reindex_main
+
+    return reindex_main([args.path] + (["--discard-original"] if args.discard_original else []))
+
+
 def build_parser() -> argparse.ArgumentParser:
     from ctr_policy.trajectories import add_shape_arguments
 
@@ -352,6 +359,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bag-info", help="summary of an MCAP bag (ros2 bag info)")
     p.add_argument("path", help="bag folder or .mcap file")
     p.set_defaults(func=cmd_bag_info)
+
+    p = sub.add_parser("bag", help="bag tools: 'bag reindex PATH' repairs a bag cut off by kill -9 (ros2 bag reindex)")
+    bag_sub = p.add_subparsers(dest="bag_command", required=True)
+    p = bag_sub.add_parser("reindex", help="rebuild the summary/index and metadata.yaml of a bag whose writer was killed")
+    p.add_argument("path", help="bag folder or .mcap file")
+    p.add_argument("--discard-original", action="store_true", help="do not keep a rewritten file as <file>.mcap.orig")
+    p.set_defaults(func=cmd_bag_reindex)
     return parser
 
 

@@ -79,6 +79,8 @@ NODE_PARAMETERS = {
     "output_dir": ("", "run folder (default runs/ros-<tubes>-<noise>-<preset>-seed<seed>)"),
     "checkpoint_interval_episodes": (10, "episodes between checkpoints (one is also written at the end)"),
     "bag_split_episodes": (0, "start a new bag every this many episodes; 0 = one bag per run"),
+    "bag_flush_interval_s": (0.0, "seconds between flushes of the bag besides the one after every episode; 0 = only after "
+                                  "every episode (a kill -9 loses at most the episode in progress)"),
     "state_timeout_s": (5.0, "seconds to wait for the state after a command before giving up (s)"),
     "settle_timeout_s": (0.25, "seconds after which an unchanged state is taken as the result of a command (s)"),
     "connect_timeout_s": (30.0, "seconds to wait for the robot driver (subscriber of joint_delta, services, state)"),
@@ -141,6 +143,8 @@ def _check(name: str, value) -> str | None:
     positive = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m",
                 "ou_theta", "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "state_timeout_s",
                 "settle_timeout_s", "connect_timeout_s", "lr_final_scale", "target_noise_clip")
+    if name == "bag_flush_interval_s" and not (finite(value) and value >= 0.0):
+        return f"bag_flush_interval_s: must be a finite value >= 0 s, got {value!r}"
     if name in positive and not (finite(value) and value > 0.0):
         return f"{name}: must be a finite value > 0, got {value!r}"
     if name in ("action_l2", "updates_per_step", "target_policy_noise") and not (finite(value) and value >= 0.0):
@@ -285,7 +289,7 @@ class TrainerNode(Node):
         """Start recording to the bag folder ``path`` (closing the previous bag)."""
         if self.recorder is not None:
             self.recorder.close()
-        self.recorder = BagRecorder(self, path, flush_interval_s=0.0)
+        self.recorder = BagRecorder(self, path, flush_interval_s=float(self.param("bag_flush_interval_s")))
         self.bag_paths.append(path)
         for publisher in (self._goal_pub, self._delta_pub, self._step_pub):
             self.recorder.add_publisher(publisher)
