@@ -150,6 +150,23 @@ def test_a_signal_between_episodes_is_recorded_as_stopped_by_signal(ros_context,
     assert torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["episodes"] == 1
 
 
+def test_prefill_from_an_unusable_bag_is_refused_with_the_field_and_nothing_poisoned(ros_context, tmp_path):
+    """Bags of another robot (2 tubes for a 3-tube trainer; one also with NaN joint states): a clear error
+    naming the field, no traceback, and no non-finite tensor in the checkpoint or policy written at the end."""
+    from test_bag_validation import write_trainer_bag
+
+    bags = tmp_path / "bags"
+    bags.mkdir()
+    write_trainer_bag(bags / "a_two_tubes.mcap")
+    write_trainer_bag(bags / "b_nan.mcap", poison={(0, 0): "nan_joint", (1, 0): "nan_joint", (2, 0): "nan_joint"})
+    summary = run_in_process(ros_context, tmp_path / "run", episodes=1, prefill_bags=[str(bags)])
+    assert "no usable episode" in summary["error"] and "joint_states.name: joint 'tube_3_rotation' missing" in summary["error"]
+    assert summary["episodes"] == 0 and summary["prefilled_transitions"] == 0
+    state = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)
+    assert all(torch.isfinite(v).all() for v in state["agent"]["features"]["obs"].values() if v.is_floating_point())
+    load_policy(tmp_path / "run" / "policy.pt")
+
+
 def installed(package: str, executable: str) -> Path:
     from ament_index_python.packages import get_package_prefix
 
