@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from ctr_policy.ddpg import GoalFeatures
-from ctr_policy.file_checks import DataFileError, NonFiniteError, non_finite_fields, payload_digest, require_finite, safe_torch_load
+from ctr_policy.file_checks import DataFileError, payload_digest, require_finite, safe_torch_load
 from ctr_policy.networks import Actor
 
 POLICY_FORMAT = "ctr_policy.policy/1"
@@ -69,29 +69,17 @@ class Policy:
                 raise PolicyFileError(f"policy {source}: field {key!r} is missing")
         if payload["format"] != POLICY_FORMAT:
             raise PolicyFileError(f"policy {source}: format {payload['format']!r} is not {POLICY_FORMAT!r}")
-        for key in ("obs_dim", "goal_dim", "action_dim"):
-            if not (isinstance(payload[key], int) and not isinstance(payload[key], bool) and 0 < payload[key] <= 10_000):
-                raise PolicyFileError(f"policy {source}: field {key!r} must be an integer in 1..10000, got {payload[key]!r}")
-        hidden = payload["hidden_sizes"]
-        if not (isinstance(hidden, (list, tuple)) and all(isinstance(h, int) and 0 < h <= 100_000 for h in hidden)):
-            raise PolicyFileError(f"policy {source}: field 'hidden_sizes' must be a list of positive widths, got {hidden!r}")
-        bad = non_finite_fields({"actor": payload["actor"], "features": payload["features"]})
-        if bad:
-            raise PolicyFileError(f"policy {source}: non-finite values in {', '.join(bad[:3])}")
         self.source = source
         self.tubes = payload["tubes"]
         self.env = payload["env"]
         self.extra = payload.get("extra", {})
-        try:
-            self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False), payload.get("fine_delta_scale_m", 0.0), payload.get("extension_windows_m", ()))
-            self.features.load_stats(payload["features"])
-        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, IndexError) as exc:
-            raise PolicyFileError(f"policy {source}: field 'features' is malformed ({type(exc).__name__}: {exc})") from None
+        self.features = GoalFeatures(payload["obs_dim"], payload["goal_dim"], payload.get("goal_delta_input", False), payload.get("fine_delta_scale_m", 0.0), payload.get("extension_windows_m", ()))
+        self.features.load_stats(payload["features"])
         self.actor = Actor(self.features.dim, payload["action_dim"], payload["hidden_sizes"], payload.get("layer_norm", False))
         try:
             self.actor.load_state_dict(payload["actor"])
-        except (RuntimeError, TypeError, AttributeError, KeyError) as exc:
-            raise PolicyFileError(f"policy {source}: field 'actor' does not match the stored network shape: {exc}") from None
+        except RuntimeError as exc:
+            raise PolicyFileError(f"policy {source}: field 'actor' does not match the stored network shape: {exc}") from exc
         self.actor.eval()
         self.obs_dim = payload["obs_dim"]
         self.action_dim = payload["action_dim"]
@@ -115,26 +103,32 @@ class Policy:
 def save_policy(payload: dict, path: str | Path) -> None:
     """Atomically write a policy file with the sha256 of its content (``sha256``, checked on load).
 
-    Refuses (:class:`NonFiniteError`, naming the tensor) a payload with NaN or infinite values."""
+    Refuses (:class:`ctr_policy.file_checks.NonFiniteError`, naming the tensor) a payload with NaN
+    or infinite weights or normaliser statistics."""
     payload = {k: v for k, v in payload.items() if k != "sha256"}
     require_finite({"actor": payload.get("actor"), "features": payload.get("features")}, f"policy {str(path)!r}: refusing to save")
     atomic_torch_save({**payload, "sha256": payload_digest(payload)}, path)
 
 
-def load_policy(path: str | Path) -> Policy:
-    """Load a policy file safely (``weights_only=True``); raises :class:`PolicyFileError` naming the problem."""
-    path = Path(path)
+def read_policy_payload(path: Path) -> dict:
+    """The payload of a policy file: loaded with ``weights_only=True`` only (nothing in it runs), its
+    ``sha256`` (files written before it have none) checked and removed. Raises
+    :class:`PolicyFileError` naming the file and the problem (never torch's own advice)."""
     try:
         payload = safe_torch_load(path, "policy")
     except DataFileError as exc:
         raise PolicyFileError(str(exc).replace("not a readable torch file", "not a readable policy file")) from None
+    if isinstance(payload, dict) and "sha256" in payload:
+        stored = payload.pop("sha256")
+        if stored != payload_digest(payload):
+            raise PolicyFileError(f"policy {str(path)!r}: content does not match its sha256 (the file was altered or corrupted)")
+    return payload
+
+
+def load_policy(path: str | Path) -> Policy:
+    """Load a policy file safely (``weights_only=True``); raises :class:`PolicyFileError` naming the problem."""
+    path = Path(path)
+    payload = read_policy_payload(path)
     if not isinstance(payload, dict):
         raise PolicyFileError(f"policy {str(path)!r}: expected a dict payload, got {type(payload).__name__}")
-    stored = payload.pop("sha256", None)  # absent in files written before the digest was added
-    if stored is not None and stored != payload_digest(payload):
-        raise PolicyFileError(f"policy {str(path)!r}: content does not match its sha256 (the file was altered or corrupted)")
     return Policy(payload, source=repr(str(path)))
-
-
-__all__ = ["POLICY_FORMAT", "NonFiniteError", "Policy", "PolicyFileError", "atomic_torch_save", "load_policy",
-           "policy_payload", "save_policy"]
