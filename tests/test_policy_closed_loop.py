@@ -144,8 +144,8 @@ def test_kill_9_of_policy_node_leaves_the_robot_still_and_a_restart_takes_over(t
         nodes.client.spin_for(command_timeout_s + 0.3)
         held = nodes.latest_joints()
         count = len(nodes.joints)
-        nodes.client.spin_for(1.5)
-        assert len(nodes.joints) > count + 50, "sim_node stopped publishing"  # alive, at 100 Hz
+        # alive (100 Hz): 50 more states, waited for as an event (a 1.5 s window failed under load)
+        assert nodes.client.spin_until(lambda: len(nodes.joints) > count + 50, 30.0), "sim_node stopped publishing"
         for joints in nodes.joints[count:]:
             np.testing.assert_array_equal(joints, held)  # holds still
         assert "holding still" in nodes.sim.log_text()

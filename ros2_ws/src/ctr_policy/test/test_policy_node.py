@@ -96,8 +96,10 @@ def test_reach_goal_action_reaches_a_sampled_goal(graph):
     assert result.final_error_m < 1e-3
     assert feedback and feedback[-1].steps <= result.steps
     # Every command was applied (each from a state newer than the one before) and none after the end.
-    graph.client.spin_for(0.2)
-    assert graph.sim.commands_applied == graph.policy.commands_sent == result.steps == len(graph.deltas)
+    # wait for the last command to reach sim_node (an event, not a time window: under load 0.2 s was not enough)
+    assert graph.client.spin_until(
+        lambda: graph.sim.commands_applied == graph.policy.commands_sent == result.steps == len(graph.deltas), 10.0), (
+        graph.sim.commands_applied, graph.policy.commands_sent, result.steps, len(graph.deltas))
     tip = graph.sim.tip_m
     assert math.dist(tip, (goal.x, goal.y, goal.z)) < 1e-3
 
