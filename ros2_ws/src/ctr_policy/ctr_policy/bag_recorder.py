@@ -226,8 +226,8 @@ class RecorderNode(Node):
         self.declare_parameter("topics", ["/joint_states", "/tip_pose"], ParameterDescriptor(
             description="topics to record (types discovered from the graph)", read_only=True))
         self.declare_parameter("flush_interval_s", 1.0, ParameterDescriptor(
-            description="seconds between flushes of the bag: a kill -9 loses at most the messages of the last "
-                        "flush_interval_s (and of at most one 1 MiB chunk); 0 = flush only when a chunk is full",
+            description="seconds between flushes of the bag: a kill -9 loses about the messages of the last "
+                        "flush_interval_s (plus the executor's lag; at most one 1 MiB chunk); 0 = flush only when a chunk is full",
             read_only=True))
         output = self.get_parameter("output").value or time.strftime("bags/recording_%Y%m%d_%H%M%S")
         self.recorder = BagRecorder(self, output, list(self.get_parameter("topics").value),

@@ -32,7 +32,8 @@ CURRENT = "current"
 MANIFEST = "manifest.json"
 UNIT_FILES = ("checkpoint.pt", "replay.npz", "policy.pt")
 # temporary files of this package's atomic writers (left behind only by a killed process)
-TEMP_PATTERNS = ("checkpoint.pt.*.tmp", "policy.pt.*.tmp", "replay.tmp.npz", "*.link.tmp")
+TEMP_PATTERNS = ("checkpoint.pt.*.tmp", "policy.pt.*.tmp", "policy_best.pt.*.tmp", "replay.tmp.npz", "*.link.tmp",
+                 "summary.json.tmp", "progress.csv.tmp")
 
 
 class CheckpointError(ValueError):

@@ -167,6 +167,16 @@ def test_prefill_from_an_unusable_bag_is_refused_with_the_field_and_nothing_pois
     load_policy(tmp_path / "run" / "policy.pt")
 
 
+def test_resume_from_a_damaged_checkpoint_is_refused_naming_the_file(ros_context, tmp_path):
+    from ctr_policy.checkpoint_io import CheckpointError
+
+    run_in_process(ros_context, tmp_path / "run", episodes=2)
+    replay = tmp_path / "run" / "checkpoints" / "current" / "replay.npz"
+    replay.write_bytes(replay.read_bytes()[:-10])
+    with pytest.raises(CheckpointError, match=r"replay\.npz.*size"):
+        run_in_process(ros_context, tmp_path / "run", episodes=1, resume=True)
+
+
 def installed(package: str, executable: str) -> Path:
     from ament_index_python.packages import get_package_prefix
 
