@@ -26,6 +26,7 @@
        pip-installed from requirements/python.txt (docker/Dockerfile does the same). -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
