@@ -22,6 +22,7 @@ ending in ``.mcap`` is written as that single file.
 from __future__ import annotations
 
 import importlib
+import math
 import signal
 import threading
 import time
@@ -116,8 +117,9 @@ class BagRecorder:
         type_name = type_name_of(cls)
 
         def on_message(data: bytes, info) -> None:
-            self._record(topic, type_name, data, info)
-            if callback is not None:
+            # Only what went into the bag reaches the callback: a node that counts what it used
+            # (trainer_node) then agrees with the bag even for a message in flight at close().
+            if self._record(topic, type_name, data, info) and callback is not None:
                 callback(deserialize_message(data, cls))
 
         subscription = self.node.create_subscription(cls, topic, on_message, qos or self._adapted_qos(topic), raw=True)
@@ -145,10 +147,11 @@ class BagRecorder:
                 offered = [i.qos_profile for i in self.node.get_publishers_info_by_topic(topic)]
             self.writer.add_topic(topic, type_name, offered)
 
-    def _record(self, topic: str, type_name: str, data: bytes, info) -> None:
+    def _record(self, topic: str, type_name: str, data: bytes, info) -> bool:
+        """Write one received message; False if the bag was already closed (the message is dropped)."""
         if self._closed:
             self.dropped_after_close += 1
-            return
+            return False
         info = info or {}
         log_ns = int(info.get("received_timestamp") or 0) or time.time_ns()
         try:
@@ -159,6 +162,8 @@ class BagRecorder:
             if not self.writer.closed:
                 raise
             self.dropped_after_close += 1
+            return False
+        return True
 
     def add_publisher(self, publisher) -> None:
         """Register the topic of one of the node's own publishers (its QoS as the offered profile)."""
@@ -221,7 +226,9 @@ class RecorderNode(Node):
         self.declare_parameter("topics", ["/joint_states", "/tip_pose"], ParameterDescriptor(
             description="topics to record (types discovered from the graph)", read_only=True))
         self.declare_parameter("flush_interval_s", 1.0, ParameterDescriptor(
-            description="seconds between flushes of the bag (what was flushed survives a crash)", read_only=True))
+            description="seconds between flushes of the bag: a kill -9 loses about the messages of the last "
+                        "flush_interval_s (plus the executor's lag; at most one 1 MiB chunk); 0 = flush only when a chunk is full",
+            read_only=True))
         output = self.get_parameter("output").value or time.strftime("bags/recording_%Y%m%d_%H%M%S")
         self.recorder = BagRecorder(self, output, list(self.get_parameter("topics").value),
                                     flush_interval_s=float(self.get_parameter("flush_interval_s").value))
@@ -232,7 +239,8 @@ class RecorderNode(Node):
         for p in params:
             if p.name == "topics" and (not isinstance(p.value, (list, tuple)) or not p.value or not all(isinstance(t, str) and t for t in p.value)):
                 return SetParametersResult(successful=False, reason="topics: must be a non-empty list of topic names")
-            if p.name == "flush_interval_s" and not (isinstance(p.value, (int, float)) and p.value >= 0):
+            if p.name == "flush_interval_s" and not (isinstance(p.value, (int, float)) and not isinstance(p.value, bool)
+                                                     and math.isfinite(p.value) and p.value >= 0):
                 return SetParametersResult(successful=False, reason=f"flush_interval_s: must be >= 0 s, got {p.value!r}")
             if p.name == "output" and not isinstance(p.value, str):
                 return SetParametersResult(successful=False, reason="output: must be a string path")

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from ctr_policy.ddpg import GoalFeatures
+from ctr_policy.file_checks import DataFileError, payload_digest, require_finite, safe_torch_load
 from ctr_policy.networks import Actor
 
 POLICY_FORMAT = "ctr_policy.policy/1"
@@ -100,19 +101,34 @@ class Policy:
 
 
 def save_policy(payload: dict, path: str | Path) -> None:
-    """Atomically write a policy file."""
-    atomic_torch_save(payload, path)
+    """Atomically write a policy file with the sha256 of its content (``sha256``, checked on load).
+
+    Refuses (:class:`ctr_policy.file_checks.NonFiniteError`, naming the tensor) a payload with NaN
+    or infinite weights or normaliser statistics."""
+    payload = {k: v for k, v in payload.items() if k != "sha256"}
+    require_finite({"actor": payload.get("actor"), "features": payload.get("features")}, f"policy {str(path)!r}: refusing to save")
+    atomic_torch_save({**payload, "sha256": payload_digest(payload)}, path)
+
+
+def read_policy_payload(path: Path) -> dict:
+    """The payload of a policy file: loaded with ``weights_only=True`` only (nothing in it runs), its
+    ``sha256`` (files written before it have none) checked and removed. Raises
+    :class:`PolicyFileError` naming the file and the problem (never torch's own advice)."""
+    try:
+        payload = safe_torch_load(path, "policy")
+    except DataFileError as exc:
+        raise PolicyFileError(str(exc).replace("not a readable torch file", "not a readable policy file")) from None
+    if isinstance(payload, dict) and "sha256" in payload:
+        stored = payload.pop("sha256")
+        if stored != payload_digest(payload):
+            raise PolicyFileError(f"policy {str(path)!r}: content does not match its sha256 (the file was altered or corrupted)")
+    return payload
 
 
 def load_policy(path: str | Path) -> Policy:
     """Load a policy file safely (``weights_only=True``); raises :class:`PolicyFileError` naming the problem."""
     path = Path(path)
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError as exc:
-        raise PolicyFileError(f"policy {str(path)!r}: file not found") from exc
-    except Exception as exc:  # corrupted, truncated or not a torch file
-        raise PolicyFileError(f"policy {str(path)!r}: not a readable policy file ({type(exc).__name__}: {exc})") from exc
+    payload = read_policy_payload(path)
     if not isinstance(payload, dict):
         raise PolicyFileError(f"policy {str(path)!r}: expected a dict payload, got {type(payload).__name__}")
     return Policy(payload, source=repr(str(path)))

@@ -58,10 +58,11 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
-from ctr_policy.bag_io import BagError, episodes_from_bags, mcap_files
+from ctr_policy.bag_io import BagError, episodes_from_bags, format_skipped, mcap_files
 from ctr_policy.bag_recorder import BagRecorder
+from ctr_policy.checkpoint_io import CheckpointError
 from ctr_policy.config import TrainConfig
-from ctr_policy.policy_io import save_policy
+from ctr_policy.file_checks import NonFiniteError
 from ctr_sim.env import STEP_PRESETS_M, joint_observation, sparse_reward
 from ctr_sim.ros_conversions import BASE_FRAME, joints_from_joint_state
 
@@ -79,6 +80,8 @@ NODE_PARAMETERS = {
     "output_dir": ("", "run folder (default runs/ros-<tubes>-<noise>-<preset>-seed<seed>)"),
     "checkpoint_interval_episodes": (10, "episodes between checkpoints (one is also written at the end)"),
     "bag_split_episodes": (0, "start a new bag every this many episodes; 0 = one bag per run"),
+    "bag_flush_interval_s": (0.0, "seconds between flushes of the bag besides the one after every episode; 0 = only after "
+                                  "every episode (a kill -9 loses at most the episode in progress)"),
     "state_timeout_s": (5.0, "seconds to wait for the state after a command before giving up (s)"),
     "settle_timeout_s": (0.25, "seconds after which an unchanged state is taken as the result of a command (s)"),
     "connect_timeout_s": (30.0, "seconds to wait for the robot driver (subscriber of joint_delta, services, state)"),
@@ -141,6 +144,8 @@ def _check(name: str, value) -> str | None:
     positive = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m",
                 "ou_theta", "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "state_timeout_s",
                 "settle_timeout_s", "connect_timeout_s", "lr_final_scale", "target_noise_clip")
+    if name == "bag_flush_interval_s" and not (finite(value) and value >= 0.0):
+        return f"bag_flush_interval_s: must be a finite value >= 0 s, got {value!r}"
     if name in positive and not (finite(value) and value > 0.0):
         return f"{name}: must be a finite value > 0, got {value!r}"
     if name in ("action_l2", "updates_per_step", "target_policy_noise") and not (finite(value) and value >= 0.0):
@@ -285,7 +290,7 @@ class TrainerNode(Node):
         """Start recording to the bag folder ``path`` (closing the previous bag)."""
         if self.recorder is not None:
             self.recorder.close()
-        self.recorder = BagRecorder(self, path, flush_interval_s=0.0)
+        self.recorder = BagRecorder(self, path, flush_interval_s=float(self.param("bag_flush_interval_s")))
         self.bag_paths.append(path)
         for publisher in (self._goal_pub, self._delta_pub, self._step_pub):
             self.recorder.add_publisher(publisher)
@@ -458,8 +463,10 @@ class GraphTrainer:
         self.collect_s = 0.0
         self.steps_this_run = 0
         self.prefilled_transitions = 0
+        self.prefill_skipped: dict[str, int] = {}
         self.stopped_by_signal = False
         self.error = ""
+        self._checkpoint_refused = False
 
     def _bag_path(self, index: int) -> Path:
         return self.out_dir / "bags" / f"{self.run_name}_{self._stamp}_{index:04d}"
@@ -469,8 +476,13 @@ class GraphTrainer:
         if not files:
             return 0
         env, buffer = self.trainer.env, self.trainer.buffer
+        report: dict = {}
         obs, achieved, goal, action = episodes_from_bags(files, env.n_tubes, env.limits.rotation_rad, env.limits.extension_m,
-                                                         env.max_episode_steps)
+                                                         env.max_episode_steps, lengths_m=env.tubes.lengths_m, report=report)
+        if report["skipped"]:
+            self.node.get_logger().warning(f"prefill: skipped {sum(report['skipped'].values())} episode(s) or file(s): "
+                                           f"{format_skipped(report)}")
+        self.prefill_skipped = dict(report["skipped"])
         if len(obs) > buffer.capacity:
             obs, achieved, goal, action = (a[-buffer.capacity:] for a in (obs, achieved, goal, action))
         if len(obs):
@@ -481,9 +493,18 @@ class GraphTrainer:
         self.node.get_logger().info(f"prefill: {len(obs)} episodes ({self.prefilled_transitions} transitions) from {len(files)} bag file(s)")
         return self.prefilled_transitions
 
-    def checkpoint(self) -> None:
-        self.trainer.save_checkpoint()
-        save_policy(self.trainer.policy_payload({}), self.out_dir / "policy.pt")
+    def checkpoint(self) -> bool:
+        """checkpoint.pt + replay.npz + policy.pt as one unit; False (and ``error`` set) if refused."""
+        if self._checkpoint_refused:
+            return False
+        try:
+            self.trainer.save_checkpoint({})
+        except NonFiniteError as exc:
+            self._checkpoint_refused = True
+            self.error = f"checkpoint not written: {exc}"
+            self.node.get_logger().error(self.error)
+            return False
+        return True
 
     def run(self) -> dict:
         node, trainer, c = self.node, self.trainer, self.config
@@ -519,26 +540,30 @@ class GraphTrainer:
                 node.recorder.flush()
                 if trainer.env_steps >= c.warmup_steps:
                     trainer.train_batch(int(round(c.updates_per_step * collected)))
-                if (trainer.episodes - start_episodes) % every == 0:
-                    self.checkpoint()
+                if (trainer.episodes - start_episodes) % every == 0 and not self.checkpoint():
+                    break
                 success = float(trainer.recent_success[-1]) if trainer.recent_success else 0.0
                 node.get_logger().info(
                     f"episode {trainer.episodes}: success at the end {success:.0f}, "
                     f"{self.steps_this_run / max(self.collect_s, 1e-9):.0f} steps/s, buffer {trainer.buffer.transitions} transitions")
         except StopRequested:
-            self.stopped_by_signal = True
-            node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
+            pass
         except (GraphError, BagError) as exc:
             self.error = str(exc)
             node.get_logger().error(self.error)
         finally:
+            # A signal between episodes (during the updates or a checkpoint) ends the loop by its
+            # condition, not by StopRequested: it is a stop by signal all the same.
+            self.stopped_by_signal = node.stop_event.is_set()
+            if self.stopped_by_signal:
+                node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
             node.close_bag()
             self.checkpoint()
         summary = {
             "run": str(self.out_dir), "episodes": trainer.episodes, "env_steps": trainer.env_steps, "updates": trainer.updates,
             "steps_this_run": self.steps_this_run, "collect_s": round(self.collect_s, 3),
             "steps_per_s": round(self.steps_this_run / self.collect_s, 1) if self.collect_s else 0.0,
-            "prefilled_transitions": self.prefilled_transitions, "buffer_transitions": trainer.buffer.transitions,
+            "prefilled_transitions": self.prefilled_transitions, "prefill_skipped": self.prefill_skipped, "buffer_transitions": trainer.buffer.transitions,
             "bags": [str(p) for p in node.bag_paths], "received": dict(node.received), "published": dict(node.published),
             "stopped_by_signal": self.stopped_by_signal, "error": self.error,
         }
@@ -572,9 +597,14 @@ def main(args=None) -> None:
         executor.add_node(node)
         spinner = threading.Thread(target=executor.spin, name="trainer_node_executor", daemon=True)
         spinner.start()
-        summary = graph_trainer.run()
-        print(json.dumps(summary), flush=True)
-        code = 1 if summary["error"] else 0
+        try:
+            summary = graph_trainer.run()
+        except CheckpointError as exc:  # resume=true with a checkpoint that cannot be used
+            print(f"trainer_node: {exc}", file=sys.stderr, flush=True)
+            code = 2
+        else:
+            print(json.dumps(summary), flush=True)
+            code = 1 if summary["error"] else 0
     finally:
         executor.shutdown(timeout_sec=1.0)
         if spinner is not None:

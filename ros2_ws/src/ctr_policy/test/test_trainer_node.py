@@ -52,8 +52,10 @@ def ros_context():
         rclpy.try_shutdown(context=context)
 
 
-def run_in_process(context, out_dir: Path, **parameters) -> dict:
-    """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here."""
+def run_in_process(context, out_dir: Path, prepare=None, **parameters) -> dict:
+    """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here.
+
+    ``prepare(graph_trainer)``, if given, runs just before ``run()`` (to inject events)."""
     from ctr_sim.sim_node import SimNode
     from ctr_policy.trainer_node import GraphTrainer, TrainerNode
 
@@ -67,6 +69,8 @@ def run_in_process(context, out_dir: Path, **parameters) -> dict:
     spinner.start()
     try:
         graph_trainer = GraphTrainer(trainer)
+        if prepare is not None:
+            prepare(graph_trainer)
         summary = graph_trainer.run()
         summary["buffer"] = graph_trainer.trainer.buffer
     finally:
@@ -126,6 +130,51 @@ def test_trainer_bag_has_every_topic_with_the_published_counts(ros_context, tmp_
         np.testing.assert_array_equal(buffer.obs[:3], replay["obs"])
         np.testing.assert_array_equal(buffer.goal[:3], replay["goal"])
         np.testing.assert_allclose(buffer.action[:3], np.clip(replay["action"], -1.0, 1.0), atol=1e-6)
+
+
+def test_a_signal_between_episodes_is_recorded_as_stopped_by_signal(ros_context, tmp_path):
+    """SIGTERM's handler only sets stop_event; set it during the updates after episode 1 (between
+    episodes, where no StopRequested is raised): the run still reports a stop by signal."""
+    def prepare(graph_trainer):
+        train_batch = graph_trainer.trainer.train_batch
+
+        def train_then_signal(count):
+            train_batch(count)
+            graph_trainer.node.stop_event.set()
+
+        graph_trainer.trainer.train_batch = train_then_signal
+
+    summary = run_in_process(ros_context, tmp_path / "run", prepare=prepare, episodes=5, warmup_steps=0)
+    assert summary["error"] == ""
+    assert summary["episodes"] == 1 and summary["stopped_by_signal"]
+    assert torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["episodes"] == 1
+
+
+def test_prefill_from_an_unusable_bag_is_refused_with_the_field_and_nothing_poisoned(ros_context, tmp_path):
+    """Bags of another robot (2 tubes for a 3-tube trainer; one also with NaN joint states): a clear error
+    naming the field, no traceback, and no non-finite tensor in the checkpoint or policy written at the end."""
+    from test_bag_validation import write_trainer_bag
+
+    bags = tmp_path / "bags"
+    bags.mkdir()
+    write_trainer_bag(bags / "a_two_tubes.mcap")
+    write_trainer_bag(bags / "b_nan.mcap", poison={(0, 0): "nan_joint", (1, 0): "nan_joint", (2, 0): "nan_joint"})
+    summary = run_in_process(ros_context, tmp_path / "run", episodes=1, prefill_bags=[str(bags)])
+    assert "no usable episode" in summary["error"] and "joint_states.name: joint 'tube_3_rotation' missing" in summary["error"]
+    assert summary["episodes"] == 0 and summary["prefilled_transitions"] == 0
+    state = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)
+    assert all(torch.isfinite(v).all() for v in state["agent"]["features"]["obs"].values() if v.is_floating_point())
+    load_policy(tmp_path / "run" / "policy.pt")
+
+
+def test_resume_from_a_damaged_checkpoint_is_refused_naming_the_file(ros_context, tmp_path):
+    from ctr_policy.checkpoint_io import CheckpointError
+
+    run_in_process(ros_context, tmp_path / "run", episodes=2)
+    replay = tmp_path / "run" / "checkpoints" / "current" / "replay.npz"
+    replay.write_bytes(replay.read_bytes()[:-10])
+    with pytest.raises(CheckpointError, match=r"replay\.npz.*size"):
+        run_in_process(ros_context, tmp_path / "run", episodes=1, resume=True)
 
 
 def installed(package: str, executable: str) -> Path:
