@@ -116,8 +116,11 @@ def policy_step_sizes(policy) -> tuple[float, float]:
 
 def policy_increments(policy, rotation_rad, extension_m, tip_m, goal_m, step_sizes: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     """One control step: the policy's increments (rad, m) for the state and goal (m)."""
-    obs = joint_observation(np.asarray(rotation_rad)[None], np.asarray(extension_m)[None], np.asarray(tip_m, dtype=float)[None])
-    action = policy.act(obs, np.asarray(goal_m, dtype=np.float32)[None])[0]
+    if hasattr(policy, "act_state"):  # ctr_policy.numpy_policy.NumpyPolicy: one sample, preallocated
+        action = policy.act_state(rotation_rad, extension_m, tip_m, goal_m)
+    else:
+        obs = joint_observation(np.asarray(rotation_rad)[None], np.asarray(extension_m)[None], np.asarray(tip_m, dtype=float)[None])
+        action = policy.act(obs, np.asarray(goal_m, dtype=np.float32)[None])[0]
     return action_to_joint_delta(action, *step_sizes)
 
 

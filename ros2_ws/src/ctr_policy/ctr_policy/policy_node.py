@@ -128,7 +128,8 @@ class PolicyNode(Node):
         problems = [p for p in (_parameter_problem(n, self._param(n)) for n in PARAMETERS) if p]
         if problems:
             raise ValueError("; ".join(problems))
-        from ctr_policy.policy_io import PolicyFileError, load_policy
+        from ctr_policy.numpy_policy import NumpyPolicy
+        from ctr_policy.policy_io import Policy, PolicyFileError, load_policy
         from ctr_policy.policy_paths import default_policy_path
         from ctr_policy.workspace import Workspace
 
@@ -141,8 +142,10 @@ class PolicyNode(Node):
         try:
             import torch
 
-            torch.set_num_threads(1)  # one small MLP per step: threads only add hand-off latency
+            torch.set_num_threads(1)  # torch only loads the file; inference runs in NumPy
             self.policy = load_policy(path)
+            if isinstance(self.policy, Policy):  # the torch actor's actions without torch overhead (other
+                self.policy = NumpyPolicy(self.policy)  # objects with Policy's interface are used as they are)
         except PolicyFileError as exc:
             raise ValueError(f"policy_path: {exc}") from exc
         problem = policy_tube_problem(self.policy, self.tubes)

@@ -184,3 +184,16 @@ def test_a_policy_for_another_tube_set_is_refused(context):
     context.policy_tubes["value"] = 2
     with pytest.raises(ValueError, match="trained on 2 tubes, the robot has 3"):
         PolicyNode(context=context, parameter_overrides=params(tubes="paper3", policy_path="stand-in"))
+
+
+def test_the_shipped_policy_runs_as_a_numpy_mlp():
+    from ctr_policy.numpy_policy import NumpyPolicy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=unique_domain_id())
+    try:
+        node = PolicyNode(context=ctx, parameter_overrides=params(tubes="paper3"))
+        assert isinstance(node.policy, NumpyPolicy) and node.policy.n_tubes == 3
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=ctx)
