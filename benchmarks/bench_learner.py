@@ -17,7 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: one BLAS thread, like torch's one thread
 
 import numpy as np
 import torch
@@ -98,14 +101,19 @@ def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False):
     return (lambda: agent.update(buf.sample(batch))), agent.features.dim, env.action_dim
 
 
-def rate(fn, seconds):
+def rate(fn, seconds, clock=time.perf_counter):
+    """Calls per second of ``fn`` over ``seconds`` of ``clock`` after 50 warm-up calls.
+
+    With ``clock=time.process_time`` (``--clock cpu``) the time is this process's CPU time: on a
+    shared machine other jobs then lengthen neither side's figure (one torch and one BLAS thread).
+    """
     for _ in range(50):
         fn()
-    count, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    count, start = 0, clock()
+    while clock() - start < seconds:
         fn()
         count += 1
-    return count / (time.perf_counter() - start)
+    return count / (clock() - start)
 
 
 def main():
@@ -114,6 +122,8 @@ def main():
     parser.add_argument("--batch", type=int, default=256)
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="wall",
+                        help="time base: wall clock, or this process's CPU time (for a shared, loaded machine; with --threads 1)")
     parser.add_argument("--twin-critics", action="store_true", help="two critics and a clipped double-Q target on both sides")
     parser.add_argument("--td3", action="store_true", help="also target-policy smoothing and a policy delay of 2 on both sides")
     args = parser.parse_args()
@@ -123,15 +133,18 @@ def main():
     bare = bare_update_fn(in_dim, act_dim, hidden, args.batch, args.twin_critics, args.td3)
     # interleave to share any drift in machine load
     ours_rate, bare_rate = [], []
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     for _ in range(3):
-        ours_rate.append(rate(ours, args.seconds / 3))
-        bare_rate.append(rate(bare, args.seconds / 3))
+        ours_rate.append(rate(ours, args.seconds / 3, clock))
+        bare_rate.append(rate(bare, args.seconds / 3, clock))
     o, b = float(np.median(ours_rate)), float(np.median(bare_rate))
-    print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden} twin_critics={args.twin_critics} td3={args.td3}")
+    print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden} twin_critics={args.twin_critics} td3={args.td3} "
+          f"clock={args.clock} load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     print(f"ours (HER sample + normalise + DDPG update): {o:8.1f} updates/s  ({1e3 / o:.3f} ms/update)")
     print(f"bare torch DDPG update:                      {b:8.1f} updates/s  ({1e3 / b:.3f} ms/update)")
     print(f"time ratio ours/bare: {b / o:.3f}  (target <= 1.5)")
-    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o, "twin_critics": args.twin_critics, "td3": args.td3}))
+    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o, "twin_critics": args.twin_critics, "td3": args.td3,
+                      "clock": args.clock, "loadavg": os.getloadavg()}))
 
 
 if __name__ == "__main__":

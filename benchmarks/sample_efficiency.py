@@ -1,0 +1,180 @@
+"""Learning-curve benchmark: our learner against Stable-Baselines3 DDPG + HER and TD3 + HER.
+
+    python benchmarks/sample_efficiency.py [--tubes paper2] [--budgets 50000,100000,150000,300000]
+        [--seeds 1] [--learners ours,sb3-ddpg,sb3-td3] [--eval-goals 1000] [--eval-seed 7]
+        [--ours key=value ...] [--json FILE]
+
+Every learner trains on the same environment (``ctr_sim.env``: the batched env inside our
+Trainer, its Gymnasium form ``CtrReachEnv`` for SB3, same tube set, step limits and episode
+length), for the same budgets of environment steps, with the same seeds, one torch thread each,
+and is scored the same way: :func:`ctr_policy.evaluation.evaluate_actions` on ``--eval-goals``
+held-out goals of ``--eval-seed`` at 1 mm (success = the tip within 1 mm at some step, the
+episode stopping there, as policy_node's reach_goal does; the mean / median final error in mm).
+Training stops at each budget, is evaluated, and continues; the CPU seconds printed are those of
+training up to that budget (``time.process_time`` of this process, evaluations excluded).
+
+Learners:
+
+* ``ours``: :class:`ctr_policy.train.Trainer` with :class:`ctr_policy.config.TrainConfig`'s
+  defaults and ``total_steps`` = the largest budget (so schedules that follow the budget see the
+  whole run), plus ``--ours key=value`` overrides (e.g. ``--ours tolerance_decay_steps=90000``).
+* ``sb3-ddpg``: SB3 DDPG with HerReplayBuffer (future strategy, 4 sampled goals) and the paper's
+  Table 2 values: buffer 10 000 (``--sb3-buffer-size``), batch 256, gamma 0.95, tau 0.001,
+  learning rate 1e-3 for actor and critic, 3 x 128 hidden; exploration: the paper's best
+  strategy, type 2 Gaussian noise (sigma 0.025 rad, 0.00065 m per step, in normalised units).
+  Table 2's random exploration (0.294) has no SB3 counterpart and is left out. One gradient step
+  per environment step (SB3's default), ``learning_starts`` = our warm-up (2400 steps).
+* ``sb3-td3``: the same with SB3 TD3 (twin critics, target-policy noise 0.2 clipped at 0.5,
+  policy delay 2).
+
+Output: one line per learner, seed and budget, a summary table (mean over seeds), and with
+``--json`` every figure. Needs stable-baselines3 (pinned in requirements/python.txt).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+import tempfile
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from ctr_policy.config import TrainConfig  # noqa: E402
+from ctr_policy.evaluation import evaluate_actions  # noqa: E402
+from ctr_sim.env import CtrReachEnv, StepLimits  # noqa: E402
+
+LEARNERS = ("ours", "sb3-ddpg", "sb3-td3")
+TABLE2 = {"buffer_size": 10_000, "batch_size": 256, "gamma": 0.95, "tau": 0.001, "learning_rate": 1e-3, "net_arch": [128, 128, 128],
+          "n_sampled_goal": 4}
+
+
+def score(act, tubes, args) -> dict:
+    result = evaluate_actions(act, tubes, goals=args.eval_goals, seed=args.eval_seed, tolerance_m=1e-3)
+    return {k: result[k] for k in ("success_rate", "mean_error_mm", "median_error_mm", "held_success_rate")}
+
+
+def parse_overrides(pairs) -> dict:
+    fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
+    out = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        key = key.strip().replace("-", "_")
+        if key not in fields:
+            raise SystemExit(f"--ours {pair!r}: TrainConfig has no field {key!r}")
+        kind = type(getattr(TrainConfig(), key))
+        out[key] = value.lower() in ("1", "true", "yes") if kind is bool else kind(value)
+    return out
+
+
+def run_ours(seed: int, budgets, args, overrides: dict):
+    """Yield (budget, cpu_s, scores) for our Trainer, stopping at each budget."""
+    from ctr_policy.train import Trainer
+
+    with tempfile.TemporaryDirectory(prefix="sample_efficiency_") as out_dir:
+        config = TrainConfig(tubes=args.tubes, total_steps=max(budgets), seed=seed, threads=1, progress=False, out_dir=out_dir, **overrides)
+        trainer = Trainer(config)
+        cpu = 0.0
+        for budget in budgets:
+            t0 = time.process_time()
+            while trainer.env_steps < budget:  # the loop of Trainer.run without its logging and checkpoints
+                before = trainer.env_steps
+                trainer.collect_episodes()
+                if trainer.env_steps >= config.warmup_steps:
+                    trainer.train_batch(int(round(config.updates_per_step * (trainer.env_steps - before))))
+            cpu += time.process_time() - t0
+            actor = trainer.agent.policy_actor
+            yield budget, trainer.env_steps, cpu, score(lambda o, g: trainer.agent.act(o, g, actor=actor), trainer.env.tubes, args)
+
+
+def run_sb3(kind: str, seed: int, budgets, args):
+    """Yield (budget, cpu_s, scores) for SB3 DDPG / TD3 + HER with Table 2 values."""
+    from stable_baselines3 import DDPG, TD3, HerReplayBuffer
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    env = CtrReachEnv(tubes=args.tubes)
+    n = env.tubes.n_tubes
+    limits = StepLimits.preset("release")
+    config = TrainConfig()
+    sigma = np.tile([config.sigma_rotation_rad / limits.rotation_rad, config.sigma_extension_m / limits.extension_m], n)
+    common = dict(
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={"n_sampled_goal": TABLE2["n_sampled_goal"], "goal_selection_strategy": "future"},
+        buffer_size=args.sb3_buffer_size, batch_size=TABLE2["batch_size"], gamma=TABLE2["gamma"], tau=TABLE2["tau"],
+        learning_rate=TABLE2["learning_rate"], policy_kwargs={"net_arch": TABLE2["net_arch"]},
+        action_noise=NormalActionNoise(np.zeros(2 * n), sigma), learning_starts=config.warmup_steps, seed=seed, device="cpu", verbose=0,
+    )
+    model = DDPG("MultiInputPolicy", env, **common) if kind == "sb3-ddpg" else TD3(
+        "MultiInputPolicy", env, policy_delay=2, target_policy_noise=0.2, target_noise_clip=0.5, **common)
+
+    def act(obs, goal):
+        action, _ = model.predict({"observation": obs, "achieved_goal": obs[:, -3:], "desired_goal": goal}, deterministic=True)
+        return action
+
+    cpu = 0.0
+    for budget in budgets:
+        t0 = time.process_time()
+        model.learn(total_timesteps=budget - model.num_timesteps, reset_num_timesteps=False, progress_bar=False)
+        cpu += time.process_time() - t0
+        yield budget, model.num_timesteps, cpu, score(act, env.tubes, args)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tubes", default="paper2")
+    parser.add_argument("--budgets", default="50000,100000,150000,300000", help="environment steps, comma-separated")
+    parser.add_argument("--seeds", default="1", help="comma-separated seeds")
+    parser.add_argument("--learners", default=",".join(LEARNERS))
+    parser.add_argument("--eval-goals", type=int, default=1000)
+    parser.add_argument("--eval-seed", type=int, default=7)
+    parser.add_argument("--sb3-buffer-size", type=int, default=TABLE2["buffer_size"], help="SB3 replay size (Table 2: 10000)")
+    parser.add_argument("--ours", action="append", default=[], metavar="FIELD=VALUE", help="TrainConfig override for our learner")
+    parser.add_argument("--json", default="", help="write every figure to this JSON file")
+    args = parser.parse_args()
+    budgets = sorted(int(b) for b in args.budgets.split(","))
+    seeds = [int(s) for s in args.seeds.split(",")]
+    learners = [name.strip() for name in args.learners.split(",")]
+    for name in learners:
+        if name not in LEARNERS:
+            raise SystemExit(f"--learners: {name!r} is not one of {LEARNERS}")
+    overrides = parse_overrides(args.ours)
+    torch.set_num_threads(1)
+    load = os.getloadavg()
+    print(f"sample efficiency on {args.tubes}, budgets {budgets}, seeds {seeds}, {args.eval_goals} held-out goals of seed "
+          f"{args.eval_seed} at 1 mm; {os.cpu_count()} CPUs, load average {load[0]:.2f}", flush=True)
+    rows = []
+    for name in learners:
+        for seed in seeds:
+            runs = run_ours(seed, budgets, args, overrides) if name == "ours" else run_sb3(name, seed, budgets, args)
+            for budget, steps, cpu, result in runs:
+                row = {"learner": name, "seed": seed, "budget": budget, "env_steps": steps, "cpu_s": round(cpu, 1), **result}
+                rows.append(row)
+                print(f"  {name:8s} seed {seed} {budget:7d} steps: success {result['success_rate'] * 100:5.1f} %, mean / median "
+                      f"{result['mean_error_mm']:.2f} / {result['median_error_mm']:.2f} mm, CPU {cpu:7.1f} s", flush=True)
+    print("\nmean over seeds: success % (CPU s)")
+    print("| learner | " + " | ".join(f"{b // 1000}k" for b in budgets) + " |")
+    print("|---|" + "---|" * len(budgets))
+    for name in learners:
+        cells = []
+        for budget in budgets:
+            sel = [r for r in rows if r["learner"] == name and r["budget"] == budget]
+            cells.append(f"{np.mean([r['success_rate'] for r in sel]) * 100:.1f} ({np.mean([r['cpu_s'] for r in sel]):.0f})")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    if args.json:
+        report = {"tubes": args.tubes, "budgets": budgets, "seeds": seeds, "eval_goals": args.eval_goals, "eval_seed": args.eval_seed,
+                  "ours_overrides": overrides, "sb3_buffer_size": args.sb3_buffer_size, "cpu_count": os.cpu_count(),
+                  "loadavg_start": load, "loadavg_end": os.getloadavg(), "rows": rows}
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
