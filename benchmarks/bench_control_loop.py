@@ -10,8 +10,9 @@ Nothing in the nodes is instrumented; everything is derived from the messages:
 
 * **which state each command was computed from**: the policy is deterministic, so each command
   is matched to the joint state (and its tip, recomputed with the sim's kinematics) that
-  reproduces it exactly through :func:`ctr_policy.controller.policy_increments` with the same
-  NumPy policy. A command is *stale* when that state is not newer than the state of the previous
+  reproduces it through :func:`ctr_policy.controller.policy_increments` with the same NumPy
+  policy (bit-identical for policy_node's NumPy policy; within 1e-4 of a step, for a node from
+  ``--node-source`` that still runs the float32 torch policy). A command is *stale* when that state is not newer than the state of the previous
   command (the same state acted on twice, or an older one); *unmatched* when no recent state
   reproduces it.
 * **latency**, state stamp -> command receipt at sim_node: from the header stamp of the
@@ -99,7 +100,8 @@ def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, floa
 
     previous = None
     stale = unmatched = applied_checked = 0
-    latency, policy_part, gaps, stamps = [], [], [], []
+    latency, policy_part, gaps, stamps, stale_gaps = [], [], [], [], []
+    previous_stamp = 0.0
     for stamp, rot_delta, ext_delta in commands:
         if not window_s[0] <= stamp <= window_s[1]:
             continue
@@ -108,7 +110,8 @@ def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, floa
         match = None
         for i in range(last, max(last - search, -1), -1):
             rot, ext = increments(i)
-            if np.allclose(rot, rot_delta, rtol=0, atol=1e-15) and np.allclose(ext, ext_delta, rtol=0, atol=1e-15):
+            # 1e-4 of a step: exact for the NumPy policy (bit-identical), and room for a float32 torch node
+            if np.allclose(rot, rot_delta, rtol=0, atol=1e-4 * steps[0]) and np.allclose(ext, ext_delta, rtol=0, atol=1e-4 * steps[1]):
                 match = i
                 break
         if match is None:
@@ -117,7 +120,8 @@ def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, floa
             continue
         if previous is not None and match <= previous:
             stale += 1
-        previous = match
+            stale_gaps.append(stamp - previous_stamp)
+        previous, previous_stamp = match, stamp
         state_stamp = max(s for s in distinct[match]["stamps"] if s <= stamp)
         policy_part.append(stamp - state_stamp)
         if match + 1 < len(distinct):
@@ -134,6 +138,7 @@ def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, floa
     rate = float((len(stamps) - 1) / (stamps[-1] - stamps[0])) if len(stamps) > 1 else 0.0
     return {
         "commands": int(len(stamps)), "rate_hz": rate, "stale": stale, "unmatched": unmatched,
+        "stale_gap_to_previous_command_ms": percentiles_ms(stale_gaps),
         "latency_checked": applied_checked,
         "latency_state_to_sim_ms": percentiles_ms(latency),
         "latency_state_to_command_stamp_ms": percentiles_ms(policy_part),
@@ -150,10 +155,12 @@ def main() -> int:
     parser.add_argument("--rate-hz", type=float, default=1000.0, help="sim_node rate_hz and policy_node control_rate_hz")
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--seed", type=int, default=424242, help="sim_node seed (the sampled goal)")
-    parser.add_argument("--policy-param", action="append", default=[], metavar="NAME:=VALUE",
+    parser.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
                         help="extra policy_node parameter (repeatable)")
     parser.add_argument("--measure-executor", choices=("events", "single_threaded"), default="events",
                         help="executor of this recording process")
+    parser.add_argument("--node-source", default="",
+                        help="run policy_node's Python package from this source tree (e.g. an export of an earlier commit)")
     parser.add_argument("--json", default="", help="also write the figures to this JSON file")
     parser.add_argument("--log-dir", default="/tmp/bench_control_loop")
     args = parser.parse_args()
@@ -168,8 +175,10 @@ def main() -> int:
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
+    if args.node_source:  # the nodes (only) run from another source tree: a before/after comparison
+        os.environ["PYTHONPATH"] = os.pathsep.join([str(Path(args.node_source) / "ros2_ws/src/ctr_policy"), os.environ.get("PYTHONPATH", "")])
     load_before = os.getloadavg()
-    extra = dict(p.split(":=", 1) for p in args.policy_param)
+    extra = dict(p.split("=", 1) for p in args.policy_param)
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz}, domain_id,
                       Path(args.log_dir) / "sim_node.log", "warn")
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, **extra},
@@ -235,7 +244,9 @@ def main() -> int:
           f"{os.cpu_count()} CPUs, load average {load_before[0]:.2f} before / {load_after[0]:.2f} after")
     print(f"  achieved rate {figures['rate_hz']:.1f} Hz over {figures['commands']} commands "
           f"(gaps p50 {gap['p50']:.3f} / p99 {gap['p99']:.3f} / max {gap['max']:.3f} ms)")
-    print(f"  stale-state commands {figures['stale']}, unmatched {figures['unmatched']} of {figures['commands']}")
+    sg = figures["stale_gap_to_previous_command_ms"]
+    print(f"  stale-state commands {figures['stale']}, unmatched {figures['unmatched']} of {figures['commands']}"
+          + (f" (stale ones came {sg['p50']:.1f} ms (median) after the command before them)" if sg["n"] else ""))
     print(f"  latency state stamp -> command applied at sim_node: p50 {lat['p50']:.3f} / p90 {lat['p90']:.3f} / "
           f"p99 {lat['p99']:.3f} / max {lat['max']:.3f} ms ({lat['n']} commands checked)")
     print(f"  of which state stamp -> command stamp (policy side): p50 {pol_lat['p50']:.3f} / p90 {pol_lat['p90']:.3f} / p99 {pol_lat['p99']:.3f} ms")

@@ -13,6 +13,11 @@ Pieces, one per concern:
   from (or ``settle_s`` passed, for a command that moved nothing, e.g. at a joint limit). The
   last rule matters because sim_node also publishes on a timer: a timer message can arrive after
   a command was sent but before it was applied, and acting on it would apply an increment twice.
+  A command known to move the joints (``on_command(..., moves_joints=True)``, predicted with
+  :func:`command_moves_joints`) waits for changed joints up to ``state_timeout_s`` instead of
+  ``settle_s``: on a loaded machine sim_node can take longer than ``settle_s`` to apply a
+  command, and the settle rule then re-acted on the pre-command state
+  (benchmarks/bench_control_loop.py counted 35 of 218 such commands at load 19).
 * :class:`PathFollower`: the waypoint schedule used to follow a path (see its docstring).
 
 Times are seconds on one monotonic clock chosen by the caller; positions are metres.
@@ -114,6 +119,18 @@ def policy_step_sizes(policy) -> tuple[float, float]:
     return float(env.get("rotation_step_rad", limits.rotation_rad)), float(env.get("extension_step_m", limits.extension_m))
 
 
+def command_moves_joints(tubes: TubeSet, rotation_rad, extension_m, rotation_delta_rad, extension_delta_m) -> bool:
+    """Whether applying the increments to the joints changes them, as sim_node applies them
+    (rotations wrapped to (-pi, pi], extensions projected onto Eqs. 4 and 5)."""
+    from ctr_sim import kinematics
+
+    rotation = np.asarray(rotation_rad, dtype=float)
+    extension = np.asarray(extension_m, dtype=float)
+    new_rotation = kinematics.wrap_angle_rad(rotation + np.asarray(rotation_delta_rad, dtype=float))
+    new_extension = kinematics.project_extensions(tubes, extension + np.asarray(extension_delta_m, dtype=float))
+    return not (np.array_equal(new_rotation, rotation) and np.array_equal(new_extension, extension))
+
+
 def policy_increments(policy, rotation_rad, extension_m, tip_m, goal_m, step_sizes: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     """One control step: the policy's increments (rad, m) for the state and goal (m)."""
     if hasattr(policy, "act_state"):  # ctr_policy.numpy_policy.NumpyPolicy: one sample, preallocated
@@ -154,6 +171,7 @@ class StateGate:
         self._command_seq: int | None = None
         self._command_s: float | None = None
         self._command_joints: tuple[np.ndarray, np.ndarray] | None = None
+        self._command_moves: bool | None = None
 
     # --- inputs ---------------------------------------------------------------------------
     def on_joints(self, rotation_rad, extension_m, stamp_s: float, now_s: float) -> None:
@@ -171,15 +189,18 @@ class StateGate:
         self._tip_stamp_s = float(stamp_s)
         self._tip_seq = self._seq
 
-    def on_command(self, now_s: float) -> None:
-        """A command was just sent, computed from :meth:`state`."""
+    def on_command(self, now_s: float, moves_joints: bool | None = None) -> None:
+        """A command was just sent, computed from :meth:`state`. ``moves_joints``: whether it changes
+        the joints (:func:`command_moves_joints`); True: unchanged joints are waited on up to
+        ``state_timeout_s`` instead of ``settle_s``; None (unknown) or False: ``settle_s``."""
         self._command_seq = self._seq
         self._command_s = float(now_s)
         self._command_joints = self._joints
+        self._command_moves = moves_joints
 
     def reset_commands(self) -> None:
         """Forget the last command (a new goal may start from the current state at once)."""
-        self._command_seq = self._command_s = self._command_joints = None
+        self._command_seq = self._command_s = self._command_joints = self._command_moves = None
 
     # --- queries --------------------------------------------------------------------------
     def fresh(self, now_s: float) -> bool:
@@ -208,7 +229,8 @@ class StateGate:
             return True, ""
         if self._joints_seq <= self._command_seq or self._tip_seq <= self._command_seq:
             return False, "waiting"
-        if self._command_joints is not None and now_s - self._command_s < self.settle_s:
+        settle_s = self.state_timeout_s if self._command_moves else self.settle_s
+        if self._command_joints is not None and now_s - self._command_s < settle_s:
             old_rot, old_ext = self._command_joints
             rot, ext = self._joints
             if np.array_equal(old_rot, rot) and np.array_equal(old_ext, ext):

@@ -53,6 +53,7 @@ from ctr_policy.controller import (
     PathFollower,
     StateGate,
     check_goal,
+    command_moves_joints,
     error_stats_m,
     policy_increments,
     policy_step_sizes,
@@ -120,6 +121,8 @@ class PolicyNode(Node):
     """See the module docstring."""
 
     FEEDBACK_PERIOD_S = 0.05
+    PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
+    HOUSEKEEPING_PERIOD_S = 0.01  # timer period when the slack makes pacing a no-op (see _make_timer)
 
     def __init__(self, **node_kwargs):
         super().__init__("policy_node", **node_kwargs)
@@ -207,7 +210,12 @@ class PolicyNode(Node):
         if self._timer is not None:
             self.destroy_timer(self._timer)
         self._period_s = 1.0 / float(self._param("control_rate_hz"))
-        self._timer = self.create_timer(self._period_s, self._control_step)
+        # At >= 1 kHz (period <= the pacing slack) no command ever waits for its slot: commands go
+        # out on state arrival (_on_tip_pose), and a timer at the control rate would only add one
+        # executor wake-up per period (the executor's wait-set rebuild is what limits the loop;
+        # docs/benchmarks.md). The timer then only retries waiting states and ends timed-out goals.
+        period = self._period_s if self._period_s > self.PACING_SLACK_S else self.HOUSEKEEPING_PERIOD_S
+        self._timer = self.create_timer(period, self._control_step)
 
     # --- state --------------------------------------------------------------------------------
     def _on_joint_states(self, msg: JointState) -> None:
@@ -224,7 +232,7 @@ class PolicyNode(Node):
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
         # A state that arrives after the command was due is acted on at once instead of at the
         # next timer tick, so the loop keeps control_rate_hz under scheduling jitter.
-        if self.task is not None and now >= self._next_due_s:
+        if self.task is not None and now >= self._next_due_s - self.PACING_SLACK_S:
             self._control_step()
 
     # --- goals --------------------------------------------------------------------------------
@@ -351,7 +359,7 @@ class PolicyNode(Node):
         if task is None:
             return
         now = time.monotonic()
-        if now < self._next_due_s - 1e-3:
+        if now < self._next_due_s - self.PACING_SLACK_S:
             return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
         if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
             self._finish(False, "canceled", canceled=True)
@@ -401,7 +409,7 @@ class PolicyNode(Node):
         msg.rotation_delta_rad = rotation.tolist()
         msg.extension_delta_m = extension.tolist()
         self._delta_pub.publish(msg)
-        self.gate.on_command(now)
+        self.gate.on_command(now, command_moves_joints(self.tubes, state.rotation_rad, state.extension_m, rotation, extension))
         # Fixed schedule: a late command does not delay the ones after it (average rate =
         # control_rate_hz while the loop can keep up); a backlog of over a period is dropped.
         self._next_due_s = max(self._next_due_s + self._period_s, now - self._period_s) if math.isfinite(self._next_due_s) else now + self._period_s

@@ -10,12 +10,13 @@ from ctr_policy.controller import (
     StateGate,
     action_to_joint_delta,
     check_goal,
+    command_moves_joints,
     error_stats_m,
     policy_step_sizes,
     policy_tube_problem,
 )
 from ctr_policy.workspace import Workspace
-from ctr_sim.kinematics import paper_tubes, sample_joints, tip_positions
+from ctr_sim.kinematics import paper_tubes, project_extensions, sample_joints, tip_positions
 
 
 @pytest.fixture(scope="module")
@@ -123,6 +124,35 @@ def test_gate_accepts_an_unchanged_state_after_settle_s():
     feed(gate, 0.0, 0.01, 1.01)
     assert not gate.ready(0.01)[0]
     assert gate.ready(0.025) == (True, "")
+
+
+def test_gate_waits_for_a_lagging_sim_when_the_command_moves_joints():
+    """sim_node slower than settle_s (a loaded machine): a republished pre-command state must not
+    be acted on when the command is known to move the joints; it is once the joints change."""
+    gate = StateGate(state_timeout_s=0.5, settle_s=0.02)
+    feed(gate, 0.0, 0.0, 1.0)
+    gate.on_command(0.0, moves_joints=True)
+    feed(gate, 0.0, 0.03, 1.03)  # timer republication 30 ms later, command not applied yet
+    assert gate.ready(0.035) == (False, "waiting")
+    gate.on_joints([0.01, 0.0], [-0.05, -0.02], 1.04, 0.04)
+    gate.on_tip((0.0, 0.001, 0.1), 1.04, 0.04)
+    assert gate.ready(0.04) == (True, "")
+    # a command predicted to move nothing keeps the settle rule
+    gate.on_command(0.04, moves_joints=False)
+    gate.on_joints([0.01, 0.0], [-0.05, -0.02], 1.05, 0.05)
+    gate.on_tip((0.0, 0.001, 0.1), 1.05, 0.05)
+    assert gate.ready(0.065) == (True, "")
+
+
+def test_command_moves_joints_as_sim_node_applies_it():
+    tubes = paper_tubes(2)
+    rotation, extension = np.zeros(2), np.array([-0.05, -0.02])
+    assert command_moves_joints(tubes, rotation, extension, [0.01, 0.0], [0.0, 0.0])
+    assert not command_moves_joints(tubes, rotation, extension, [0.0, 0.0], [0.0, 0.0])
+    # the same arithmetic as sim_node: an extension beyond 0 is projected back (to within rounding)
+    at_limit = np.array([-0.05, 0.0])
+    moved = command_moves_joints(tubes, np.zeros(2), at_limit, [0.0, 0.0], [0.0, 0.001])
+    assert moved == (not np.array_equal(project_extensions(tubes, at_limit + [0.0, 0.001]), at_limit))
 
 
 def test_gate_without_stamps_uses_receipt_order():
