@@ -22,13 +22,13 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy: one BLAS thread, like torch's one thread
 
-import numpy as np
-import torch
-from torch import nn
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from torch import nn  # noqa: E402
 
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings
-from ctr_policy.her_buffer import HerReplayBuffer
-from ctr_sim.env import BatchedCtrReach, sparse_reward
+from ctr_policy.ddpg import DdpgAgent, DdpgSettings  # noqa: E402
+from ctr_policy.her_buffer import HerReplayBuffer  # noqa: E402
+from ctr_sim.env import BatchedCtrReach, sparse_reward  # noqa: E402
 
 
 def mlp(i, o, hidden):
