@@ -7,11 +7,21 @@ action, and prints the mean tracking error. Leaves in ``demo_output/``:
 
 * ``circle_<tubes>.png``: desired (green) vs followed (red) path, as Fig. 7;
 * ``bag/``: an MCAP bag (rosbag2 layout: ``bag_0.mcap`` + ``metadata.yaml``) of ``joint_states``,
-  ``tip_pose`` and ``joint_delta``, recorded by ``ctr_policy.bag_recorder.BagRecorder``;
-* ``sim_node.log``, ``policy_node.log`` and ``result.json``.
+  ``tip_pose``, ``joint_delta``, ``backbone``, ``tf``, ``robot_markers``, the policy's
+  ``current_goal`` and ``current_path``, and the requested path (``demo/path``), recorded by
+  ``ctr_policy.bag_recorder.BagRecorder`` from before the nodes start;
+* ``sim_node.log``, ``policy_node.log`` and ``result.json`` (``outcome``: see below).
 
-Exits 0 when the path was followed, after stopping both nodes (SIGINT, then SIGKILL); a global
-``--timeout-s`` bounds the whole run. Run through ``make demo`` or ``scripts/demo.sh``.
+Outcome and exit status (:func:`outcome`), printed as the last line, after both nodes are stopped
+(SIGINT, then SIGKILL):
+
+* 0, ``within tolerance``: every waypoint was reached within ``--tolerance-mm``;
+* 0, ``completed, some waypoints beyond tolerance``: the whole path was followed but the tip left
+  some waypoints farther than the tolerance (follow_path's status is then ``aborted``; the
+  tracking error is still the result); exit 3 instead with ``--require-tolerance``;
+* 1, ``incomplete``: the path was not followed to the end (timeout, node failure).
+
+A global ``--timeout-s`` bounds the whole run. Run through ``make demo`` or ``scripts/demo.sh``.
 """
 
 from __future__ import annotations
@@ -38,6 +48,9 @@ def main() -> int:
     parser.add_argument("--points", type=int, default=100, help="waypoints of the shape")
     parser.add_argument("--out", default=str(ROOT / "demo_output"), help="output folder")
     parser.add_argument("--timeout-s", type=float, default=240.0, help="give up (and stop the nodes) after this long")
+    parser.add_argument("--tolerance-mm", type=float, default=1.0, help="waypoint tolerance of follow_path (mm)")
+    parser.add_argument("--require-tolerance", action="store_true",
+                        help="exit 3 when the path was completed but some waypoints were left beyond the tolerance")
     args = parser.parse_args()
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -65,15 +78,15 @@ def main() -> int:
     signal.signal(signal.SIGALRM, on_alarm)
     signal.alarm(int(args.timeout_s))
     print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}", flush=True)
+    from ctr_policy.cli import GraphClient
+
+    # The recorder subscribes before the nodes start, so the bag holds the run from its first message.
+    client = GraphClient("demo_policy", domain_id=domain_id)
+    recorder, path_pub = start_recorder(client.node, bag_dir)
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy}, domain_id, out / "policy_node.log")
-    client = recorder = None
     status, result = "not started", None
     try:
-        from ctr_policy.cli import GraphClient
-
-        client = GraphClient("demo_policy", domain_id=domain_id)
-        recorder = start_recorder(client.node, bag_dir)
         if not client.wait_for_server("follow_path", 90.0):
             raise RuntimeError(f"policy_node did not come up; see {out / 'policy_node.log'}")
         print(f"demo: following a {args.shape} of {len(waypoints)} waypoints on z = {waypoints[0, 2] * 1e3:.0f} mm "
@@ -87,7 +100,12 @@ def main() -> int:
                 print(f"  waypoint {fb.waypoint_index + 1:3d}/{len(waypoints)}: error {fb.error_m * 1e3:6.3f} mm", flush=True)
 
         started = time.monotonic()
-        status, result = client.follow(waypoints, on_feedback=feedback, wait_s=max(10.0, args.timeout_s - 30.0))
+        if recorder is not None:
+            from ctr_sim.ros_conversions import path_msg
+
+            recorder.publish(path_pub, path_msg(client.node.get_clock().now().to_msg(), waypoints))
+        status, result = client.follow(waypoints, tolerance_m=args.tolerance_mm * 1e-3, on_feedback=feedback,
+                                       wait_s=max(10.0, args.timeout_s - 30.0))
         elapsed = time.monotonic() - started
         client.spin_for(0.3)  # the last state messages into the bag
     except (TimeoutError, RuntimeError) as exc:
@@ -103,35 +121,68 @@ def main() -> int:
         sim.stop()
 
     if result is None:
-        print(f"demo: follow_path {status}", file=sys.stderr)
+        print(f"demo: incomplete: follow_path {status} (exit 1)", file=sys.stderr)
         return 1
     followed = np.array([[p.x, p.y, p.z] for p in result.followed_tips]).reshape(-1, 3)
     errors = np.linalg.norm(followed - waypoints[: len(followed)], axis=1)
     stats = tracking_stats_mm(errors)
     png = plot_tracking(waypoints, followed, out / f"{args.shape}_{args.tubes}.png",
                         f"{args.shape}, {args.tubes}, via ROS: mean {stats['mean_mm']:.2f} mm, std {stats['std_mm']:.2f} mm")
-    summary = {"status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,
+    code, verdict = outcome(status, len(waypoints), errors, args.tolerance_mm * 1e-3, args.require_tolerance)
+    summary = {"outcome": verdict, "exit_status": code, "status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,
                "waypoints": len(waypoints), "followed": len(followed), "elapsed_s": elapsed, **stats,
                "png": str(png), "bag": str(bag_dir) if recorder is not None else None,
                "bag_counts": dict(recorder.counts) if recorder is not None else None}
     (out / "result.json").write_text(json.dumps(summary, indent=2))
-    print(f"demo: {status}: {result.message}")
+    print(f"demo: follow_path {status}: {result.message}")
     print(f"demo: mean tracking error {stats['mean_mm']:.3f} mm (std {stats['std_mm']:.3f} mm, max {stats['max_mm']:.3f} mm) "
           f"over {len(followed)} waypoints in {elapsed:.1f} s")
     print(f"demo: plot {png}")
     if recorder is not None:
         print(f"demo: bag {bag_dir} ({sum(recorder.counts.values())} messages: {dict(recorder.counts)})")
-    return 0 if len(followed) == len(waypoints) else 1
+    print(f"demo: {verdict} (exit {code})")
+    return code
+
+
+def outcome(status: str, n_waypoints: int, errors_m, tolerance_m: float, require_tolerance: bool = False) -> tuple[int, str]:
+    """Exit status and the sentence that says what happened (see the module docstring)."""
+    errors = np.asarray(errors_m, dtype=float)
+    if len(errors) < n_waypoints:
+        return 1, f"incomplete: {len(errors)} of {n_waypoints} waypoints followed (follow_path {status})"
+    beyond = errors > tolerance_m
+    if status == "succeeded" and not beyond.any():
+        return 0, f"within tolerance: all {n_waypoints} waypoints reached within {tolerance_m * 1e3:.3g} mm"
+    text = (f"completed, some waypoints beyond tolerance: all {n_waypoints} waypoints followed, {int(beyond.sum())} left "
+            f"beyond {tolerance_m * 1e3:.3g} mm (worst {errors.max() * 1e3:.3f} mm), so follow_path reports '{status}'")
+    return (3 if require_tolerance else 0), text
+
+
+RECORDED = {  # topic: type; typed, so the recorder subscribes before any publisher exists
+    "/joint_states": "sensor_msgs/msg/JointState", "/tip_pose": "geometry_msgs/msg/PoseStamped",
+    "/joint_delta": "ctr_interfaces/msg/JointDelta", "/backbone": "nav_msgs/msg/Path",
+    "/tf": "tf2_msgs/msg/TFMessage", "/robot_markers": "visualization_msgs/msg/MarkerArray",
+    "/current_goal": "geometry_msgs/msg/PointStamped", "/current_path": "nav_msgs/msg/Path",
+}
 
 
 def start_recorder(node, bag_dir: Path):
-    """An MCAP recorder of the closed loop on ``node``, or None when bag support is missing."""
-    try:
-        from ctr_policy.bag_recorder import BagRecorder
-    except ImportError as exc:  # HOOK: bag recording needs ctr_policy.bag_recorder (the trainer issue)
-        print(f"demo: no bag recorded (ctr_policy.bag_recorder unavailable: {exc})", file=sys.stderr)
-        return None
-    return BagRecorder(node, bag_dir, ["/joint_states", "/tip_pose", "/joint_delta"])
+    """An MCAP recorder of the closed loop on ``node`` and the publisher of the requested path (``demo/path``)."""
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    from ctr_policy.bag_recorder import BagRecorder, message_class
+    from ctr_policy.bag_io import BagError
+
+    topics = {}
+    for topic, type_name in RECORDED.items():
+        try:
+            message_class(type_name)
+            topics[topic] = type_name
+        except BagError:
+            print(f"demo: not recording {topic} ({type_name} is not installed)", file=sys.stderr)
+    recorder = BagRecorder(node, bag_dir, topics)
+    path_pub = node.create_publisher(PathMsg, "demo/path", QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    return recorder, path_pub
 
 
 if __name__ == "__main__":

@@ -13,6 +13,11 @@ if [ -f "$_CTR_ROOT/ros2_ws/install/setup.bash" ]; then
     source "$_CTR_ROOT/ros2_ws/install/setup.bash"
     [ -n "$_CTR_NOUNSET" ] && set -u
     unset _CTR_NOUNSET
+    # The executables (ctr, ctr_cli, sim_node, policy_node, ...) on PATH: what `ros2 run` would find.
+    for _CTR_LIB in "$_CTR_ROOT"/ros2_ws/install/*/lib/*/; do
+        case ":$PATH:" in *":${_CTR_LIB%/}:"*) ;; *) export PATH="${_CTR_LIB%/}:$PATH" ;; esac
+    done
+    unset _CTR_LIB
 else
     echo "env.sh: ros2_ws/install/setup.bash missing; run scripts/setup.sh first" >&2
 fi

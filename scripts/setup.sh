@@ -67,7 +67,13 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
 
 step "colcon build of ros2_ws"
 cd "$ROOT/ros2_ws"
-SRC_HASH="$( { echo "$REQ_HASH"; find src -type f ! -path '*/__pycache__/*' ! -name '*.pyc' \
+# tf2_msgs (for /tf and /tf_static) has no wheel: build vendor/tf2_msgs (TFMessage, Jazzy's
+# definition) beside the workspace where the environment lacks it. A full ROS 2 install has it.
+BASE_PATHS=(src)
+if ! "$VENV/bin/python" -c 'import tf2_msgs' 2>/dev/null; then
+    BASE_PATHS+=("$ROOT/vendor")
+fi
+SRC_HASH="$( { echo "$REQ_HASH" "${BASE_PATHS[*]}"; find "${BASE_PATHS[@]}" -type f ! -path '*/__pycache__/*' ! -name '*.pyc' \
     ! -path '*/.pytest_cache/*' ! -path '*/.hypothesis/*' -print0 | LC_ALL=C sort -z | xargs -0 sha256sum; } \
     | sha256sum | cut -d' ' -f1)"
 BUILD_STAMP="$ROOT/ros2_ws/install/.src.sha256"
@@ -75,7 +81,7 @@ if [ -f "$BUILD_STAMP" ] && [ "$(cat "$BUILD_STAMP")" = "$SRC_HASH" ] && [ -f in
     echo "   unchanged (stamp $BUILD_STAMP)"
 else
     rm -f "$BUILD_STAMP"
-    colcon build --event-handlers console_cohesion- status- \
+    colcon build --base-paths "${BASE_PATHS[@]}" --event-handlers console_cohesion- status- \
         --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=ON
     echo "$SRC_HASH" > "$BUILD_STAMP"
 fi

@@ -13,7 +13,7 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 
 ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / "ros2_ws" / "install"
-PACKAGES = ("ctr_interfaces", "ctr_sim", "ctr_policy")
+PACKAGES = ("ctr_interfaces", "ctr_sim", "ctr_policy", "ctr_bringup")
 
 
 @pytest.mark.parametrize("pkg", PACKAGES)
@@ -52,6 +52,9 @@ def test_interface_definitions_are_installed():
 
 ROSDEP_NAMES = {  # every dependency must be a ROS package or a rosdep key, for `rosdep install`
     "python3-numpy", "python3-yaml", "python3-pytest", "python3-hypothesis", "python3-matplotlib", "python3-pytorch-pip",
+    "python3-tqdm", "python3-gymnasium-pip", "python3-mcap-pip", "python3-mcap-ros2-support-pip",
+    # ROS packages that a full install has and the wheels do not (ctr_bringup's launch files need them).
+    "launch", "launch_ros",
 }
 
 

@@ -18,12 +18,17 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- torch: a pip rosdep key; docker/Dockerfile skips it and pip-installs the pinned CPU wheel instead. -->
-  <exec_depend>python3-pytorch-pip</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- MCAP bags (bag_io, trainer_node, recorder_node): mcap and mcap-ros2-support have no rosdep key;
-       pip-installed from requirements/python.txt (docker/Dockerfile does the same). -->
+  <!-- torch, mcap, mcap-ros2-support and gymnasium (through ctr_sim) are pip-type rosdep keys, which
+       install whatever version pip picks: docker/Dockerfile and scripts/setup.sh skip them
+       (rosdep install with skip-keys) and pip-install the pins of requirements/python.txt instead
+       (torch==2.13.0 is the CPU wheel; an unpinned torch pulls a CUDA build of several GB). -->
+  <exec_depend>python3-pytorch-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,7 +14,8 @@ setup(
         # Shipped policies (policy_paths.default_policy_path): share/ctr_policy/policies/paper<n>.pt
         ('share/' + package_name + '/policies', sorted(glob.glob('policies/*.pt'))),
     ],
-    install_requires=['setuptools', 'numpy'],
+    # The ROS-free core (learner, evaluation, bags); rclpy and the messages come from ROS, not pip.
+    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'matplotlib', 'mcap', 'mcap-ros2-support', 'ctr_sim'],
     zip_safe=True,
     maintainer='CTR maintainers',
     maintainer_email='maintainer@example.com',

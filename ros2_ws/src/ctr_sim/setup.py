@@ -13,7 +13,8 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
     ],
-    install_requires=['setuptools', 'numpy', 'PyYAML'],
+    # The ROS-free core (kinematics, env, vector_env); rclpy and the messages come from ROS, not pip.
+    install_requires=['setuptools', 'numpy', 'PyYAML', 'gymnasium'],
     zip_safe=True,
     maintainer='CTR maintainers',
     maintainer_email='maintainer@example.com',

@@ -575,7 +575,8 @@ def format_summary(summary: dict) -> str:
 
 
 # ------------------------------------------------------------------------- replay pre-fill
-TRAINER_TOPICS = ("/joint_states", "/tip_pose", "/goal", "/joint_delta", "/training_step")
+TRAINER_TOPICS = ("/joint_states", "/tip_pose", "/trainer/goal", "/goal", "/joint_delta", "/training_step")
+GOAL_TOPICS = ("/trainer/goal", "/goal")  # trainer_node's goal topic; /goal in bags recorded before it moved
 
 
 def _joints(msg, n_tubes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -615,7 +616,7 @@ def episodes_from_bags(paths: Iterable[str | Path], n_tubes: int, rotation_step_
             elif topic == "/tip_pose":
                 p = msg.pose.position
                 tip = np.array([p.x, p.y, p.z], dtype=float)
-            elif topic == "/goal":
+            elif topic in GOAL_TOPICS:
                 episode = {"goal": np.array([msg.point.x, msg.point.y, msg.point.z], dtype=float),
                            "obs": [], "ach": [], "act": [], "steps": 0}
             elif topic == "/joint_delta":

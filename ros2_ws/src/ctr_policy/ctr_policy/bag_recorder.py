@@ -240,6 +240,10 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
+    from ctr_sim.node_help import exit_if_help
+
+    exit_if_help("recorder_node", __doc__, [("output", "", "bag folder or .mcap file; empty = bags/recording_<time>"),
+                 ("topics", ["/joint_states", "/tip_pose"], "topics to record"), ("flush_interval_s", 1.0, "seconds between flushes")], args)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = SingleThreadedExecutor()

@@ -89,7 +89,8 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls) -> None:
     """Add ``--field-name`` options for every field of dataclass ``cls``."""
     for f in dataclasses.fields(cls):
         flag = "--" + f.name.replace("_", "-")
-        help_text = f.metadata.get("help", "") + f" (default: {f.default})"
+        # argparse %-formats help strings: a literal % (as in "40 %") must be doubled.
+        help_text = (f.metadata.get("help", "") + f" (default: {f.default})").replace("%", "%%")
         if f.type in (bool, "bool"):
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=help_text)
         else:

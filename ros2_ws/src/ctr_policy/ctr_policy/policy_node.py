@@ -8,15 +8,25 @@ Subscribes
         and ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``): the robot state, best
         effort (matches reliable and best-effort publishers).
     ``goal`` (geometry_msgs/PointStamped, frame ``ctr_base`` or empty, metres): reach this point.
+    ``goal_pose`` (geometry_msgs/PoseStamped, RViz's "2D Goal Pose") and ``clicked_point``
+        (geometry_msgs/PointStamped, RViz's "Publish Point"): the same, with the same checks; of a
+        pose only the position is used (the tip's orientation is not controlled: the policy reaches
+        positions, Eq. 8). Set RViz's fixed frame to ``ctr_base`` so its goals carry that frame.
     ``path`` (nav_msgs/Path, frame ``ctr_base`` or empty): follow its positions in order.
 Publishes
     ``joint_delta`` (ctr_interfaces/JointDelta, reliable, stamped with the node clock): one policy
         step per message, at most ``control_rate_hz``, only while a goal or path is active and the
         state is fresh, and each computed from a state newer than the previous command.
+    ``current_goal`` (geometry_msgs/PointStamped, transient local): the point the policy drives to
+        now (the goal, or the current waypoint of a path); ``current_path`` (nav_msgs/Path,
+        transient local): the active path; ``goal_markers`` (visualization_msgs/MarkerArray): both
+        as markers for RViz / Foxglove.
 Actions
     ``reach_goal`` (ctr_interfaces/ReachGoal) and ``follow_path`` (ctr_interfaces/FollowPath).
     Invalid requests are accepted and aborted at once with ``message`` naming the field, so the
-    caller learns why. A new goal or path (topic or action) preempts the active one.
+    caller learns why. A new goal or path (topic or action) preempts the active one. A goal or path
+    is refused while another node publishes on ``joint_delta`` (trainer_node, a second policy_node:
+    :mod:`ctr_policy.command_arbiter`), so two controllers never drive the robot at once.
 
 A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
 after that no commands are sent and the robot holds still. Paths follow
@@ -160,6 +170,12 @@ class PolicyNode(Node):
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
         self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
+        # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
+        self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header.frame_id, "goal_pose"), QoSProfile(depth=10))
+        self.create_subscription(PointStamped, "clicked_point", lambda m: self._on_goal_point(m.point, m.header.frame_id, "clicked_point"), QoSProfile(depth=10))
+        from ctr_policy.goal_display import GoalDisplay
+
+        self._display = GoalDisplay(self)
         self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
         for name, action_type, execute in (
             ("reach_goal", ReachGoal, self._execute_reach),
@@ -259,22 +275,34 @@ class PolicyNode(Node):
         if self.task is not None:
             self._finish(False, "preempted by a new goal")
         self.task = task
+        self._display.show(task.goal_m if task.kind == "reach" else task.follower.goal_m,
+                           None if task.kind == "reach" else task.follower.waypoints_m)
         self.gate.reset_commands()
         self._next_due_s = -math.inf
         self._timer.reset()  # ticks from now on fall on the command schedule
         self._control_step()  # the first command goes out at once when the state allows
 
     def _on_goal_topic(self, msg: PointStamped) -> None:
-        check = self._check_point(msg.point, msg.header.frame_id, "goal")
-        if not check.accepted:
-            self._refuse(check.message)
+        self._on_goal_point(msg.point, msg.header.frame_id, "goal")
+
+    def _on_goal_point(self, point, frame_id: str, topic: str) -> None:
+        check = self._check_point(point, frame_id, topic)
+        message = check.message if topic != "goal_pose" else check.message.replace("goal_pose.point", "goal_pose.pose.position")
+        if not check.accepted or self._conflict():
+            self._refuse(message or self._conflict())
             return
         tolerance = self._tolerance(0.0)
         self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
 
+    def _conflict(self) -> str:
+        from ctr_policy.command_arbiter import joint_delta_conflict
+
+        return joint_delta_conflict(self)
+
     def _on_path_topic(self, msg: Path) -> None:
         points, message = self._check_path(msg)
-        if points is None:
+        if points is None or self._conflict():
+            message = message or self._conflict()
             self._refuse(message)
             return
         self._start(self._path_task(points, self._tolerance(0.0), self._timeout(0.0, "path_timeout_s")))
@@ -287,8 +315,8 @@ class PolicyNode(Node):
     async def _execute_reach(self, goal_handle):
         request = goal_handle.request
         check = self._check_point(request.goal.point, request.goal.header.frame_id, "goal")
-        if not check.accepted or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s):
-            message = check.message or "tolerance_m / timeout_s: must be finite"
+        if not check.accepted or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s) or self._conflict():
+            message = check.message or self._conflict() or "tolerance_m / timeout_s: must be finite"
             self._refuse(message)
             goal_handle.abort()
             return ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message)
@@ -300,8 +328,8 @@ class PolicyNode(Node):
     async def _execute_path(self, goal_handle):
         request = goal_handle.request
         points, message = self._check_path(request.path)
-        if points is None or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s):
-            message = message or "tolerance_m / timeout_s: must be finite"
+        if points is None or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s) or self._conflict():
+            message = message or self._conflict() or "tolerance_m / timeout_s: must be finite"
             self._refuse(message)
             goal_handle.abort()
             return FollowPath.Result(success=False, message=message)
@@ -368,6 +396,8 @@ class PolicyNode(Node):
         if task.kind == "path":
             follower = task.follower
             advanced = follower.update(state.tip_m)
+            if advanced and not follower.done:
+                self._display.show(follower.goal_m)
             if task.goal_handle is not None:
                 if advanced:
                     self._path_feedback(task, follower.index - 1, follower.errors_m[-1])
@@ -413,6 +443,9 @@ class PolicyNode(Node):
 
 
 def main(args=None) -> None:
+    from ctr_sim.node_help import exit_if_help
+
+    exit_if_help("policy_node", __doc__, [(n, d, t) for n, (d, t, _) in PARAMETERS.items()], args)
     rclpy.init(args=args)
     node = None
     try:

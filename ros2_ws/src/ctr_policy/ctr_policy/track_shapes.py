@@ -6,7 +6,10 @@ on :class:`ctr_sim.env.BatchedCtrReach`, starting from sim_node's default joints
 the per-waypoint tracking errors (mean and std in mm, as Table 3), writes a Fig. 7-style PNG per
 shape and a markdown table::
 
-    python -m ctr_policy.track_shapes --policy ros2_ws/src/ctr_policy/policies/paper2.pt --out docs/figures/
+    python -m ctr_policy.track_shapes --policy ros2_ws/src/ctr_policy/policies/paper2.pt
+
+writes to ``runs/track_shapes/`` (scratch, ignored by git); ``--out docs/figures/`` regenerates the
+figures of docs/learning.md.
 """
 
 from __future__ import annotations
@@ -67,7 +70,7 @@ def main(argv=None) -> int:
     parser.add_argument("--tolerance-mm", type=float, default=1.0, help="waypoint tolerance in mm")
     parser.add_argument("--steps-per-waypoint", type=int, default=10, help="commands per waypoint before moving on")
     parser.add_argument("--approach-steps", type=int, default=300, help="commands allowed to reach the first waypoint")
-    parser.add_argument("--out", default="docs/figures", help="folder for the PNGs and the markdown table")
+    parser.add_argument("--out", default="runs/track_shapes", help="folder for the PNGs and the markdown table (default: a scratch folder; docs/figures to regenerate the docs)")
     args = parser.parse_args(argv)
     try:
         path = args.policy or str(default_policy_for(args.tubes or "paper3"))

@@ -7,7 +7,8 @@ by :class:`GraphEnv`, which steps the robot that publishes ``joint_states`` and 
 one episode per ``collect_episodes`` call.
 
 Per episode: ``sample_goal`` (service of the robot driver; sim_node has it) gives a reachable goal,
-published as ``goal`` (geometry_msgs/PointStamped). Per step: the latest state (joints from
+published as ``trainer/goal`` (geometry_msgs/PointStamped; its own namespace, so policy_node, which
+listens on ``goal``, never takes it for a goal of its own). Per step: the latest state (joints from
 ``joint_states`` by name, tip from ``tip_pose``) gives the observation (Eq. 2); the learner's
 exploratory action (actor + noise, or uniform during warm-up / with probability ``random_eps``)
 is scaled by the step limits to a ``joint_delta`` (ctr_interfaces/JointDelta); the trainer then
@@ -17,7 +18,10 @@ limit, the newest one), and a ``tip_pose`` stamped no earlier than it. The spars
 and the tip error go out on ``training_step`` (ctr_interfaces/TrainingStep). Between episodes the
 episode goes to the HER buffer and ``updates_per_step`` gradient updates per step are made.
 
-Recording: ``joint_states``, ``tip_pose``, ``goal``, ``joint_delta`` and ``training_step`` to
+One controller at a time: the trainer does not start, and stops before the next episode, while
+another node publishes on ``joint_delta`` (:mod:`ctr_policy.command_arbiter`).
+
+Recording: ``joint_states``, ``tip_pose``, ``trainer/goal``, ``joint_delta`` and ``training_step`` to
 ``<output_dir>/bags/<run>_<k>/<run>_<k>_0.mcap`` (+ ``metadata.yaml``), one bag per run or, with
 ``bag_split_episodes`` N > 0, one per N episodes. What the trainer received is recorded in the
 subscription callback that also feeds the learner (raw CDR bytes, receive time); what it
@@ -60,6 +64,7 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.bag_io import BagError, episodes_from_bags, mcap_files
 from ctr_policy.bag_recorder import BagRecorder
+from ctr_policy.command_arbiter import joint_delta_conflict
 from ctr_policy.config import TrainConfig
 from ctr_policy.policy_io import save_policy
 from ctr_sim.env import STEP_PRESETS_M, joint_observation, sparse_reward
@@ -242,12 +247,12 @@ class TrainerNode(Node):
         self.episode_index = 0
         self.n_tubes = None
         self.received = {"/joint_states": 0, "/tip_pose": 0}
-        self.published = {"/goal": 0, "/joint_delta": 0, "/training_step": 0}
+        self.published = {"/trainer/goal": 0, "/joint_delta": 0, "/training_step": 0}
         self.recorder: BagRecorder | None = None
         self.bag_paths: list[Path] = []
         self._subscriptions_made = False
         reliable = QoSProfile(depth=10)
-        self._goal_pub = self.create_publisher(PointStamped, "goal", reliable)
+        self._goal_pub = self.create_publisher(PointStamped, "trainer/goal", reliable)
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", reliable)
         self._step_pub = self.create_publisher(TrainingStep, "training_step", QoSProfile(depth=100))
         self._sample_goal = self.create_client(SampleGoal, "sample_goal")
@@ -391,6 +396,9 @@ class TrainerNode(Node):
 
     def new_goal(self) -> np.ndarray:
         """Ask the driver for a reachable goal, publish and return it (m, frame ctr_base)."""
+        conflict = joint_delta_conflict(self)
+        if conflict:
+            raise GraphError(conflict)
         response = self._call(self._sample_goal, SampleGoal.Request(), "sample_goal")
         if len(response.rotation_rad) != self.n_tubes:
             raise GraphError(f"sample_goal: the robot has {len(response.rotation_rad)} tubes, the trainer is configured "
@@ -420,6 +428,9 @@ class TrainerNode(Node):
             if self._delta_pub.get_subscription_count() == 0:
                 missing.append("a subscriber of joint_delta")
             if not missing:
+                conflict = joint_delta_conflict(self)
+                if conflict:
+                    raise GraphError(conflict)
                 return
             if time.monotonic() > deadline:
                 raise GraphError(f"robot driver not found within {self.param('connect_timeout_s')} s: missing {', '.join(missing)}")
@@ -548,6 +559,11 @@ class GraphTrainer:
 
 
 def main(args=None) -> None:
+    from ctr_sim.node_help import exit_if_help
+
+    exit_if_help("trainer_node", __doc__, [(n, d, t) for n, (d, t) in NODE_PARAMETERS.items()]
+                 + [(f.name, FIELD_DEFAULTS.get(f.name, f.default), f.metadata.get("help", ""))
+                    for f in dataclasses.fields(TrainConfig) if f.name not in EXCLUDED_FIELDS], args)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     # SingleThreadedExecutor spun in a thread: the main thread adds subscriptions (a new bag) while it

@@ -30,7 +30,7 @@ from ctr_policy.policy_io import load_policy
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 pytestmark = pytest.mark.timeout(90)
 _COUNTER = itertools.count()
-TOPICS = {"/joint_states", "/tip_pose", "/goal", "/joint_delta", "/training_step"}
+TOPICS = {"/joint_states", "/tip_pose", "/trainer/goal", "/joint_delta", "/training_step"}
 SMALL = dict(episode_steps=15, warmup_steps=15, batch_size=32, hidden_sizes="32,32", buffer_size=3000,
              checkpoint_interval_episodes=2, tubes="paper3", randomize_start=True)
 
@@ -80,7 +80,7 @@ def run_in_process(context, out_dir: Path, **parameters) -> dict:
 def test_trainer_bag_has_every_topic_with_the_published_counts(ros_context, tmp_path):
     summary = run_in_process(ros_context, tmp_path / "run", episodes=3, bag_split_episodes=2)
     assert summary["error"] == "" and summary["episodes"] == 3 and summary["env_steps"] == 45
-    assert summary["published"] == {"/goal": 3, "/joint_delta": 45, "/training_step": 45}
+    assert summary["published"] == {"/trainer/goal": 3, "/joint_delta": 45, "/training_step": 45}
     assert summary["updates"] > 0 and summary["steps_per_s"] > 0
     assert len(summary["bags"]) == 2  # episodes 0-1, then episode 2
 
@@ -111,7 +111,7 @@ def test_trainer_bag_has_every_topic_with_the_published_counts(ros_context, tmp_
     assert [(e, s) for e, s, _, _ in steps] == [(e, s) for e in range(3) for s in range(15)]
     assert all(r == (0.0 if ok else -1.0) for _, _, r, ok in steps)
     meta = bag_io.bag_summary(summary["bags"][1])["rosbag2_metadata"]
-    assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}["/goal"] == 1
+    assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}["/trainer/goal"] == 1
     for name in ("checkpoint.pt", "replay.npz", "policy.pt", "config.json", "summary.json"):
         assert (tmp_path / "run" / name).is_file(), name
 

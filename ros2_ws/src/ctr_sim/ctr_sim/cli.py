@@ -23,7 +23,7 @@ import rclpy
 import yaml
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 
 def _floats(text: str) -> list[float]:
@@ -76,7 +76,12 @@ def _echo(node: Node, args) -> int:
 
     types = {"joint_states": JointState, "tip_pose": PoseStamped, "backbone": Path}
     received = []
-    qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL if args.topic == "backbone" else DurabilityPolicy.VOLATILE)
+    # State topics: best effort matches both a reliable publisher and sim_node's state_qos:=sensor_data
+    # (a reliable subscriber hears nothing from a best-effort one). backbone is latched (transient local).
+    if args.topic == "backbone":
+        qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    else:
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
     def on_msg(msg):
         received.append(msg)

@@ -294,12 +294,6 @@ class CtrReachEnv(gym.Env):
         return self._single(obs), float(reward[0]), bool(terminated[0]), bool(truncated[0]), info_single
 
 
-def register_envs() -> None:
-    """Register ``CtrReach{2,3,4}Tube-v0`` with Gymnasium (idempotent)."""
-    for n in (2, 3, 4):
-        env_id = f"CtrReach{n}Tube-v0"
-        if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="ctr_sim.env:CtrReachEnv", kwargs={"tubes": n})
-
+from ctr_sim import register_envs  # noqa: E402 - the ids live in the package (registered on `import ctr_sim`)
 
 register_envs()

@@ -3,8 +3,12 @@
 Publishes
     ``joint_states`` (sensor_msgs/JointState): ``tube_<i>_rotation`` (rad) and ``tube_<i>_extension``
         (m), i = 1 innermost, at ``rate_hz`` and immediately after every applied command.
-    ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres, identity orientation),
-        with the same timing.
+    ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres; the orientation of the tip
+        frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
+        same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it.
+    ``/tf_static`` ``world -> ctr_base`` (parameters ``world_frame``, ``base_xyz_m``,
+        ``base_rpy_rad``) and ``robot_markers`` (visualization_msgs/MarkerArray of the tubes, with
+        the backbone): :mod:`ctr_sim.visualization`.
     ``backbone`` (nav_msgs/Path, frame ``ctr_base``) at ``backbone_rate_hz``, transient local.
 Subscribes
     ``joint_delta`` (ctr_interfaces/JointDelta, reliable): each message is one increment, applied
@@ -92,7 +96,9 @@ class SimNode(Node):
         for name, (default, text, extra) in PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(description=text, **extra))
         for name, text in JOINT_PARAMETERS.items():
-            self.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, ParameterDescriptor(description=text))
+            # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump`
+            # return it; an uninitialised DOUBLE_ARRAY declaration answers nothing.
+            self.declare_parameter(name, [], ParameterDescriptor(description=text, dynamic_typing=True))
         try:
             self.tubes = kinematics.resolve_tubes(self._param("tubes"))
         except kinematics.TubeSetError as exc:
@@ -117,6 +123,9 @@ class SimNode(Node):
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._backbone_pub = self.create_publisher(Path, "backbone", latched)
         self.create_subscription(JointDelta, "joint_delta", self._on_joint_delta, QoSProfile(depth=10))
+        from ctr_sim.visualization import SimVisualization  # TF and markers for RViz / Foxglove
+
+        self._vis = SimVisualization(self, self.tubes)
         self.create_service(ResetRobot, "reset_robot", self._on_reset)
         self.create_service(SetJoints, "set_joints", self._on_set_joints)
         self.create_service(SampleGoal, "sample_goal", self._on_sample_goal)
@@ -135,7 +144,7 @@ class SimNode(Node):
     # --- parameters -------------------------------------------------------------------------
     def _param(self, name: str):
         if name in JOINT_PARAMETERS:
-            return list(self.get_parameter_or(name, Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])).value)
+            return [float(v) for v in (self.get_parameter(name).value or [])]
         return self.get_parameter(name).value
 
     def _problem(self, name: str, value) -> str | None:
@@ -192,6 +201,11 @@ class SimNode(Node):
         self.tip_m = kinematics.tip_positions(self.tubes, self.rotation_rad[None], self.extension_m[None])[0]
         self._joint_msg = joint_state_msg(None, self.rotation_rad, self.extension_m, self._names)
         self._tip_msg = pose_stamped_msg(None, self.tip_m)
+        from ctr_sim.visualization import quaternion_xyzw, tip_transform
+
+        self.tip_transform = tip_transform(self.tubes, self.rotation_rad, self.extension_m)
+        q = self._tip_msg.pose.orientation
+        q.x, q.y, q.z, q.w = quaternion_xyzw(self.tip_transform)
 
     def _publish_state(self) -> None:
         stamp = self.get_clock().now().to_msg()
@@ -199,12 +213,15 @@ class SimNode(Node):
         self._tip_msg.header.stamp = stamp
         self._joint_pub.publish(self._joint_msg)
         self._tip_pub.publish(self._tip_msg)
+        self._vis.state(stamp, self.tip_transform)
 
     def _publish_backbone(self) -> None:
         points = kinematics.backbone_points(
             self.tubes, self.rotation_rad, self.extension_m, points_per_section=BACKBONE_POINTS_PER_SECTION
         )
-        self._backbone_pub.publish(path_msg(self.get_clock().now().to_msg(), points))
+        stamp = self.get_clock().now().to_msg()
+        self._backbone_pub.publish(path_msg(stamp, points))
+        self._vis.markers(stamp, self.rotation_rad, self.extension_m)
 
     def _warn(self, text: str) -> None:
         self.last_problem = text
@@ -285,6 +302,12 @@ class SimNode(Node):
 
 
 def main(args=None) -> None:
+    from ctr_sim.node_help import exit_if_help
+    from ctr_sim.visualization import VIS_PARAMETERS
+
+    exit_if_help("sim_node", __doc__, [(n, d, t) for n, (d, t, _) in PARAMETERS.items()]
+                 + [(n, [], t) for n, t in JOINT_PARAMETERS.items()]
+                 + [(n, d, t) for n, (d, t) in VIS_PARAMETERS.items()], args)
     rclpy.init(args=args)
     node = None
     try:

@@ -1,0 +1,10 @@
+# trainer_node parameters (the learner's fields are those of ctr_policy.config.TrainConfig).
+trainer_node:
+  ros__parameters:
+    tubes: paper3
+    episodes: 20
+    output_dir: ""                # default runs/ros-<tubes>-<noise>-<preset>-seed<seed>
+    checkpoint_interval_episodes: 10
+    noise_type: type4
+    step_preset: release          # must match sim_node's step limits (5 deg, 1 mm)
+    seed: 1

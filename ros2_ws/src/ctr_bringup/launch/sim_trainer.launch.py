@@ -1,0 +1,25 @@
+"""sim_node + trainer_node (training through the ROS graph, MCAP bags) with share/ctr_bringup/config.
+
+    ros2 launch ctr_bringup sim_trainer.launch.py tubes:=paper2
+
+The trainer publishes its goals on ``trainer/goal`` and refuses to run while another node drives
+``joint_delta`` (do not start policy_node beside it on the same robot).
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
+
+
+def generate_launch_description():
+    share = FindPackageShare("ctr_bringup")
+    tubes = LaunchConfiguration("tubes")
+    return LaunchDescription([
+        DeclareLaunchArgument("tubes", default_value="paper3", description="tube set of sim and trainer: paper2, paper3, paper4"),
+        Node(package="ctr_sim", executable="sim_node", name="sim_node", output="screen",
+             parameters=[PathJoinSubstitution([share, "config", "sim.yaml"]), {"tubes": tubes}]),
+        Node(package="ctr_policy", executable="trainer_node", name="trainer_node", output="screen",
+             parameters=[PathJoinSubstitution([share, "config", "trainer.yaml"]), {"tubes": tubes}]),
+    ])

@@ -1,0 +1,32 @@
+"""``--help`` for the node executables (``sim_node --help``, ``policy_node -h``, ...).
+
+rclpy ignores arguments it does not know, so without this ``sim_node --help`` would start the node
+and spin forever. :func:`exit_if_help` looks at the non-ROS arguments (what follows
+``--ros-args`` is ROS's), and on ``-h`` / ``--help`` prints the node's docstring and its
+parameters with defaults, then exits 0, before ``rclpy.init``.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Iterable
+
+
+def help_text(executable: str, doc: str, parameters: Iterable[tuple[str, object, str]]) -> str:
+    """The help of ``executable``: its docstring, then one line per ``(name, default, description)``."""
+    lines = [f"usage: {executable} [--ros-args -p NAME:=VALUE ... | --params-file FILE]", "", (doc or "").strip(), "",
+             "parameters (name, default: description):"]
+    for name, default, text in parameters:
+        lines.append(f"  {name} ({default!r}): {text}")
+    return "\n".join(lines) + "\n"
+
+
+def exit_if_help(executable: str, doc: str, parameters: Iterable[tuple[str, object, str]], argv=None) -> None:
+    """Print :func:`help_text` and exit 0 when ``-h``/``--help`` is among the non-ROS arguments."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "--ros-args" in argv:
+        argv = argv[: argv.index("--ros-args")]
+    if "-h" in argv or "--help" in argv:
+        sys.stdout.write(help_text(executable, doc, parameters))
+        sys.stdout.flush()
+        raise SystemExit(0)

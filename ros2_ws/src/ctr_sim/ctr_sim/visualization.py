@@ -1,0 +1,250 @@
+"""TF frames and markers of the robot for RViz and Foxglove (the geometry is ROS-free; :class:`SimVisualization` publishes it).
+
+Frames
+    ``world -> ctr_base`` (static, on ``/tf_static``, transient local): where the base plate is,
+        from the parameters ``world_frame`` (default ``world``; empty = no static transform),
+        ``base_xyz_m`` and ``base_rpy_rad`` (roll, pitch, yaw about fixed x, y, z).
+    ``ctr_base -> ctr_tip`` (on ``/tf`` with every state): the tip frame of the kinematics, the
+        product of the section transforms of Eq. 10 from the base to the tip (Eq. 11 is its
+        translation; z is the backbone tangent at the tip).
+Markers (``robot_markers``, visualization_msgs/MarkerArray, frame ``ctr_base``, with the backbone)
+    one LINE_STRIP per tube (namespace ``tubes``, id i = tube i + 1 innermost first) over the part
+    in front of the base plate, in its own colour, ``scale.x`` = the tube's ``outer_diameter_m``
+    from the tube set. Table 1 of the paper gives no diameters: where the set has none, the
+    markers use a display width of 1 mm for tube 1 plus 0.5 mm per tube outwards (display only;
+    the kinematics has no diameter). A sphere marks the tip (namespace ``tip``).
+Goal and path markers (:func:`goal_markers`) come from policy_node (``goal_markers``).
+
+The transforms are plain 4x4 NumPy arrays; :func:`transform_msg` and :func:`quaternion_xyzw`
+convert them. tf2_msgs has no wheel here: scripts/setup.sh builds ``vendor/tf2_msgs`` (the same
+TFMessage definition); where tf2_msgs cannot be imported the node publishes no TF and says so.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ctr_sim import kinematics
+from ctr_sim.tubes import TubeSet
+
+TIP_FRAME = "ctr_tip"
+TUBE_COLOURS_RGBA = (  # innermost first (matplotlib's tab10: blue, orange, green, red, purple)
+    (0.122, 0.467, 0.706, 1.0), (1.0, 0.498, 0.055, 1.0), (0.173, 0.627, 0.173, 1.0),
+    (0.839, 0.153, 0.157, 1.0), (0.580, 0.404, 0.741, 1.0),
+)
+GOAL_RGBA = (0.0, 0.8, 0.0, 0.9)
+PATH_RGBA = (0.0, 0.6, 0.0, 0.6)
+
+
+# ----------------------------------------------------------------------------- geometry (ROS-free)
+def tip_transform(tubes: TubeSet, rotation_rad, extension_m) -> np.ndarray:
+    """4x4 pose of the tip frame in ``ctr_base``: the section transforms of Eq. 10 chained base to tip.
+
+    Its translation is the tip position of Eq. 11 (:func:`ctr_sim.kinematics.tip_positions`).
+    """
+    alpha = np.asarray(rotation_rad, dtype=float)
+    beta = kinematics.project_extensions(tubes, np.asarray(extension_m, dtype=float))
+    straight, curved = kinematics.section_lengths_m(tubes, beta)
+    frame = np.eye(4)
+    for k in range(tubes.n_tubes - 1, -1, -1):  # the base section (tube n) first, as backbone_points
+        frame = frame @ kinematics._section_transform(alpha[k], tubes.curvatures_per_m[k], straight[k], curved[k])
+    return frame
+
+
+def quaternion_xyzw(matrix: np.ndarray) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of the rotation part of a 4x4 (or 3x3) matrix, w >= 0."""
+    r = np.asarray(matrix, dtype=float)[:3, :3]
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = (( r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s)
+    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
+        q = (0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s)
+    elif r[1, 1] > r[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
+        q = ((r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s)
+    else:
+        s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
+        q = ((r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s)
+    q = np.asarray(q) / np.linalg.norm(q)
+    if q[3] < 0.0:
+        q = -q
+    return tuple(float(v) for v in q)
+
+
+def rpy_matrix(xyz_m, rpy_rad) -> np.ndarray:
+    """4x4 transform from a translation (m) and roll, pitch, yaw (rad; R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    roll, pitch, yaw = (float(v) for v in rpy_rad)
+    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    t = np.eye(4)
+    t[:3, :3] = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                 [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                 [-sp, cp * sr, cp * cr]]
+    t[:3, 3] = [float(v) for v in xyz_m]
+    return t
+
+
+def tube_diameters_m(tubes: TubeSet) -> list[float]:
+    """Drawn diameter (m) of each tube: its ``outer_diameter_m`` or the display default (see the module docstring)."""
+    return [float(getattr(t, "outer_diameter_m", 0.0) or 0.0) or (1.0e-3 + 0.5e-3 * i) for i, t in enumerate(tubes.tubes)]
+
+
+def tube_polylines_m(tubes: TubeSet, rotation_rad, extension_m, points_per_section: int = 10) -> list[np.ndarray]:
+    """For each tube (innermost first) its backbone points (m, (k, 3)) from the base plate to its tip.
+
+    Tube i (0-based) runs through the sections n..i+1 of the backbone (the outermost tube ends first).
+    """
+    points = kinematics.backbone_points(tubes, np.asarray(rotation_rad, float), np.asarray(extension_m, float),
+                                        points_per_section=points_per_section)
+    n = tubes.n_tubes
+    return [points[: (n - i) * points_per_section + 1] for i in range(n)]
+
+
+# ----------------------------------------------------------------------------- messages
+def transform_msg(stamp, parent: str, child: str, matrix: np.ndarray):
+    """geometry_msgs/TransformStamped of ``matrix`` (child frame expressed in parent)."""
+    from geometry_msgs.msg import TransformStamped
+
+    msg = TransformStamped()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    x, y, z = (float(v) for v in np.asarray(matrix)[:3, 3])
+    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = x, y, z
+    q = quaternion_xyzw(matrix)
+    r = msg.transform.rotation
+    r.x, r.y, r.z, r.w = q
+    return msg
+
+
+def _colour(rgba):
+    from std_msgs.msg import ColorRGBA
+
+    return ColorRGBA(r=float(rgba[0]), g=float(rgba[1]), b=float(rgba[2]), a=float(rgba[3]))
+
+
+def _point(xyz):
+    from geometry_msgs.msg import Point
+
+    return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
+
+
+def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str = "ctr_base"):
+    """visualization_msgs/MarkerArray: a LINE_STRIP per tube (own colour and diameter) and a tip sphere."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    array = MarkerArray()
+    lines = tube_polylines_m(tubes, rotation_rad, extension_m)
+    for i, (line, diameter) in enumerate(zip(lines, tube_diameters_m(tubes))):
+        m = Marker()
+        m.header.frame_id = frame_id
+        if stamp is not None:
+            m.header.stamp = stamp
+        m.ns, m.id, m.type, m.action = "tubes", i + 1, Marker.LINE_STRIP, Marker.ADD
+        m.pose.orientation.w = 1.0
+        m.scale.x = diameter
+        m.color = _colour(TUBE_COLOURS_RGBA[i % len(TUBE_COLOURS_RGBA)])
+        m.points = [_point(p) for p in line]
+        m.text = tubes.tubes[i].name or f"tube_{i + 1}"
+        array.markers.append(m)
+    tip = Marker()
+    tip.header.frame_id = frame_id
+    if stamp is not None:
+        tip.header.stamp = stamp
+    tip.ns, tip.id, tip.type, tip.action = "tip", 0, Marker.SPHERE, Marker.ADD
+    tip.pose.position = _point(lines[0][-1])
+    tip.pose.orientation.w = 1.0
+    tip.scale.x = tip.scale.y = tip.scale.z = 1.5 * tube_diameters_m(tubes)[0]
+    tip.color = _colour((0.1, 0.1, 0.1, 1.0))
+    array.markers.append(tip)
+    return array
+
+
+def goal_markers(stamp, goal_m=None, path_m=None, frame_id: str = "ctr_base", goal_diameter_m: float = 0.003):
+    """MarkerArray of the current goal (sphere, ns ``goal``) and path (LINE_STRIP, ns ``path``); absent ones are deleted."""
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    array = MarkerArray()
+    for ns, points in (("goal", None if goal_m is None else np.asarray(goal_m, float).reshape(1, 3)),
+                       ("path", None if path_m is None else np.asarray(path_m, float).reshape(-1, 3))):
+        m = Marker()
+        m.header.frame_id = frame_id
+        if stamp is not None:
+            m.header.stamp = stamp
+        m.ns, m.id = ns, 0
+        m.pose.orientation.w = 1.0
+        if points is None:
+            m.action = Marker.DELETE
+        elif ns == "goal":
+            m.type, m.action = Marker.SPHERE, Marker.ADD
+            m.pose.position = _point(points[0])
+            m.scale.x = m.scale.y = m.scale.z = goal_diameter_m
+            m.color = _colour(GOAL_RGBA)
+        else:
+            m.type, m.action = Marker.LINE_STRIP, Marker.ADD
+            m.scale.x = 0.0005
+            m.color = _colour(PATH_RGBA)
+            m.points = [_point(p) for p in points]
+        array.markers.append(m)
+    return array
+
+
+# ----------------------------------------------------------------------------- the node side
+VIS_PARAMETERS = {
+    # name: (default, description); all read-only
+    "world_frame": ("world", "parent frame of the static transform to ctr_base; empty = publish none (read-only)"),
+    "base_xyz_m": ([0.0, 0.0, 0.0], "position of ctr_base in world_frame (m) (read-only)"),
+    "base_rpy_rad": ([0.0, 0.0, 0.0], "roll, pitch, yaw of ctr_base in world_frame (rad) (read-only)"),
+}
+
+
+def vis_parameter_problem(name: str, value) -> str | None:
+    """Why ``value`` is not acceptable for a :data:`VIS_PARAMETERS` entry, or None."""
+    if name in ("base_xyz_m", "base_rpy_rad"):
+        if len(value) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value):
+            return f"{name}: must be three finite numbers, got {list(value)!r}"
+    return None
+
+
+class SimVisualization:
+    """TF and tube markers of one node's robot (see the module docstring); call :meth:`state` and :meth:`markers`."""
+
+    def __init__(self, node, tubes: TubeSet, base_frame: str = "ctr_base"):
+        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+        from visualization_msgs.msg import MarkerArray
+
+        self.node, self.tubes, self.base_frame = node, tubes, base_frame
+        for name, (default, text) in VIS_PARAMETERS.items():
+            node.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True))
+        problems = [p for p in (vis_parameter_problem(n, node.get_parameter(n).value) for n in VIS_PARAMETERS) if p]
+        if problems:
+            raise ValueError("; ".join(problems))
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._marker_pub = node.create_publisher(MarkerArray, "robot_markers", latched)
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self._tf_pub = None
+            node.get_logger().warning("tf2_msgs is not installed: no /tf or /tf_static (run scripts/setup.sh, which builds vendor/tf2_msgs)")
+            return
+        self._TFMessage = TFMessage
+        self._tf_pub = node.create_publisher(TFMessage, "/tf", QoSProfile(depth=100))
+        world = node.get_parameter("world_frame").value
+        if world:
+            self._static_pub = node.create_publisher(TFMessage, "/tf_static", latched)
+            base = rpy_matrix(node.get_parameter("base_xyz_m").value, node.get_parameter("base_rpy_rad").value)
+            self._static_pub.publish(TFMessage(transforms=[transform_msg(node.get_clock().now().to_msg(), world, base_frame, base)]))
+
+    def state(self, stamp, tip_matrix: np.ndarray) -> None:
+        """Publish ``ctr_base -> ctr_tip`` stamped ``stamp``."""
+        if self._tf_pub is not None:
+            self._tf_pub.publish(self._TFMessage(transforms=[transform_msg(stamp, self.base_frame, TIP_FRAME, tip_matrix)]))
+
+    def markers(self, stamp, rotation_rad, extension_m) -> None:
+        """Publish the tube markers of the given joints."""
+        self._marker_pub.publish(tube_markers(stamp, self.tubes, rotation_rad, extension_m, self.base_frame))

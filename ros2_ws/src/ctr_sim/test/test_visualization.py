@@ -1,0 +1,67 @@
+"""TF and marker geometry of ctr_sim.visualization: the tip frame is the kinematics' (Eqs. 10, 11)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ctr_sim import kinematics
+from ctr_sim.tubes import paper_tubes
+from ctr_sim import visualization as vis
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_tip_transform_is_a_rigid_transform_at_the_tip_of_eq_11(n):
+    tubes = paper_tubes(n)
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        rotation, extension = kinematics.sample_joints(tubes, rng)
+        t = vis.tip_transform(tubes, rotation, extension)
+        np.testing.assert_allclose(t[:3, 3], kinematics.tip_positions(tubes, rotation[None], extension[None])[0], atol=1e-12)
+        np.testing.assert_allclose(t[:3, :3] @ t[:3, :3].T, np.eye(3), atol=1e-12)
+        assert np.linalg.det(t[:3, :3]) == pytest.approx(1.0)
+        # z of the tip frame is the backbone tangent at the tip.
+        points = kinematics.backbone_points(tubes, rotation, extension, points_per_section=300)
+        tangent = points[-1] - points[-2]
+        assert np.dot(t[:3, 2], tangent / np.linalg.norm(tangent)) == pytest.approx(1.0, abs=1e-4)
+
+
+def test_straight_robot_has_the_identity_orientation_and_a_bent_one_does_not():
+    tubes = paper_tubes(2)
+    straight = vis.tip_transform(tubes, np.zeros(2), np.array([-0.15, -0.10]))  # fully retracted: no arc
+    assert vis.quaternion_xyzw(straight) == pytest.approx((0.0, 0.0, 0.0, 1.0))
+    bent = vis.tip_transform(tubes, np.zeros(2), np.array([-0.05, -0.05]))
+    assert abs(vis.quaternion_xyzw(bent)[3]) < 0.99
+
+
+def test_quaternion_round_trip_against_a_known_rotation():
+    for rpy in [(0.3, -0.2, 1.0), (math.pi, 0.0, 0.0), (0.0, math.pi / 2, 0.0), (0.1, 2.9, -2.5)]:
+        m = vis.rpy_matrix((0, 0, 0), rpy)
+        x, y, z, w = vis.quaternion_xyzw(m)
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        np.testing.assert_allclose(r, m[:3, :3], atol=1e-12)
+
+
+def test_each_tube_polyline_ends_at_that_tube_tip():
+    tubes = paper_tubes(3)
+    rotation, extension = np.array([0.2, -1.0, 2.0]), np.array([-0.05, -0.03, -0.02])
+    lines = vis.tube_polylines_m(tubes, rotation, extension)
+    assert [len(l) for l in lines] == [31, 21, 11]  # innermost longest
+    np.testing.assert_allclose(lines[0][-1], kinematics.tip_positions(tubes, rotation[None], extension[None])[0], atol=1e-12)
+    # The outermost tube ends where its section ends: a point of every inner tube.
+    np.testing.assert_allclose(lines[1][: len(lines[2])], lines[2])
+
+
+def test_display_diameters_grow_outwards():
+    d = vis.tube_diameters_m(paper_tubes(4))
+    assert all(b > a for a, b in zip(d, d[1:]))
+
+
+def test_base_parameters_are_checked_with_the_field_named():
+    assert vis.vis_parameter_problem("base_xyz_m", [0.0, 0.0]).startswith("base_xyz_m:")
+    assert vis.vis_parameter_problem("base_rpy_rad", [0.0, float("nan"), 0.0]).startswith("base_rpy_rad:")
+    assert vis.vis_parameter_problem("base_xyz_m", [0.1, 0.0, 0.2]) is None

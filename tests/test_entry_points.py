@@ -1,0 +1,97 @@
+"""Every command a user can type answers ``--help`` (and exits), and ``ctr`` is on PATH after env.sh.
+
+The commands: every executable installed under ``ros2_ws/install/<pkg>/lib/<pkg>/`` (what ``ros2 run``
+starts; node executables print their parameters instead of spinning), every ``python -m`` module
+of the packages that has a ``main``, and the argparse scripts in scripts/, benchmarks/, examples/.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+INSTALL = ROOT / "ros2_ws" / "install"
+SRC = ROOT / "ros2_ws" / "src"
+
+
+def installed_executables() -> list[Path]:
+    return sorted(p for p in INSTALL.glob("*/lib/*/*") if p.is_file() and os.access(p, os.X_OK))
+
+
+def _has_main_and_argparse(path: Path) -> bool:
+    text = path.read_text()
+    tree = ast.parse(text)
+    has_main = any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body)
+    return has_main and "__main__" in text and ("argparse" in text or "exit_if_help" in text)
+
+
+def python_modules() -> list[str]:
+    modules = []
+    for pkg in ("ctr_sim", "ctr_policy"):
+        for path in sorted((SRC / pkg / pkg).glob("*.py")):
+            if path.name != "__init__.py" and _has_main_and_argparse(path):
+                modules.append(f"{pkg}.{path.stem}")
+    return modules
+
+
+def scripts() -> list[Path]:
+    found = []
+    for folder in ("scripts", "benchmarks", "examples"):
+        found += [p for p in sorted((ROOT / folder).glob("*.py")) if "argparse" in p.read_text() and "__main__" in p.read_text()]
+    return found
+
+
+COMMANDS = (
+    [[str(p), "--help"] for p in installed_executables()]
+    + [[sys.executable, "-m", m, "--help"] for m in python_modules()]
+    + [[sys.executable, str(p), "--help"] for p in scripts()]
+)
+
+
+def _run(cmd):
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=ROOT)
+
+
+def test_the_command_lists_are_complete():
+    names = {p.name for p in installed_executables()}
+    assert {"sim_node", "policy_node", "trainer_node", "recorder_node", "ctr", "ctr_cli"} <= names
+    assert {"ctr_policy.train", "ctr_policy.evaluate", "ctr_policy.track_shapes", "ctr_sim.cli"} <= set(python_modules())
+
+
+def test_every_command_answers_help():
+    # In parallel (each start imports torch or rclpy); a node that ignored --help would spin until the timeout.
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        results = list(pool.map(_run, COMMANDS))
+    failures = [f"{' '.join(c)} -> rc {r.returncode}: {r.stderr.strip()[-400:]}" for c, r in zip(COMMANDS, results)
+                if r.returncode != 0 or "usage" not in r.stdout.lower()]
+    assert not failures, "\n".join(failures)
+
+
+@pytest.mark.parametrize("node, parameter", [("sim_node", "state_qos"), ("policy_node", "goal_tolerance_m"), ("trainer_node", "noise_type")])
+def test_node_help_lists_its_parameters(node, parameter):
+    exe = next(p for p in installed_executables() if p.name == node)
+    out = _run([str(exe), "-h"]).stdout
+    assert parameter in out and "--ros-args" in out
+
+
+def test_train_help_keeps_its_percent_signs():
+    out = _run([sys.executable, "-m", "ctr_policy.train", "--help"]).stdout
+    assert "40 % of goals" in out
+
+
+def test_ctr_is_on_path_after_sourcing_env_sh():
+    env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "CMAKE_PREFIX_PATH")}
+    env["PATH"] = "/usr/bin:/bin"
+    out = subprocess.run(["bash", "-c", "source scripts/env.sh && command -v ctr && command -v sim_node && ctr --help"],
+                         capture_output=True, text=True, timeout=60, cwd=ROOT, env=env)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert lines[0] == str(INSTALL / "ctr_policy" / "lib" / "ctr_policy" / "ctr")
+    assert "usage: ctr" in out.stdout
