@@ -6,6 +6,8 @@ Subcommands (``ctr <subcommand> --help`` for options)::
     ctr follow circle         follow_path action with a paper trajectory (circle|square|triangle)
     ctr sample-goal           sim_node's sample_goal service: a reachable goal (optionally reach it)
     ctr echo joint_states     print N messages of joint_states or tip_pose
+    ctr goal-pose X Y Z       publish a PoseStamped on goal_pose (RViz's 2D Goal Pose) and wait until the tip is there
+    ctr tf ctr_base ctr_tip   print the transform between two frames from /tf and /tf_static (tf2_echo)
     ctr bag-info PATH         summary of an MCAP bag (what ``ros2 bag info`` prints)
 
 Full-ROS equivalents are listed in docs/ros_graph.md. Every subcommand keeps DDS discovery on
@@ -294,6 +296,70 @@ def cmd_echo(args) -> int:
     return 0
 
 
+def cmd_goal_pose(args) -> int:
+    """Publish one goal_pose (what ``ros2 topic pub --once /goal_pose ...`` does), then watch tip_pose."""
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+    xyz = np.asarray([args.x, args.y, args.z], dtype=float)
+    client = GraphClient("ctr_goal_pose")
+    try:
+        pub = client.node.create_publisher(PoseStamped, "goal_pose", QoSProfile(depth=10))
+        if not client.spin_until(lambda: pub.get_subscription_count() > 0, args.timeout_s):
+            print("error: nobody subscribes to 'goal_pose' (is policy_node running?)", file=sys.stderr)
+            return 1
+        tips: list = []
+        client.node.create_subscription(PoseStamped, "tip_pose", tips.append, qos_profile_sensor_data)
+        msg = PoseStamped()
+        msg.header.frame_id = args.frame
+        msg.header.stamp = client.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in xyz)
+        msg.pose.orientation.w = 1.0
+        pub.publish(msg)
+        print(f"published goal_pose ({xyz[0]:.4f}, {xyz[1]:.4f}, {xyz[2]:.4f}) m in {args.frame}", flush=True)
+
+        def error_m() -> float:
+            if not tips:
+                return math.inf
+            p = tips[-1].pose.position
+            return float(np.linalg.norm(np.array([p.x, p.y, p.z]) - xyz))
+
+        reached = client.spin_until(lambda: error_m() <= args.tolerance_mm * 1e-3, args.timeout_s)
+    finally:
+        client.close()
+    print(f"tip error {error_m() * 1e3:.3f} mm: " + ("reached" if reached else f"not within {args.tolerance_mm} mm after {args.timeout_s} s"))
+    return 0 if reached else 1
+
+
+def cmd_tf(args) -> int:
+    """The transform parent -> child from /tf and /tf_static (one level or a chain through their frames)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from tf2_msgs.msg import TFMessage
+
+    edges: dict = {}
+
+    def on_tf(msg):
+        for tr in msg.transforms:
+            edges[(tr.header.frame_id, tr.child_frame_id)] = tr
+
+    client = GraphClient("ctr_tf")
+    try:
+        client.node.create_subscription(TFMessage, "/tf", on_tf, QoSProfile(depth=100))
+        client.node.create_subscription(TFMessage, "/tf_static", on_tf, QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        found = client.spin_until(lambda: (args.parent, args.child) in edges, args.timeout_s)
+    finally:
+        client.close()
+    if not found:
+        known = ", ".join(f"{p} -> {c}" for p, c in sorted(edges)) or "none"
+        print(f"error: no transform {args.parent} -> {args.child} within {args.timeout_s} s (heard: {known})", file=sys.stderr)
+        return 1
+    tr = edges[(args.parent, args.child)]
+    t, q = tr.transform.translation, tr.transform.rotation
+    print(f"{args.parent} -> {args.child}: translation ({t.x:.6f}, {t.y:.6f}, {t.z:.6f}) m, "
+          f"rotation xyzw ({q.x:.6f}, {q.y:.6f}, {q.z:.6f}, {q.w:.6f})")
+    return 0
+
+
 def cmd_bag_info(args) -> int:
     try:
         from ctr_policy import bag_io
@@ -348,6 +414,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-n", "--count", type=int, default=1, help="number of messages")
     p.add_argument("--timeout-s", type=float, default=10.0, help="give up after this long")
     p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser("goal-pose", help="publish a goal on goal_pose (RViz's 2D Goal Pose) and wait for the tip")
+    for axis in "xyz":
+        p.add_argument(axis, type=float, help=f"goal {axis} in metres")
+    p.add_argument("--frame", default="ctr_base", help="frame_id (policy_node accepts ctr_base or empty)")
+    p.add_argument("--tolerance-mm", type=float, default=1.0, help="success when the tip is this close (mm)")
+    p.add_argument("--timeout-s", type=float, default=30.0, help="give up after this long (s)")
+    p.set_defaults(func=cmd_goal_pose)
+
+    p = sub.add_parser("tf", help="print a transform from /tf and /tf_static (tf2_echo)")
+    p.add_argument("parent", help="parent frame (world, ctr_base)")
+    p.add_argument("child", help="child frame (ctr_base, ctr_tip)")
+    p.add_argument("--timeout-s", type=float, default=10.0, help="give up after this long (s)")
+    p.set_defaults(func=cmd_tf)
 
     p = sub.add_parser("bag-info", help="summary of an MCAP bag (ros2 bag info)")
     p.add_argument("path", help="bag folder or .mcap file")

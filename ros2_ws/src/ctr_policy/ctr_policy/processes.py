@@ -35,9 +35,10 @@ class NodeProcess:
     """One node started from its installed executable; use as a context manager or call :meth:`stop`."""
 
     def __init__(self, package: str, name: str, parameters: dict | None = None, domain_id: int = 0,
-                 log_path: str | Path | None = None, log_level: str = "info"):
+                 log_path: str | Path | None = None, log_level: str = "info", ros_args: list[str] | None = None,
+                 cwd: str | Path | None = None):
         self.name = name
-        args = [str(executable(package, name)), "--ros-args", "--log-level", log_level]
+        args = [str(executable(package, name)), "--ros-args", "--log-level", log_level, *(ros_args or [])]
         for key, value in (parameters or {}).items():
             args += ["-p", f"{key}:={value}"]
         self.log_path = Path(log_path) if log_path else None
@@ -47,7 +48,7 @@ class NodeProcess:
         else:
             self._log = subprocess.DEVNULL
         self.process = subprocess.Popen(args, env=ros_env(domain_id), stdout=self._log, stderr=subprocess.STDOUT,
-                                        start_new_session=True)
+                                        start_new_session=True, cwd=cwd)
 
     @property
     def pid(self) -> int:

@@ -235,9 +235,10 @@ class TrainerNode(Node):
         for name, (default, text) in NODE_PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(
                 description=text, read_only=True, dynamic_typing=isinstance(default, float)))
-        self.declare_parameter("prefill_bags", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
+        # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump` return it.
+        self.declare_parameter("prefill_bags", [], ParameterDescriptor(
             description="bag files or folders (searched recursively for .mcap) whose episodes pre-fill the replay buffer",
-            read_only=True))
+            read_only=True, dynamic_typing=True))
         self.stop_event = threading.Event()
         self._cv = threading.Condition()
         self._joint = None  # (alpha, beta, stamp_ns, seq)

@@ -1,0 +1,119 @@
+"""The launch files of ctr_bringup name executables, parameter files and parameters that exist.
+
+The ``launch`` package is not among the wheels here, so the launch files are read as Python ASTs:
+every ``Node(package=..., executable=..., parameters=[<share>/config/<file>, ...])`` is checked
+against the installed packages, and each node is started for real from its installed executable
+with ``--ros-args --params-file <installed file>`` (what launch does), and asked over its
+list_parameters / get_parameters services that it declares every name of the file and took its
+value. Where ``launch`` imports (a full ROS 2 install), the descriptions are also generated.
+"""
+
+from __future__ import annotations
+
+import ast
+import itertools
+import os
+from pathlib import Path
+
+import pytest
+import yaml
+
+rclpy = pytest.importorskip("rclpy")
+from ament_index_python.packages import get_package_prefix, get_package_share_directory  # noqa: E402
+
+from ctr_policy.cli import GraphClient  # noqa: E402
+from ctr_policy.processes import NodeProcess  # noqa: E402
+
+SHARE = Path(get_package_share_directory("ctr_bringup"))
+LAUNCH_FILES = sorted((SHARE / "launch").glob("*.launch.py"))
+_COUNTER = itertools.count()
+
+
+def _literal_strings(node) -> list[str]:
+    return [n.value for n in ast.walk(node) if isinstance(n, ast.Constant) and isinstance(n.value, str)]
+
+
+def launch_nodes(path: Path) -> list[dict]:
+    """``package``, ``executable``, ``name``, parameter files and whether a condition guards it, per Node(...)."""
+    nodes = []
+    for call in ast.walk(ast.parse(path.read_text())):
+        if isinstance(call, ast.Call) and getattr(call.func, "id", "") == "Node":
+            kw = {k.arg: k.value for k in call.keywords}
+            files = [s for s in _literal_strings(kw["parameters"]) if s.endswith(".yaml")] if "parameters" in kw else []
+            nodes.append({"package": kw["package"].value, "executable": kw["executable"].value, "name": kw["name"].value,
+                          "param_files": files, "optional": "condition" in kw})
+    return nodes
+
+
+def test_the_launch_files_are_installed():
+    assert {p.name for p in LAUNCH_FILES} == {"sim_policy.launch.py", "sim_trainer.launch.py"}
+
+
+@pytest.mark.parametrize("path", LAUNCH_FILES, ids=lambda p: p.name)
+def test_launch_files_name_installed_executables_and_files(path):
+    nodes = launch_nodes(path)
+    assert len([n for n in nodes if not n["optional"]]) == 2
+    for node in nodes:
+        if node["optional"]:  # rviz2: only with rviz:=true, from a full ROS install
+            continue
+        exe = Path(get_package_prefix(node["package"])) / "lib" / node["package"] / node["executable"]
+        assert exe.is_file() and os.access(exe, os.X_OK), exe
+        for name in node["param_files"]:
+            file = SHARE / "config" / name
+            assert file.is_file(), file
+            assert list(yaml.safe_load(file.read_text())) == [node["name"]], f"{name}: top-level key must be the node name"
+
+
+def _node_parameters(client: GraphClient, node_name: str, timeout_s: float = 60.0) -> dict:
+    from rcl_interfaces.srv import GetParameters, ListParameters
+    from rclpy.parameter import parameter_value_to_python
+
+    lister = client.node.create_client(ListParameters, f"/{node_name}/list_parameters")
+    getter = client.node.create_client(GetParameters, f"/{node_name}/get_parameters")
+    assert client.spin_until(lambda: lister.service_is_ready() and getter.service_is_ready(), timeout_s), f"{node_name} did not come up"
+    future = lister.call_async(ListParameters.Request())
+    assert client.spin_until(future.done, 10.0)
+    names = list(future.result().result.names)
+    future = getter.call_async(GetParameters.Request(names=names))
+    assert client.spin_until(future.done, 10.0)
+    return {n: parameter_value_to_python(v) for n, v in zip(names, future.result().values)}
+
+
+@pytest.mark.timeout(240)
+def test_each_node_starts_with_its_parameter_file_and_takes_every_value(tmp_path):
+    domain_id = 1 + (os.getpid() * 7 + 31 + next(_COUNTER)) % 101
+    targets = {}
+    for path in LAUNCH_FILES:
+        for node in launch_nodes(path):
+            for name in node["param_files"]:
+                targets[(node["package"], node["executable"], node["name"])] = SHARE / "config" / name
+    processes = [NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log", ros_args=["--params-file", str(file)], cwd=tmp_path)
+                 for (pkg, exe, _), file in targets.items()]
+    client = GraphClient("launch_check", domain_id=domain_id)
+    try:
+        for (pkg, exe, node_name), file in targets.items():
+            expected = yaml.safe_load(file.read_text())[node_name]["ros__parameters"]
+            actual = _node_parameters(client, node_name)
+            missing = sorted(set(expected) - set(actual))
+            assert not missing, f"{file.name}: not parameters of {node_name}: {missing}"
+            for key, value in expected.items():
+                if isinstance(value, (int, float, list)):
+                    assert actual[key] == pytest.approx(value), key
+                else:
+                    assert actual[key] == value, key
+    finally:
+        client.close()
+        for process in processes:
+            process.stop()
+
+
+def test_launch_descriptions_generate_where_launch_is_installed():
+    pytest.importorskip("launch")
+    pytest.importorskip("launch_ros")
+    import importlib.util
+
+    for path in LAUNCH_FILES:
+        spec = importlib.util.spec_from_file_location(path.stem.replace(".", "_"), path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        assert module.generate_launch_description().entities

@@ -1,0 +1,82 @@
+"""`pip install ros2_ws/src/<pkg>` into a plain fresh venv gives packages whose ROS-free part imports and runs.
+
+Offline and fast: ``--no-deps --no-build-isolation``, with the project's pinned wheels (numpy,
+gymnasium, torch, ...) made visible through one path entry to the shared virtual environment's
+site-packages; the ROS wheels there are not activated (no .pth processing), and the test checks
+that nothing imported rclpy. Every ``install_requires`` entry must be importable that way.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "ros2_ws" / "src"
+IMPORT_NAMES = {"PyYAML": "yaml", "mcap-ros2-support": "mcap_ros2", "setuptools": "setuptools"}
+
+
+def _run(cmd, env, cwd):
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd, timeout=300)
+    assert out.returncode == 0, f"{' '.join(map(str, cmd))}\n{out.stdout[-2000:]}\n{out.stderr[-2000:]}"
+    return out.stdout
+
+
+@pytest.fixture(scope="module")
+def fresh_venv(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fresh")
+    venv = root / "venv"
+    base_python = getattr(sys, "_base_executable", sys.executable)
+    subprocess.run([base_python, "-m", "venv", str(venv)], check=True, timeout=300)
+    python = venv / "bin" / "python"
+    site = Path(subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                               capture_output=True, text=True, check=True).stdout.strip())
+    # The pinned third-party wheels only: a plain path line (no site.addsitedir, so no ROS bootstrap hook).
+    (site / "project_wheels.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    env = {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(root), "PIP_NO_INDEX": "1", "PYTHONNOUSERSITE": "1"}
+    for pkg in ("ctr_sim", "ctr_policy"):
+        _run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--disable-pip-version-check", str(SRC / pkg)], env, root)
+    return python, env, root, venv
+
+
+def test_install_requires_are_importable(fresh_venv):
+    python, env, root, _ = fresh_venv
+    code = ("import importlib, importlib.metadata as md, sys, re\n"
+            f"names = {IMPORT_NAMES!r}\n"
+            "for dist in ('ctr_sim', 'ctr_policy'):\n"
+            "    for req in md.requires(dist) or []:\n"
+            "        if 'extra ==' in req: continue\n"
+            "        name = re.split(r'[ ;<>=!\\[]', req)[0]\n"
+            "        if name in ('ctr_sim',): continue\n"
+            "        importlib.import_module(names.get(name, name.replace('-', '_')))\n"
+            "print('ok')\n")
+    assert _run([python, "-c", code], env, root).strip() == "ok"
+
+
+def test_the_ros_free_core_runs_from_the_pip_install(fresh_venv):
+    python, env, root, venv = fresh_venv
+    code = (
+        "import sys, numpy as np, gymnasium, ctr_sim\n"
+        f"assert ctr_sim.__file__.startswith({str(venv)!r}), ctr_sim.__file__\n"
+        "env = gymnasium.make('CtrReach2Tube-v0'); obs, _ = env.reset(seed=0)\n"
+        "for _ in range(5): obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
+        "v = gymnasium.make_vec('CtrReach3Tube-v0', num_envs=4); v.reset(seed=1); v.step(v.action_space.sample())\n"
+        "from ctr_sim.visualization import tip_transform\n"
+        "from ctr_policy.policy_io import load_policy\n"
+        "from ctr_policy.evaluation import evaluate_actions\n"
+        "assert 'rclpy' not in sys.modules, 'the ROS-free core imported rclpy'\n"
+        "print('ok')\n"
+    )
+    assert _run([python, "-c", code], env, root).strip().endswith("ok")
+
+
+def test_evaluate_runs_the_shipped_policy_from_the_pip_install(fresh_venv):
+    python, env, root, _ = fresh_venv
+    out = _run([python, "-m", "ctr_policy.evaluate", "--policy", str(SRC / "ctr_policy" / "policies" / "paper2.pt"),
+                "--goals", "20", "--seed", "7", "--tolerance-mm", "1"], env, root)
+    assert "success" in out.lower()
