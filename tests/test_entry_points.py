@@ -7,7 +7,6 @@ of the packages that has a ``main``, and the argparse scripts in scripts/, bench
 
 from __future__ import annotations
 
-import ast
 import os
 import subprocess
 import sys
@@ -25,18 +24,15 @@ def installed_executables() -> list[Path]:
     return sorted(p for p in INSTALL.glob("*/lib/*/*") if p.is_file() and os.access(p, os.X_OK))
 
 
-def _has_main_and_argparse(path: Path) -> bool:
-    text = path.read_text()
-    tree = ast.parse(text)
-    has_main = any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body)
-    return has_main and "__main__" in text and ("argparse" in text or "exit_if_help" in text)
+def _is_command(path: Path) -> bool:
+    return '__name__ == "__main__"' in path.read_text()
 
 
 def python_modules() -> list[str]:
     modules = []
     for pkg in ("ctr_sim", "ctr_policy"):
         for path in sorted((SRC / pkg / pkg).glob("*.py")):
-            if path.name != "__init__.py" and _has_main_and_argparse(path):
+            if path.name != "__init__.py" and _is_command(path):
                 modules.append(f"{pkg}.{path.stem}")
     return modules
 
@@ -83,7 +79,7 @@ def test_node_help_lists_its_parameters(node, parameter):
 
 def test_train_help_keeps_its_percent_signs():
     out = _run([sys.executable, "-m", "ctr_policy.train", "--help"]).stdout
-    assert "40 % of goals" in out
+    assert "40 % of goals" in " ".join(out.split())  # argparse wraps the help text
 
 
 def test_ctr_is_on_path_after_sourcing_env_sh():

@@ -72,10 +72,10 @@ def _node_parameters(client: GraphClient, node_name: str, timeout_s: float = 60.
     getter = client.node.create_client(GetParameters, f"/{node_name}/get_parameters")
     assert client.spin_until(lambda: lister.service_is_ready() and getter.service_is_ready(), timeout_s), f"{node_name} did not come up"
     future = lister.call_async(ListParameters.Request())
-    assert client.spin_until(future.done, 10.0)
+    assert client.spin_until(future.done, timeout_s)
     names = list(future.result().result.names)
     future = getter.call_async(GetParameters.Request(names=names))
-    assert client.spin_until(future.done, 10.0)
+    assert client.spin_until(future.done, timeout_s)
     return {n: parameter_value_to_python(v) for n, v in zip(names, future.result().values)}
 
 

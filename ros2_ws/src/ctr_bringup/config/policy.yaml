@@ -11,3 +11,7 @@ policy_node:
     path_timeout_s: 120.0
     path_steps_per_waypoint: 10
     approach_steps: 300
+    # A command that changed no joint counts as applied after settle_s. 0.1 s instead of the node's 0.02 s:
+    # a loaded machine's sim_node can take longer than 20 ms to apply a command, and the policy then sends
+    # more from the same state, which the sim applies after the goal was reached (seen in the walk).
+    settle_s: 0.1

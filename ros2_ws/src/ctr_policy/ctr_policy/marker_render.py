@@ -80,6 +80,14 @@ def draw_scene(ax, scene: dict) -> None:
         for axis, colour in zip(range(3), ("red", "green", "blue")):
             end = origin + rot[:, axis] * 10.0
             ax.plot(*zip(origin, end), color=colour, linewidth=2)
+    # Equal scale on the three axes (RViz's view is metric): a cube around everything drawn.
+    lines = [l.get_data_3d() for l in ax.get_lines()]
+    pts = np.concatenate([np.array(d).T for d in lines] + [np.array(c._offsets3d).T for c in ax.collections])
+    centre, half = (pts.max(0) + pts.min(0)) / 2, max(float((pts.max(0) - pts.min(0)).max()) / 2, 5.0)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")

@@ -16,10 +16,19 @@ from ctr_interfaces.msg import JointDelta  # noqa: E402
 from geometry_msgs.msg import PointStamped, PoseStamped  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
-from test_policy_node import Graph, context, graph  # noqa: E402,F401 - shared fixtures
+from test_policy_node import Graph, context  # noqa: E402,F401 - shared fixtures
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-pytestmark = pytest.mark.timeout(120)
+pytestmark = pytest.mark.timeout(240)
+LOADED = 60.0  # s: generous deadlines; the waits end on the event, so they cost nothing when it comes
+
+
+@pytest.fixture
+def graph(context):
+    # A wide state timeout: on a loaded machine the in-process sim can lag the policy by more than 0.5 s.
+    g = Graph(context, state_timeout_s=5.0, goal_timeout_s=LOADED)
+    yield g
+    g.close()
 
 
 def _pose(xyz, frame="ctr_base"):
@@ -49,7 +58,7 @@ def test_rviz_goal_topics_are_reached(graph, topic):
     xyz = (goal.x, goal.y, goal.z)
     msg_type, make = (PoseStamped, _pose) if topic == "goal_pose" else (PointStamped, _point)
     _publisher(graph, msg_type, topic).publish(make(xyz))
-    assert graph.client.spin_until(lambda: graph.policy.commands_sent > 0 and graph.policy.task is None, 30.0)
+    assert graph.client.spin_until(lambda: graph.policy.commands_sent > 0 and graph.policy.task is None, LOADED)
     assert graph.policy.last_outcome.startswith("reached"), graph.policy.last_outcome
     assert math.dist(graph.sim.tip_m, xyz) <= 1e-3
 
@@ -102,7 +111,7 @@ def test_policy_refuses_to_drive_joint_delta_while_another_node_does(graph, cont
         other.destroy_node()
     # Once the other controller is gone the same goal is accepted and reached.
     assert graph.client.spin_until(lambda: graph.policy.count_publishers("/joint_delta") == 1, 10.0)
-    status, result = graph.client.reach((goal.x, goal.y, goal.z), timeout_s=20.0)
+    status, result = graph.client.reach((goal.x, goal.y, goal.z), timeout_s=LOADED)
     assert status == "succeeded", result.message
 
 

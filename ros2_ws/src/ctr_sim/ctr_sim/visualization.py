@@ -246,5 +246,13 @@ class SimVisualization:
             self._tf_pub.publish(self._TFMessage(transforms=[transform_msg(stamp, self.base_frame, TIP_FRAME, tip_matrix)]))
 
     def markers(self, stamp, rotation_rad, extension_m) -> None:
-        """Publish the tube markers of the given joints."""
+        """Publish the tube markers of the given joints, only when they changed (the topic is latched).
+
+        Building the message costs milliseconds (a Python Point per backbone point), so an idle
+        robot does not republish it at backbone_rate_hz.
+        """
+        joints = (tuple(np.asarray(rotation_rad, float)), tuple(np.asarray(extension_m, float)))
+        if joints == getattr(self, "_marker_joints", None):
+            return
+        self._marker_joints = joints
         self._marker_pub.publish(tube_markers(stamp, self.tubes, rotation_rad, extension_m, self.base_frame))
