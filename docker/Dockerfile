@@ -16,17 +16,18 @@ WORKDIR /ws
 COPY requirements/ /ws/requirements/
 COPY ros2_ws/src/ /ws/src/
 
-# System and ROS dependencies named in the package.xml files (rosdep keys). torch is a pip
-# rosdep key that would pull an unpinned (CUDA) build: it is skipped and pinned below.
+# System and ROS dependencies named in the package.xml files (rosdep keys). The pip-type keys
+# (torch, gymnasium, mcap, mcap-ros2-support) would install unpinned versions (torch: a CUDA build):
+# they are skipped and pinned below.
 RUN apt-get update \
     && apt-get install -y --no-install-recommends python3-pip \
     && rosdep update --rosdistro jazzy \
-    && rosdep install --from-paths src --ignore-src --rosdistro jazzy -y --skip-keys "python3-pytorch-pip" \
+    && rosdep install --from-paths src --ignore-src --rosdistro jazzy -y --skip-keys "python3-pytorch-pip python3-gymnasium-pip python3-mcap-pip python3-mcap-ros2-support-pip" \
     && rm -rf /var/lib/apt/lists/*
 
 # Non-apt Python dependencies, same pins as requirements/python.txt (numpy, PyYAML, pytest,
 # hypothesis and matplotlib come from apt via rosdep so that they match the ROS binaries).
-RUN grep -E '^(torch|gymnasium|mcap|mcap-ros2-support|pytest-timeout)==' requirements/python.txt > /tmp/pins.txt \
+RUN grep -E '^(torch|gymnasium|mcap|mcap-ros2-support|pytest-timeout|stable-baselines3)==' requirements/python.txt > /tmp/pins.txt \
     && pip3 install --extra-index-url https://download.pytorch.org/whl/cpu -r /tmp/pins.txt
 
 RUN source /opt/ros/jazzy/setup.bash \

@@ -32,7 +32,9 @@ def fresh_venv(tmp_path_factory):
     root = tmp_path_factory.mktemp("fresh")
     venv = root / "venv"
     base_python = getattr(sys, "_base_executable", sys.executable)
-    subprocess.run([base_python, "-m", "venv", str(venv)], check=True, timeout=300)
+    # --without-pip: pip and setuptools (79, with bdist_wheel) come from the project's wheels below,
+    # not from the interpreter's bundled setuptools 65, which cannot build a wheel without `wheel`.
+    subprocess.run([base_python, "-m", "venv", "--without-pip", str(venv)], check=True, timeout=300)
     python = venv / "bin" / "python"
     site = Path(subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                                capture_output=True, text=True, check=True).stdout.strip())
@@ -80,3 +82,43 @@ def test_evaluate_runs_the_shipped_policy_from_the_pip_install(fresh_venv):
     out = _run([python, "-m", "ctr_policy.evaluate", "--policy", str(SRC / "ctr_policy" / "policies" / "paper2.pt"),
                 "--goals", "20", "--seed", "7", "--tolerance-mm", "1"], env, root)
     assert "success" in out.lower()
+
+
+ROS_MODULES = {"rclpy", "rcl_interfaces", "ament_index_python", "builtin_interfaces", "action_msgs", "ctr_interfaces",
+               "geometry_msgs", "nav_msgs", "sensor_msgs", "std_msgs", "visualization_msgs", "tf2_msgs", "launch", "launch_ros"}
+
+
+def _imported_top_levels(package_dir: Path) -> set[str]:
+    import ast
+
+    names = set()
+    for path in package_dir.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return names
+
+
+def _norm(name: str) -> str:
+    return name.lower().replace("_", "-")
+
+
+@pytest.mark.parametrize("pkg", ["ctr_sim", "ctr_policy"])
+def test_every_third_party_import_is_in_install_requires(pkg):
+    import importlib.metadata as md
+    import re
+
+    text = (SRC / pkg / "setup.py").read_text()
+    declared = {_norm(re.split(r"[ <>=!]", r)[0]) for r in re.findall(r"'([^']+)'", text[text.index("install_requires"):].split("]")[0])}
+    distributions = md.packages_distributions()
+    imported = _imported_top_levels(SRC / pkg / pkg) - set(sys.stdlib_module_names) - ROS_MODULES - {pkg, "ctr_sim", "ctr_policy"}
+    missing = {}
+    for module in sorted(imported):
+        dists = {_norm(d) for d in distributions.get(module, [module])}
+        if not dists & declared:
+            missing[module] = sorted(dists)
+    assert not missing, f"{pkg}/setup.py install_requires lacks {missing}"
+    if pkg == "ctr_policy":
+        assert "ctr-sim" in declared
