@@ -206,6 +206,7 @@ class SimNode(Node):
         self.tip_transform = tip_transform(self.tubes, self.rotation_rad, self.extension_m)
         q = self._tip_msg.pose.orientation
         q.x, q.y, q.z, q.w = quaternion_xyzw(self.tip_transform)
+        self._vis.set_tip(self.tip_transform)
 
     def _publish_state(self) -> None:
         stamp = self.get_clock().now().to_msg()
@@ -213,7 +214,7 @@ class SimNode(Node):
         self._tip_msg.header.stamp = stamp
         self._joint_pub.publish(self._joint_msg)
         self._tip_pub.publish(self._tip_msg)
-        self._vis.state(stamp, self.tip_transform)
+        self._vis.state(stamp)
 
     def _publish_backbone(self) -> None:
         points = kinematics.backbone_points(

@@ -240,10 +240,16 @@ class SimVisualization:
             base = rpy_matrix(node.get_parameter("base_xyz_m").value, node.get_parameter("base_rpy_rad").value)
             self._static_pub.publish(TFMessage(transforms=[transform_msg(node.get_clock().now().to_msg(), world, base_frame, base)]))
 
-    def state(self, stamp, tip_matrix: np.ndarray) -> None:
-        """Publish ``ctr_base -> ctr_tip`` stamped ``stamp``."""
+    def set_tip(self, tip_matrix: np.ndarray) -> None:
+        """Build the ``ctr_base -> ctr_tip`` message of a new state (once per state, not per publication)."""
         if self._tf_pub is not None:
-            self._tf_pub.publish(self._TFMessage(transforms=[transform_msg(stamp, self.base_frame, TIP_FRAME, tip_matrix)]))
+            self._tip_tf = self._TFMessage(transforms=[transform_msg(None, self.base_frame, TIP_FRAME, tip_matrix)])
+
+    def state(self, stamp) -> None:
+        """Publish the tip transform of the latest :meth:`set_tip`, stamped ``stamp``."""
+        if self._tf_pub is not None and getattr(self, "_tip_tf", None) is not None:
+            self._tip_tf.transforms[0].header.stamp = stamp
+            self._tf_pub.publish(self._tip_tf)
 
     def markers(self, stamp, rotation_rad, extension_m) -> None:
         """Publish the tube markers of the given joints, only when they changed (the topic is latched).
