@@ -45,4 +45,7 @@ class GoalDisplay:
         goal.header.frame_id = BASE_FRAME
         goal.point = point_msg(goal_m)
         self._goal_pub.publish(goal)
-        self._marker_pub.publish(goal_markers(stamp, goal_m, self._path_m))
+        markers = goal_markers(stamp, goal_m, self._path_m)
+        if path_m is False:  # the path marker is unchanged: only the goal sphere (a path of 100 points costs ms)
+            markers.markers = [m for m in markers.markers if m.ns == "goal"]
+        self._marker_pub.publish(markers)

@@ -7,7 +7,8 @@ Frames
     ``ctr_base -> ctr_tip`` (on ``/tf`` with every state): the tip frame of the kinematics, the
         product of the section transforms of Eq. 10 from the base to the tip (Eq. 11 is its
         translation; z is the backbone tangent at the tip).
-Markers (``robot_markers``, visualization_msgs/MarkerArray, frame ``ctr_base``, with the backbone)
+Markers (``robot_markers``, visualization_msgs/MarkerArray, frame ``ctr_base``, with the backbone
+when the joints changed, at most every 0.5 s)
     one LINE_STRIP per tube (namespace ``tubes``, id i = tube i + 1 innermost first) over the part
     in front of the base plate, in its own colour, ``scale.x`` = the tube's ``outer_diameter_m``
     from the tube set. Table 1 of the paper gives no diameters: where the set has none, the
@@ -213,6 +214,10 @@ def vis_parameter_problem(name: str, value) -> str | None:
 class SimVisualization:
     """TF and tube markers of one node's robot (see the module docstring); call :meth:`state` and :meth:`markers`."""
 
+    # Markers at most this often (s): building them costs milliseconds of the sim's single thread,
+    # which a closed loop at 100 Hz cannot spare (a display needs no more than a few Hz).
+    MARKER_PERIOD_S = 0.5
+
     def __init__(self, node, tubes: TubeSet, base_frame: str = "ctr_base"):
         from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -258,7 +263,8 @@ class SimVisualization:
         robot does not republish it at backbone_rate_hz.
         """
         joints = (tuple(np.asarray(rotation_rad, float)), tuple(np.asarray(extension_m, float)))
-        if joints == getattr(self, "_marker_joints", None):
+        now_s = self.node.get_clock().now().nanoseconds * 1e-9
+        if joints == getattr(self, "_marker_joints", None) or now_s - getattr(self, "_marker_s", -1e9) < self.MARKER_PERIOD_S:
             return
-        self._marker_joints = joints
+        self._marker_joints, self._marker_s = joints, now_s
         self._marker_pub.publish(tube_markers(stamp, self.tubes, rotation_rad, extension_m, self.base_frame))
