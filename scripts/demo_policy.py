@@ -84,7 +84,10 @@ def main() -> int:
     client = GraphClient("demo_policy", domain_id=domain_id)
     recorder, path_pub = start_recorder(client.node, bag_dir)
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy}, domain_id, out / "policy_node.log")
+    # settle_s 0.1 as in ctr_bringup's policy.yaml: on a loaded machine sim_node can take over the node's default
+    # 20 ms to apply a command, and the policy then sends more from the same state (the tip overshoots).
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1}, domain_id,
+                      out / "policy_node.log")
     status, result = "not started", None
     try:
         if not client.wait_for_server("follow_path", 90.0):
