@@ -32,7 +32,8 @@ def test_sb3_her_trains_on_ctr_reach_and_relabels_with_our_reward(tmp_path):
     # of the same episode, not the episode's goal; the rewards are Eq. 9 of the relabelled goals, and
     # some are successes (0), which exploration of 7 episodes does not reach on the original goals.
     sample = buffer.sample(1024)
-    originals = buffer.observations["desired_goal"][: buffer.pos].reshape(-1, 3)
+    stored = buffer.observations["desired_goal"]
+    originals = (stored if buffer.full else stored[: buffer.pos]).reshape(-1, 3)  # the episodes' own goals
     desired = sample.observations["desired_goal"].numpy()
     relabelled = ~(np.abs(desired[:, None, :] - originals[None]).max(axis=-1) < 1e-7).any(axis=1)
     assert 0.7 < relabelled.mean() < 0.9
