@@ -9,6 +9,7 @@ that nothing imported rclpy. Every ``install_requires`` entry must be importable
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -42,7 +43,10 @@ def fresh_venv(tmp_path_factory):
     (site / "project_wheels.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     env = {"PATH": f"{venv / 'bin'}:/usr/bin:/bin", "HOME": str(root), "PIP_NO_INDEX": "1", "PYTHONNOUSERSITE": "1"}
     for pkg in ("ctr_sim", "ctr_policy"):
-        _run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--disable-pip-version-check", str(SRC / pkg)], env, root)
+        # From a copy: setuptools writes build/ and *.egg-info into the source folder it builds.
+        copy = root / "src" / pkg
+        shutil.copytree(SRC / pkg, copy, ignore=shutil.ignore_patterns("__pycache__", "build", "*.egg-info"))
+        _run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--disable-pip-version-check", str(copy)], env, root)
     return python, env, root, venv
 
 
