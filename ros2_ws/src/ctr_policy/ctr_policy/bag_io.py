@@ -589,11 +589,12 @@ def format_summary(summary: dict) -> str:
 
 
 # ------------------------------------------------------------------------- replay pre-fill
-TRAINER_TOPICS = ("/joint_states", "/tip_pose", "/goal", "/joint_delta", "/training_step")
+TRAINER_TOPICS = ("/joint_states", "/tip_pose", "/trainer/goal", "/goal", "/joint_delta", "/training_step")
+GOAL_TOPICS = ("/trainer/goal", "/goal")  # trainer_node's goal topic; /goal in bags recorded before it moved
 
 
 TRAINER_TYPES = {"/joint_states": "sensor_msgs/msg/JointState", "/tip_pose": "geometry_msgs/msg/PoseStamped",
-                 "/goal": "geometry_msgs/msg/PointStamped", "/joint_delta": "ctr_interfaces/msg/JointDelta",
+                 "/trainer/goal": "geometry_msgs/msg/PointStamped", "/goal": "geometry_msgs/msg/PointStamped", "/joint_delta": "ctr_interfaces/msg/JointDelta",
                  "/training_step": "ctr_interfaces/msg/TrainingStep"}
 ROTATION_SLACK_RAD = 1e-6  # recorded angles are wrapped to (-pi, pi]; float32/64 round-off around it
 LIMIT_SLACK = 1e-6  # relative slack on the step limits and lengths (float round-off of recorded values)
@@ -714,7 +715,7 @@ def episodes_from_bags(paths: Iterable[str | Path], n_tubes: int, rotation_step_
                     elif topic == "/tip_pose":
                         tip = None
                         tip = _point(msg.pose.position, "tip_pose.pose.position", reach)
-                    elif topic == "/goal":
+                    elif topic in GOAL_TOPICS:
                         commit()
                         if episode is not None:
                             skip("incomplete", "an episode ended before its last training_step (a run stopped mid-episode)")
@@ -759,11 +760,11 @@ def episodes_from_bags(paths: Iterable[str | Path], n_tubes: int, rotation_step_
                 except _Bad as bad:
                     if topic in ("/joint_states", "/tip_pose"):
                         state_problem = f"({bad})"
-                    if episode is not None or topic == "/goal":
+                    if episode is not None or topic in GOAL_TOPICS:
                         skip(bad.key, str(bad))
                     episode = None
                 except (AttributeError, TypeError, IndexError) as exc:  # a message without the expected fields
-                    if episode is not None or topic == "/goal":
+                    if episode is not None or topic in GOAL_TOPICS:
                         skip(f"{topic} fields", f"{topic}: unexpected message content ({type(exc).__name__}: {exc})")
                     episode = None
             commit()

@@ -1,0 +1,17 @@
+# policy_node parameters. policy_path empty = the shipped policy for `tubes`.
+policy_node:
+  ros__parameters:
+    tubes: paper3
+    policy_path: ""
+    control_rate_hz: 100.0
+    goal_tolerance_m: 0.001
+    state_timeout_s: 0.5
+    workspace_margin_m: 0.005
+    goal_timeout_s: 30.0
+    path_timeout_s: 120.0
+    path_steps_per_waypoint: 10
+    approach_steps: 300
+    # A command that changed no joint counts as applied after settle_s. 0.1 s instead of the node's 0.02 s:
+    # a loaded machine's sim_node can take longer than 20 ms to apply a command, and the policy then sends
+    # more from the same state, which the sim applies after the goal was reached (seen in the walk).
+    settle_s: 0.1
