@@ -1,6 +1,9 @@
-# sim_node and policy_node in two containers on one private network.
+# sim_node and policy_node in two containers sharing one network namespace.
 #   docker compose -f docker/compose.yaml up --build
-# Discovery is limited to that network (SUBNET); the host's LAN sees nothing of it.
+# Discovery is localhost-only (the nodes' own default, set here explicitly too): policy_node joins
+# sim_node's network namespace (network_mode: service:sim), so the two see each other over the
+# loopback interface and nothing is sent on any other interface. The network itself is internal.
+# For nodes on several hosts set ROS_AUTOMATIC_DISCOVERY_RANGE: SUBNET and read docs/security.md.
 name: ctr
 
 x-ros: &ros
@@ -10,17 +13,20 @@ x-ros: &ros
     dockerfile: docker/Dockerfile
   environment:
     ROS_DOMAIN_ID: "42"
-    ROS_AUTOMATIC_DISCOVERY_RANGE: SUBNET
-  networks: [ros]
+    ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST
   init: true
 
 services:
   sim:
     <<: *ros
+    networks: [ros]
+    ipc: shareable
     command: ["ros2", "run", "ctr_sim", "sim_node", "--ros-args", "-p", "tubes:=paper3"]
 
   policy:
     <<: *ros
+    network_mode: "service:sim"
+    ipc: "service:sim"  # Fast DDS's shared-memory transport needs one /dev/shm for both
     command: ["ros2", "run", "ctr_policy", "policy_node"]
     depends_on: [sim]
 

@@ -64,6 +64,14 @@ def main() -> int:
 
     signal.signal(signal.SIGALRM, on_alarm)
     signal.alarm(int(args.timeout_s))
+
+    # SIGTERM/SIGHUP (a CI job's end, a closed terminal) run the `finally` below too; without
+    # this the nodes, which run in sessions of their own, would be orphaned.
+    def on_term(signum, frame):  # noqa: ARG001
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGHUP, on_term)
     print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}", flush=True)
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy}, domain_id, out / "policy_node.log")
@@ -74,7 +82,7 @@ def main() -> int:
 
         client = GraphClient("demo_policy", domain_id=domain_id)
         recorder = start_recorder(client.node, bag_dir)
-        if not client.wait_for_server("follow_path", 90.0):
+        if not wait_for_nodes(client, (sim, pol), 90.0):
             raise RuntimeError(f"policy_node did not come up; see {out / 'policy_node.log'}")
         print(f"demo: following a {args.shape} of {len(waypoints)} waypoints on z = {waypoints[0, 2] * 1e3:.0f} mm "
               f"(centre ({np.mean(waypoints[:, 0]) * 1e3:.1f}, {np.mean(waypoints[:, 1]) * 1e3:.1f}) mm)", flush=True)
@@ -122,6 +130,19 @@ def main() -> int:
     if recorder is not None:
         print(f"demo: bag {bag_dir} ({sum(recorder.counts.values())} messages: {dict(recorder.counts)})")
     return 0 if len(followed) == len(waypoints) else 1
+
+
+def wait_for_nodes(client, processes, timeout_s: float) -> bool:
+    """Wait for policy_node's follow_path server; a node that exits meanwhile (a policy file that
+    does not load, a bad tube set) ends the wait at once with its own message."""
+    client.wait_for_server("follow_path", 0.0)  # creates the action client
+    server = client._action_clients["follow_path"]
+    ready = client.spin_until(lambda: server.server_is_ready() or not all(p.running() for p in processes), timeout_s)
+    for proc in processes:
+        if not proc.running():
+            lines = [line for line in proc.log_text().splitlines() if line.strip()]
+            raise RuntimeError(f"{proc.name} exited with code {proc.process.returncode}: " + (lines[-1] if lines else "(no output)"))
+    return ready and server.server_is_ready()
 
 
 def start_recorder(node, bag_dir: Path):

@@ -240,6 +240,9 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    apply_local_discovery_default()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = SingleThreadedExecutor()

@@ -356,6 +356,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    apply_local_discovery_default()
     args = build_parser().parse_args(argv)
     if getattr(args, "tolerance_mm", 0.0) and not (math.isfinite(args.tolerance_mm) and args.tolerance_mm > 0):
         print("error: --tolerance-mm must be a finite number > 0", file=sys.stderr)

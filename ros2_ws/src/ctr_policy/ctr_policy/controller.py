@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ctr_policy.policy_validation import short_repr
 from ctr_sim.env import StepLimits, joint_observation
 from ctr_sim.tubes import TubeSet, TubeSetError, tubes_from_dict
 
@@ -52,7 +53,7 @@ def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None
         field_prefix: how the message names the message field (``goal``, ``path.poses[3]``, ...).
     """
     if frame_id not in ACCEPTED_FRAMES:
-        return GoalCheck(False, message=f"{field_prefix}.header.frame_id: must be '{BASE_FRAME}' (or empty), got {frame_id!r}")
+        return GoalCheck(False, message=f"{field_prefix}.header.frame_id: must be '{BASE_FRAME}' (or empty), got {short_repr(frame_id)}")
     values = [float(v) for v in xyz]
     for axis, value in zip("xyz", values):
         if not math.isfinite(value):

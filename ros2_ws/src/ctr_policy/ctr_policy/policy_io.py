@@ -68,6 +68,11 @@ class Policy:
                 raise PolicyFileError(f"policy {source}: field {key!r} is missing")
         if payload["format"] != POLICY_FORMAT:
             raise PolicyFileError(f"policy {source}: format {payload['format']!r} is not {POLICY_FORMAT!r}")
+        from ctr_policy.policy_validation import policy_payload_problem
+
+        problem = policy_payload_problem(payload)
+        if problem:  # one NaN weight or a zero std makes every action NaN: refuse at load time
+            raise PolicyFileError(f"policy {source}: field {problem}")
         self.source = source
         self.tubes = payload["tubes"]
         self.env = payload["env"]
@@ -115,4 +120,15 @@ def load_policy(path: str | Path) -> Policy:
         raise PolicyFileError(f"policy {str(path)!r}: not a readable policy file ({type(exc).__name__}: {exc})") from exc
     if not isinstance(payload, dict):
         raise PolicyFileError(f"policy {str(path)!r}: expected a dict payload, got {type(payload).__name__}")
-    return Policy(payload, source=repr(str(path)))
+    try:
+        policy = Policy(payload, source=repr(str(path)))
+        # One forward pass on a neutral input: normaliser statistics of the wrong size (or any
+        # other inconsistency the fields do not show) fail here, not in the first control step.
+        action = policy.act(np.zeros((1, policy.obs_dim), np.float32), np.zeros((1, 3), np.float32))
+    except PolicyFileError:
+        raise
+    except Exception as exc:  # a field of the wrong type or shape (a corrupted or hostile file)
+        raise PolicyFileError(f"policy {str(path)!r}: invalid contents ({type(exc).__name__}: {exc})") from exc
+    if action.shape != (1, policy.action_dim) or not np.all(np.isfinite(action)):
+        raise PolicyFileError(f"policy {str(path)!r}: the network gives no finite action of size {policy.action_dim}")
+    return policy

@@ -49,6 +49,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
+from ctr_policy import policy_validation
 from ctr_policy.controller import (
     PathFollower,
     StateGate,
@@ -58,6 +59,7 @@ from ctr_policy.controller import (
     policy_step_sizes,
     policy_tube_problem,
 )
+from ctr_sim.dds_defaults import apply_local_discovery_default
 from ctr_sim.ros_conversions import joints_from_joint_state, point_msg, stamp_to_s
 from ctr_sim.tubes import TubeSetError, resolve_tubes
 
@@ -120,6 +122,9 @@ class PolicyNode(Node):
     """See the module docstring."""
 
     FEEDBACK_PERIOD_S = 0.05
+    RESULT_KEEP_S = 60
+    REQUEST_QUEUE_DEPTH = 1000
+    REFUSAL_LOG_PERIOD_S = 1.0
 
     def __init__(self, **node_kwargs):
         super().__init__("policy_node", **node_kwargs)
@@ -155,20 +160,31 @@ class PolicyNode(Node):
         self.commands_sent = 0
         self.last_refusal = ""
         self.last_outcome = ""
+        self.states_ignored = 0
+        self.refusals = 0
 
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
         self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
         self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
+        self.action_servers = {}
         for name, action_type, execute in (
             ("reach_goal", ReachGoal, self._execute_reach),
             ("follow_path", FollowPath, self._execute_path),
         ):
-            ActionServer(
+            self.action_servers[name] = ActionServer(
                 self, action_type, name, execute_callback=execute,
                 goal_callback=lambda _request: GoalResponse.ACCEPT,
                 cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+                # rclpy keeps every finished goal's result for result_timeout (default 900 s: about
+                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Deep
+                # request queues (default 10) so that many goals sent at once (each preempting the
+                # one before) are all answered and all get their results.
+                result_timeout=self.RESULT_KEEP_S,
+                goal_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
+                result_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
+                cancel_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
             )
         self._timer = None
         self._next_due_s = -math.inf  # earliest time of the next command (the rate schedule)
@@ -213,10 +229,21 @@ class PolicyNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"joint_states ignored: {exc}", throttle_duration_sec=2.0)
             return
+        problem = (policy_validation.finite_state_problem("joint_states.position (rotation)", rotation)
+                   or policy_validation.finite_state_problem("joint_states.position (extension)", extension))
+        if problem:
+            self.states_ignored += 1
+            self.get_logger().warning(f"joint_states ignored: {problem}", throttle_duration_sec=2.0)
+            return
         self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), time.monotonic())
 
     def _on_tip_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
+        problem = policy_validation.finite_state_problem("tip_pose.pose.position", (p.x, p.y, p.z))
+        if problem:
+            self.states_ignored += 1
+            self.get_logger().warning(f"tip_pose ignored: {problem}", throttle_duration_sec=2.0)
+            return
         now = time.monotonic()
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
         # A state that arrives after the command was due is acted on at once instead of at the
@@ -227,27 +254,16 @@ class PolicyNode(Node):
     # --- goals --------------------------------------------------------------------------------
     def _refuse(self, text: str) -> None:
         self.last_refusal = text
-        self.get_logger().error(f"refused: {text}")
+        self.refusals += 1
+        # Throttled (a flood of bad goals must not flood the log); the text is already short.
+        self.get_logger().warning(f"refused: {text}", throttle_duration_sec=self.REFUSAL_LOG_PERIOD_S)
 
     def _check_point(self, point, frame_id: str, field_prefix: str):
         return check_goal((point.x, point.y, point.z), frame_id, self.workspace, field_prefix=field_prefix)
 
     def _check_path(self, path: Path, field_prefix: str = "path"):
-        """Waypoints (m, 3) of ``path``, or a refusal message naming the field."""
-        if not path.poses:
-            return None, f"{field_prefix}.poses: the path has no waypoints"
-        frame = path.header.frame_id
-        points = []
-        for i, pose in enumerate(path.poses):
-            pose_frame = pose.header.frame_id or frame
-            check = check_goal(
-                (pose.pose.position.x, pose.pose.position.y, pose.pose.position.z),
-                frame if pose_frame == "" else pose_frame, self.workspace, field_prefix=f"{field_prefix}.poses[{i}]",
-            )
-            if not check.accepted:
-                return None, check.message.replace(f"poses[{i}].point", f"poses[{i}].pose.position")
-            points.append(check.goal_m)
-        return np.asarray(points), ""
+        """Waypoints (m, 3) of ``path``, or a refusal message naming the field (one batched check)."""
+        return policy_validation.path_points(path, self.workspace, field_prefix)
 
     def _tolerance(self, requested: float) -> float:
         return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param("goal_tolerance_m"))
@@ -287,8 +303,8 @@ class PolicyNode(Node):
     async def _execute_reach(self, goal_handle):
         request = goal_handle.request
         check = self._check_point(request.goal.point, request.goal.header.frame_id, "goal")
-        if not check.accepted or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s):
-            message = check.message or "tolerance_m / timeout_s: must be finite"
+        message = check.message or self._request_problem(request, "goal_timeout_s")
+        if message:
             self._refuse(message)
             goal_handle.abort()
             return ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message)
@@ -300,8 +316,8 @@ class PolicyNode(Node):
     async def _execute_path(self, goal_handle):
         request = goal_handle.request
         points, message = self._check_path(request.path)
-        if points is None or not math.isfinite(request.tolerance_m) or not math.isfinite(request.timeout_s):
-            message = message or "tolerance_m / timeout_s: must be finite"
+        message = message or self._request_problem(request, "path_timeout_s")
+        if message:
             self._refuse(message)
             goal_handle.abort()
             return FollowPath.Result(success=False, message=message)
@@ -309,6 +325,11 @@ class PolicyNode(Node):
         task.goal_handle, task.done = goal_handle, Future()
         self._start(task)
         return await self._await_task(task, goal_handle)
+
+    def _request_problem(self, request, timeout_parameter: str) -> str:
+        limit_s = {"goal_timeout_s": 3600.0, "path_timeout_s": 36000.0}[timeout_parameter]
+        return (policy_validation.tolerance_problem(request.tolerance_m)
+                or policy_validation.timeout_problem(request.timeout_s, limit_s) or "")
 
     async def _await_task(self, task: Task, goal_handle):
         status, result = await task.done
@@ -392,7 +413,12 @@ class PolicyNode(Node):
         if now > task.deadline_s:
             self._finish(False, f"timed out after {task.steps} commands")
             return
-        rotation, extension = policy_increments(self.policy, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+        try:
+            rotation, extension = policy_increments(self.policy, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+        except ValueError as exc:  # non-finite policy output: refused, no command, the robot holds
+            self._refuse(f"policy output: {exc}")
+            self._finish(False, f"aborted, no command sent: {exc}")
+            return
         msg = JointDelta()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.rotation_delta_rad = rotation.tolist()
@@ -413,10 +439,12 @@ class PolicyNode(Node):
 
 
 def main(args=None) -> None:
+    discovery = apply_local_discovery_default()
     rclpy.init(args=args)
     node = None
     try:
         node = PolicyNode()
+        node.get_logger().info(f"DDS discovery range: {discovery}")
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin()

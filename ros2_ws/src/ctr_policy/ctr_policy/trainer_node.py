@@ -548,6 +548,9 @@ class GraphTrainer:
 
 
 def main(args=None) -> None:
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    apply_local_discovery_default()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     # SingleThreadedExecutor spun in a thread: the main thread adds subscriptions (a new bag) while it

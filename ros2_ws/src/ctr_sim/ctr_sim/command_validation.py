@@ -187,3 +187,25 @@ def parameter_problem(name: str, value) -> str | None:
         if not isinstance(value, int) or value < 0:
             return f"seed: must be an integer >= 0, got {value!r}"
     return None
+
+
+def command_stamp_problem(stamp_sec: int, stamp_nanosec: int, now_s: float, timeout_s: float) -> str | None:
+    """Why a command with this header stamp must be dropped (None when it may be applied).
+
+    A zero stamp (0 s, 0 ns) means "unstamped" and is never stale. Otherwise, with
+    ``timeout_s`` > 0, a stamp more than ``timeout_s`` before ``now_s`` is stale, one more than
+    ``timeout_s`` after it comes from the future (a wrong clock; it would otherwise never turn
+    stale), and a negative stamp is refused outright. ``timeout_s`` = 0 turns the check off.
+    """
+    if stamp_sec == 0 and stamp_nanosec == 0:
+        return None
+    if timeout_s <= 0.0:
+        return None
+    if stamp_sec < 0:
+        return f"header.stamp: negative ({stamp_sec} s); use 0 for an unstamped command"
+    age_s = now_s - (stamp_sec + stamp_nanosec * 1e-9)
+    if age_s > timeout_s:
+        return f"header.stamp: stale command ({age_s:.3f} s old > command_timeout_s {timeout_s:g} s)"
+    if age_s < -timeout_s:
+        return f"header.stamp: {-age_s:.3f} s in the future (> command_timeout_s {timeout_s:g} s; clocks differ?)"
+    return None

@@ -108,11 +108,25 @@ def sample_joints(tubes: TubeSet, rng: np.random.Generator, size: int | tuple = 
 
     beta is drawn by rejection from the box prod_i [-L_i, 0], which is exactly uniform on the
     polytope of Eqs. 4 and 5. Returns ``(alpha_rad, beta_m)`` of shape ``size + (n,)``.
+
+    The rejection's acceptance rate is the polytope's share of the box,
+    L_n * prod_i (L_i - L_{i+1}) / prod_i L_i (7 % for the 4 Table 1 tubes, 0 for two tubes of
+    equal length, about 1e-5 for 8 tubes); below :data:`MIN_REJECTION_ACCEPTANCE` the sampler
+    draws directly in the polytope's own coordinates instead, which is bounded and also exactly
+    uniform: beta_n ~ U[-L_n, 0] and each gap beta_{i+1} - beta_i ~ U[0, L_i - L_{i+1}] (Eqs. 4
+    and 5 say exactly that; the map to beta is linear with unit determinant). The Table 1 sets
+    keep the rejection sampler, so their seeded draws are unchanged.
     """
     shape = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
     count = int(np.prod(shape)) if shape else 1
     n = tubes.n_tubes
     lengths = _lengths(tubes)
+    if rejection_acceptance(tubes) < MIN_REJECTION_ACCEPTANCE:
+        gaps = rng.random((count, n)) * np.r_[lengths[:-1] - lengths[1:], lengths[-1]]
+        beta = -np.cumsum(gaps[:, ::-1], axis=1)[:, ::-1]  # beta_i = -(L_n part + gaps outside tube i)
+        beta = project_extensions(tubes, beta).reshape(shape + (n,))  # rounding only
+        alpha = wrap_angle_rad(rng.uniform(-np.pi, np.pi, size=shape + (n,)))
+        return alpha, beta
     accepted: list[np.ndarray] = []
     have = 0
     while have < count:
@@ -124,6 +138,16 @@ def sample_joints(tubes: TubeSet, rng: np.random.Generator, size: int | tuple = 
     beta = np.concatenate(accepted)[:count].reshape(shape + (n,))
     alpha = wrap_angle_rad(rng.uniform(-np.pi, np.pi, size=shape + (n,)))
     return alpha, beta
+
+
+MIN_REJECTION_ACCEPTANCE = 0.01
+
+
+def rejection_acceptance(tubes: TubeSet) -> float:
+    """Share of the box prod_i [-L_i, 0] that satisfies Eqs. 4 and 5 (see :func:`sample_joints`)."""
+    lengths = _lengths(tubes)
+    gaps = np.r_[lengths[:-1] - lengths[1:], lengths[-1]]
+    return float(np.prod(gaps / lengths))
 
 
 def tip_distances_m(tubes: TubeSet, beta: np.ndarray) -> np.ndarray:

@@ -38,6 +38,7 @@ from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
 from nav_msgs.msg import Path
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -48,11 +49,13 @@ from ctr_sim import kinematics
 from ctr_sim.command_validation import (
     CommandCheck,
     StepLimits,
+    command_stamp_problem,
     default_initial_joints,
     parameter_problem,
     validate_joint_delta,
     validate_joints,
 )
+from ctr_sim.dds_defaults import apply_local_discovery_default
 from ctr_sim.ros_conversions import (
     BASE_FRAME,
     joint_names,
@@ -60,7 +63,6 @@ from ctr_sim.ros_conversions import (
     path_msg,
     point_msg,
     pose_stamped_msg,
-    stamp_to_s,
 )
 
 BACKBONE_POINTS_PER_SECTION = 10
@@ -125,6 +127,10 @@ class SimNode(Node):
         self._state_timer = self._backbone_timer = None
         self._make_timers()
         self.create_timer(0.05, self._watchdog)
+        # On the steady clock: with use_sim_time and no /clock the ROS timers above never fire.
+        self._clock_seen_ns = None
+        self.clock_stalled = False
+        self.create_timer(self.CLOCK_CHECK_S, self._check_clock, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
@@ -184,6 +190,20 @@ class SimNode(Node):
             extension = np.asarray(self._param("initial_extension_m"), dtype=float)
         return rotation, extension
 
+    CLOCK_CHECK_S = 2.0
+
+    def _check_clock(self) -> None:
+        """Warn while use_sim_time is on and the ROS clock stands still (no /clock publisher)."""
+        now_ns = self.get_clock().now().nanoseconds
+        stalled = bool(self.get_parameter("use_sim_time").value) and now_ns == self._clock_seen_ns
+        if stalled:
+            self.get_logger().warning(
+                f"use_sim_time is true but the clock has not advanced for {self.CLOCK_CHECK_S:g} s (is /clock "
+                "published?): joint_states, tip_pose and backbone are not published on their timers "
+                "(commands are still applied and answered)", throttle_duration_sec=10.0)
+        self.clock_stalled = stalled
+        self._clock_seen_ns = now_ns
+
     # --- state --------------------------------------------------------------------------------
     def _set_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray) -> None:
         """Store joints (after wrapping and projection, so Eqs. 4 and 5 always hold) and the tip."""
@@ -213,10 +233,11 @@ class SimNode(Node):
     # --- commands -----------------------------------------------------------------------------
     def _on_joint_delta(self, msg: JointDelta) -> None:
         now_s = self.get_clock().now().nanoseconds * 1e-9
-        stamp_s = stamp_to_s(msg.header.stamp)
-        if self.command_timeout_s > 0.0 and stamp_s > 0.0 and now_s - stamp_s > self.command_timeout_s:
+        stamp = msg.header.stamp
+        problem = command_stamp_problem(stamp.sec, stamp.nanosec, now_s, self.command_timeout_s)
+        if problem:
             self.commands_stale += 1
-            self._warn(f"joint_delta: dropped a stale command ({now_s - stamp_s:.3f} s old > command_timeout_s)")
+            self._warn(f"joint_delta dropped: {problem}")
             return
         check: CommandCheck = validate_joint_delta(
             msg.rotation_delta_rad, msg.extension_delta_m, self.n_tubes, self.limits, self.over_limit_policy
@@ -285,10 +306,12 @@ class SimNode(Node):
 
 
 def main(args=None) -> None:
+    discovery = apply_local_discovery_default()
     rclpy.init(args=args)
     node = None
     try:
         node = SimNode()
+        node.get_logger().info(f"DDS discovery range: {discovery}")
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -11,11 +11,17 @@ whole length (``straight_length_m == 0``).
 from __future__ import annotations
 
 import math
+import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
 import yaml
+
+
+MAX_TUBES = 10  # the paper uses 2 to 4; each tube is a section of Eq. 11 and two joints
+MAX_TUBE_FILE_BYTES = 1 << 20  # a tube file is a few hundred bytes; never read more than 1 MiB
 
 
 class TubeSetError(ValueError):
@@ -113,12 +119,14 @@ def paper_tubes(n: int) -> TubeSet:
 def validate_tubes(tubes: Sequence[Tube]) -> None:
     """Raise :class:`TubeSetError` naming the field when ``tubes`` is not a usable tube set.
 
-    Requirements: at least one tube; finite lengths and curvatures; length > 0;
+    Requirements: 1 to :data:`MAX_TUBES` tubes; finite lengths and curvatures; length > 0;
     0 <= straight length <= length; curvature >= 0; lengths non-increasing from the innermost
     tube outwards (otherwise the tip ordering of Eq. 5 cannot hold for every base position).
     """
     if len(tubes) < 1:
         raise TubeSetError("tubes: at least one tube is required")
+    if len(tubes) > MAX_TUBES:
+        raise TubeSetError(f"tubes: {len(tubes)} tubes is more than the limit of {MAX_TUBES}")
     for i, t in enumerate(tubes):
         where = f"tubes[{i}]"
         for field in ("length_m", "curvature_per_m", "straight_length_m"):
@@ -147,6 +155,8 @@ def tubes_from_dict(data: Any, source: str = "tube set") -> TubeSet:
     raw = data["tubes"]
     if not isinstance(raw, list) or not raw:
         raise TubeSetError(f"{source}: 'tubes' must be a non-empty list, innermost tube first")
+    if len(raw) > MAX_TUBES:
+        raise TubeSetError(f"{source}: tubes: {len(raw)} tubes is more than the limit of {MAX_TUBES}")
     tubes = []
     allowed = {"name", "length_m", "curvature_per_m", "straight_length_m"}
     for i, entry in enumerate(raw):
@@ -175,12 +185,28 @@ def tubes_from_dict(data: Any, source: str = "tube set") -> TubeSet:
 
 
 def load_tubes_yaml(path: str | Path) -> TubeSet:
-    """Load and validate a tube set from a YAML file (see ``config/*.yaml`` for the format)."""
+    """Load and validate a tube set from a YAML file (see ``config/*.yaml`` for the format).
+
+    Only regular files of at most :data:`MAX_TUBE_FILE_BYTES` are read (``/dev/zero``, a FIFO or a
+    huge file is refused at once instead of being read until memory runs out).
+    """
     path = Path(path)
+    name = repr(str(path)) if len(str(path)) <= 200 else repr(str(path)[:200]) + "..."
     try:
-        text = path.read_text()
+        # O_NONBLOCK: opening a FIFO without a writer must not block; no effect on regular files.
+        with os.fdopen(os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb") as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise TubeSetError(f"tube file {name}: not a regular file")
+            raw = f.read(MAX_TUBE_FILE_BYTES + 1)
     except OSError as exc:
-        raise TubeSetError(f"tube file {str(path)!r}: cannot be read: {exc.strerror}") from exc
+        raise TubeSetError(f"tube file {name}: cannot be read: {exc.strerror}") from exc
+    if len(raw) > MAX_TUBE_FILE_BYTES:
+        raise TubeSetError(f"tube file {name}: larger than the limit of {MAX_TUBE_FILE_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise TubeSetError(f"tube file {name}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

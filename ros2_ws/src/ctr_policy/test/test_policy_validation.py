@@ -1,0 +1,137 @@
+"""policy_validation: policy files with non-finite weights, request limits, paths, the vectorised
+workspace query (ROS-free except the Path message type)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ctr_policy import policy_validation as pv
+from ctr_policy.ddpg import GoalFeatures
+from ctr_policy.networks import Actor
+from ctr_policy.policy_io import PolicyFileError, load_policy, policy_payload, save_policy
+from ctr_policy.workspace import workspace_for
+from ctr_sim.kinematics import paper_tubes
+
+
+def make_payload(n_tubes: int = 3) -> dict:
+    obs_dim, goal_dim = 3 * n_tubes + 3, 3
+    features = GoalFeatures(obs_dim, goal_dim, goal_delta_input=True)
+    rng = np.random.default_rng(0)
+    obs, goal = rng.normal(size=(64, obs_dim)), rng.normal(size=(64, goal_dim))
+    features.update(obs, goal, goal)
+    actor = Actor(features.dim, 2 * n_tubes, (16, 16), False)
+    return policy_payload(features, actor, paper_tubes(n_tubes).to_dict(), {"step_preset": "release"}, (16, 16), False)
+
+
+def test_a_good_policy_file_loads(tmp_path):
+    save_policy(make_payload(), tmp_path / "ok.pt")
+    policy = load_policy(tmp_path / "ok.pt")
+    assert np.all(np.isfinite(policy.act(np.zeros((1, 12)), np.zeros((1, 3)))))
+
+
+@pytest.mark.parametrize("where,bad,expected", [
+    (("actor", "body.0.weight"), math.nan, "actor['body.0.weight']: 1 of"),
+    (("actor", "body.2.bias"), math.inf, "actor['body.2.bias']"),
+    (("features", "obs", "mean"), math.nan, "features['obs']['mean']"),
+    (("features", "goal", "std"), 0.0, "features['goal']['std']: a normaliser standard deviation must be > 0"),
+    (("features", "delta", "std"), -math.inf, "features['delta']['std']"),
+])
+def test_policy_files_with_non_finite_weights_or_normaliser_are_refused(tmp_path, where, bad, expected):
+    payload = make_payload()
+    tensor = payload
+    for key in where:
+        tensor = tensor[key]
+    tensor.view(-1)[0] = bad
+    save_policy(payload, tmp_path / "bad.pt")
+    with pytest.raises(PolicyFileError, match=expected.replace("[", r"\[").replace("]", r"\]")):
+        load_policy(tmp_path / "bad.pt")
+
+
+def test_request_tolerance_and_timeout_limits():
+    assert pv.tolerance_problem(0.0) is None  # 0 = the node's default
+    assert pv.tolerance_problem(0.001) is None and pv.tolerance_problem(pv.MAX_TOLERANCE_M) is None
+    for bad in (0.5, -0.001, math.nan, math.inf, 1e-9):
+        assert "tolerance_m" in pv.tolerance_problem(bad)
+    assert pv.timeout_problem(0.0, 10.0) is None and pv.timeout_problem(5.0, 10.0) is None
+    for bad in (-1.0, math.nan, math.inf, 11.0):
+        assert "timeout_s" in pv.timeout_problem(bad, 10.0)
+
+
+def test_short_repr_cuts_long_sender_strings():
+    text = pv.short_repr("x" * 10_000)
+    assert len(text) < 120 and "10000 characters" in text
+    assert pv.short_repr("world") == "'world'"
+
+
+@pytest.fixture(scope="module")
+def workspace():
+    return workspace_for("paper3")
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-0.2, 0.2, allow_nan=False)] * 3), min_size=1, max_size=40))
+def test_vectorised_nearest_distance_equals_the_workspace_query(workspace, points):
+    points = np.asarray(points)
+    points[::3] = workspace.tips_m[: len(points[::3])] + 0.001  # some inside, some outside
+    expected = workspace.nearest_distance_m(points)
+    got = pv.nearest_distances_m(workspace, points)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
+    outside = np.flatnonzero(~(expected <= workspace.margin_m))
+    index, distance = pv.first_outside(workspace, points)
+    assert index == (int(outside[0]) if outside.size else None)
+    if index is not None:
+        assert distance == expected[index]
+
+
+def _path(points, frame="ctr_base"):
+    from ctr_sim.ros_conversions import path_msg
+
+    return path_msg(None, points, frame_id=frame) if len(points) else _empty_path(frame)
+
+
+def _empty_path(frame):
+    from nav_msgs.msg import Path
+
+    msg = Path()
+    msg.header.frame_id = frame
+    return msg
+
+
+def test_path_checks_name_the_pose_and_field(workspace):
+    good = workspace.tips_m[:5]
+    points, message = pv.path_points(_path(good), workspace)
+    assert message == "" and points.shape == (5, 3)
+    bad = good.copy()
+    bad[3, 1] = math.nan
+    assert pv.path_points(_path(bad), workspace)[1].startswith("path.poses[3].pose.position.y: must be finite")
+    far = good.copy()
+    far[2] = (0.0, 0.0, 0.4)
+    assert pv.path_points(_path(far), workspace)[1].startswith("path.poses[2].pose.position: (0.0000, 0.0000, 0.4000) m is outside")
+    assert "header.frame_id: must be" in pv.path_points(_path(good, frame="w" * 5000), workspace)[1]
+    assert len(pv.path_points(_path(good, frame="w" * 5000), workspace)[1]) < 200  # not echoed in full
+    assert pv.path_points(_empty_path("ctr_base"), workspace)[1] == "path.poses: the path has no waypoints"
+    from std_msgs.msg import Header
+
+    msg = _path(good)
+    msg.poses[1].header = Header(frame_id="map")
+    assert pv.path_points(msg, workspace)[1].startswith("path.poses[1].header.frame_id")
+
+
+def test_a_path_over_the_pose_limit_is_refused_and_one_at_the_limit_is_checked_fast(workspace):
+    rng = np.random.default_rng(1)
+    points = workspace.tips_m[rng.integers(0, len(workspace.tips_m), pv.MAX_PATH_POSES)]
+    msg = _path(points)
+    started = time.perf_counter()
+    checked, message = pv.path_points(msg, workspace)
+    elapsed = time.perf_counter() - started
+    assert message == "" and checked.shape == (pv.MAX_PATH_POSES, 3)
+    assert elapsed < 5.0  # one batched pass (the per-pose loop took about 1 ms a pose: 10 s here)
+    msg.poses.append(msg.poses[0])
+    assert "more than the limit of 10000" in pv.path_points(msg, workspace)[1]
