@@ -138,6 +138,7 @@ def main(argv=None) -> int:
         next_sample = start
         del state_gaps_ms[:]
         request = 0
+        unanswered_in_a_row = 0
         while time.monotonic() - start < duration_s:
             now = time.monotonic()
             if now >= next_sample:
@@ -148,12 +149,20 @@ def main(argv=None) -> int:
             goal_commands.clear()
             active["on"] = True
             t0 = time.monotonic()
-            if args.path_every and request % args.path_every == 0:
-                status, _ = client.follow(circle((0.0, 0.0), 0.02, 0.125, 20) if args.tubes == "paper3" else
-                                          circle((0.0, 0.0), 0.02, 0.10, 20), timeout_s=60.0)
-            else:
-                goal = client.sample_goal().goal.point
-                status, _ = client.reach((goal.x, goal.y, goal.z), timeout_s=20.0)
+            try:
+                if args.path_every and request % args.path_every == 0:
+                    status, _ = client.follow(circle((0.0, 0.0), 0.02, 0.125, 20) if args.tubes == "paper3" else
+                                              circle((0.0, 0.0), 0.02, 0.10, 20), timeout_s=60.0)
+                else:
+                    goal = client.sample_goal().goal.point
+                    status, _ = client.reach((goal.x, goal.y, goal.z), timeout_s=20.0)
+                unanswered_in_a_row = 0
+            except TimeoutError as exc:  # recorded, not fatal: a soak reports what happened
+                status = f"no answer: {exc}"
+                unanswered_in_a_row += 1
+                if unanswered_in_a_row >= 5:
+                    outcomes[status] = outcomes.get(status, 0) + 1
+                    break
             client.spin_for(0.02)  # the last commands of this goal
             active["on"] = False
             active_time_s += time.monotonic() - t0

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ctr_policy.policy_validation import short_repr
+from ctr_policy.policy_validation import format_xyz_m, short_repr
 from ctr_sim.env import StepLimits, joint_observation
 from ctr_sim.tubes import TubeSet, TubeSetError, tubes_from_dict
 
@@ -63,11 +63,11 @@ def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None
         distance = float(workspace.nearest_distance_m(goal[None])[0])
         margin = workspace.margin_m if margin_m is None else float(margin_m)
         if not distance <= margin:
-            where = "more than one margin" if math.isinf(distance) else f"{distance * 1e3:.2f} mm"
+            where = "more than one margin" if not distance < 1.0 else f"{distance * 1e3:.2f} mm"
             return GoalCheck(
                 False,
                 message=(
-                    f"{field_prefix}.point: ({goal[0]:.4f}, {goal[1]:.4f}, {goal[2]:.4f}) m is outside the workspace: "
+                    f"{field_prefix}.point: {format_xyz_m(goal)} m is outside the workspace: "
                     f"{where} from the nearest reachable tip (workspace_margin_m = {margin * 1e3:.2f} mm)"
                 ),
             )

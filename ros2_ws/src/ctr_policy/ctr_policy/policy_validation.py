@@ -28,6 +28,12 @@ BASE_FRAME = "ctr_base"
 ACCEPTED_FRAMES = (BASE_FRAME, "")
 
 
+def format_xyz_m(xyz) -> str:
+    """``(x, y, z)`` in metres, 4 decimals, or 3 significant digits for huge values (no 150-digit
+    numbers in a refusal)."""
+    return "(" + ", ".join(f"{v:.4f}" if abs(v) < 1e3 else f"{v:.3e}" for v in (float(c) for c in xyz)) + ")"
+
+
 def short_repr(value, limit: int = ECHO_CHARS) -> str:
     """``repr(value)`` cut to about ``limit`` characters (senders' strings can be megabytes)."""
     if isinstance(value, str) and len(value) > limit:
@@ -133,9 +139,8 @@ def path_points(path, workspace, field_prefix: str = "path") -> tuple[np.ndarray
     if workspace is not None:
         i, distance_m = first_outside(workspace, points)
         if i is not None:
-            where = "more than one margin" if math.isinf(distance_m) else f"{distance_m * 1e3:.2f} mm"
-            x, y, z = points[i]
-            return None, (f"{field_prefix}.poses[{i}].pose.position: ({x:.4f}, {y:.4f}, {z:.4f}) m is outside the "
+            where = "more than one margin" if not distance_m < 1.0 else f"{distance_m * 1e3:.2f} mm"
+            return None, (f"{field_prefix}.poses[{i}].pose.position: {format_xyz_m(points[i])} m is outside the "
                           f"workspace: {where} from the nearest reachable tip (workspace_margin_m = "
                           f"{workspace.margin_m * 1e3:.2f} mm)")
     return points, ""
