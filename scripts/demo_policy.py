@@ -141,7 +141,8 @@ def wait_for_nodes(client, processes, timeout_s: float) -> bool:
     for proc in processes:
         if not proc.running():
             lines = [line for line in proc.log_text().splitlines() if line.strip()]
-            raise RuntimeError(f"{proc.name} exited with code {proc.process.returncode}: " + (lines[-1] if lines else "(no output)"))
+            reason = next((line for line in reversed(lines) if "invalid configuration" in line), lines[-1] if lines else "(no output)")
+            raise RuntimeError(f"{proc.name} exited with code {proc.process.returncode}: {reason[:2000]} (log: {proc.log_path})")
     return ready and server.server_is_ready()
 
 

@@ -1,0 +1,92 @@
+"""scripts/demo.sh under a bad policy file and under SIGTERM: it reports the node's own error at
+once (not after its 90 s wait) and never leaves sim_node / policy_node running."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.timeout(180)
+
+
+def start_demo(tmp_path: Path, *args: str) -> subprocess.Popen:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(80 + os.getpid() % 20), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.Popen(["bash", str(ROOT / "scripts" / "demo.sh"), "--out", str(tmp_path / "out"), *args],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def test_a_policy_that_does_not_load_is_reported_at_once(tmp_path):
+    bad = tmp_path / "broken.pt"
+    bad.write_bytes(b"not a torch file")
+    started = time.monotonic()
+    proc = start_demo(tmp_path, "--policy", str(bad))
+    output, _ = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert "policy_node exited with code 2" in output and "policy_path" in output, output
+    assert time.monotonic() - started < 80  # the server wait alone was 90 s
+
+
+def test_sigterm_stops_both_nodes(tmp_path):
+    proc = start_demo(tmp_path, "--points", "400")
+    try:
+        for line in proc.stdout:  # the nodes are up once the demo starts following
+            if "following" in line:
+                break
+        else:
+            pytest.fail("demo ended before following the path")
+        children = _node_processes_under(proc.pid)
+        assert children, "no node processes found"
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and any(_alive(p) for p in children):
+            time.sleep(0.2)
+        assert not any(_alive(p) for p in children), "nodes orphaned after SIGTERM"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _node_processes_under(pid: int) -> list[int]:
+    """Node processes started by ``pid``: the nodes run in sessions of their own, so they are found
+    as processes whose parent is ``pid`` (or the re-executed Python under it)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        ppid = int(fields[1])
+        if ("sim_node" in cmd or "policy_node" in cmd) and (ppid == pid or _is_descendant(ppid, pid)):
+            found.append(int(entry.name))
+    return found
+
+
+def _is_descendant(child: int, ancestor: int) -> bool:
+    for _ in range(10):
+        if child == ancestor:
+            return True
+        if child <= 1:
+            return False
+        try:
+            child = int(Path(f"/proc/{child}/stat").read_text().rsplit(")", 1)[1].split()[1])
+        except OSError:
+            return False
+    return False
