@@ -43,6 +43,7 @@ class GraphClient:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self._action_clients = {}
+        self._service_clients = {}
 
     def spin_until(self, predicate, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
@@ -119,7 +120,11 @@ class GraphClient:
         """sim_node's sample_goal service response."""
         from ctr_interfaces.srv import SampleGoal
 
-        client = self.node.create_client(SampleGoal, "sample_goal")
+        # One client for the node's lifetime: a new one per call adds DDS endpoints that every
+        # participant of the domain keeps (sim_node and policy_node grew about 13 and 6 kB a call).
+        client = self._service_clients.get("sample_goal")
+        if client is None:
+            client = self._service_clients["sample_goal"] = self.node.create_client(SampleGoal, "sample_goal")
         if not self.spin_until(client.service_is_ready, timeout_s):
             raise TimeoutError("service 'sample_goal' not available (is sim_node running?)")
         future = client.call_async(SampleGoal.Request())
@@ -165,6 +170,8 @@ class GraphClient:
 
         for client in self._action_clients.values():
             client.destroy()
+        for client in self._service_clients.values():
+            self.node.destroy_client(client)
         self.executor.shutdown()
         self.node.destroy_node()
         if self._owns_context:

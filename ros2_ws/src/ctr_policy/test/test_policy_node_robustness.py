@@ -219,3 +219,13 @@ def test_many_pending_goals_all_get_their_results(graph):
     messages = [f.result().result.message for f in results]
     assert sum("preempted" in m for m in messages) >= 20
     client.destroy()
+
+
+def test_graph_client_reuses_its_sample_goal_client(graph):
+    """A new service client per call adds DDS endpoints that every node of the domain keeps: the
+    soak's sim_node grew about 13 kB and policy_node 6 kB per goal from it."""
+    graph.sampled()
+    clients = len(list(graph.client.node.clients))
+    for _ in range(5):
+        graph.sampled()
+    assert len(list(graph.client.node.clients)) == clients
