@@ -16,7 +16,10 @@ Publishes
 Actions
     ``reach_goal`` (ctr_interfaces/ReachGoal) and ``follow_path`` (ctr_interfaces/FollowPath).
     Invalid requests are accepted and aborted at once with ``message`` naming the field, so the
-    caller learns why. A new goal or path (topic or action) preempts the active one.
+    caller learns why (rules and limits: :mod:`ctr_policy.policy_validation`, e.g. a request's
+    ``tolerance_m`` and at most 10 000 poses). A new goal or path (topic or action) preempts the
+    active one. A non-finite state is ignored; a non-finite policy output sends no command and
+    aborts the goal.
 
 A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
 after that no commands are sent and the robot holds still. Paths follow

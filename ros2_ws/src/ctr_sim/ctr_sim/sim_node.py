@@ -11,7 +11,8 @@ Subscribes
         once on receipt: clipped per step (or rejected, ``over_limit_policy``), rotations wrapped to
         (-pi, pi], extensions projected onto Eqs. 4 and 5, then the new state is published at once,
         so a controller can run closed loop faster than the timer. A message whose header stamp is
-        older than ``command_timeout_s`` is dropped as stale (a zero stamp is never stale). When no
+        older than ``command_timeout_s`` is dropped as stale, and so is one that far in the future or
+        negative (a zero stamp is never stale; :func:`ctr_sim.command_validation.command_stamp_problem`). When no
         command arrived for ``command_timeout_s`` the node logs once that it holds still: the robot
         only ever moves on a command, so a dead controller leaves it where it is.
 Services
