@@ -162,14 +162,17 @@ def parameter_problem(name: str, value) -> str | None:
     Array parameters of joints (``initial_*``) are checked against the tube set elsewhere.
     """
 
+    def number(v) -> bool:  # bool is an int in Python; False must not pass as 0 Hz
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
     def positive_finite(v) -> bool:
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0.0
+        return number(v) and v > 0.0
 
     if name == "rate_hz":
         if not positive_finite(value) or value > 10000.0:
             return f"rate_hz: must be a finite number in (0, 10000] Hz, got {value!r}"
     elif name == "backbone_rate_hz":
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0.0 or value > 1000.0:
+        if not number(value) or value < 0.0 or value > 1000.0:
             return f"backbone_rate_hz: must be in [0, 1000] Hz (0 disables the backbone), got {value!r}"
     elif name == "max_rotation_step_rad":
         if not positive_finite(value) or value > math.pi:
@@ -178,13 +181,13 @@ def parameter_problem(name: str, value) -> str | None:
         if not positive_finite(value) or value > 0.1:
             return f"max_extension_step_m: must be in (0, 0.1] m, got {value!r}"
     elif name == "command_timeout_s":
-        if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0.0:
+        if not number(value) or value < 0.0:
             return f"command_timeout_s: must be a finite number >= 0 s (0 = no stale check), got {value!r}"
     elif name == "over_limit_policy":
         if value not in OVER_LIMIT_POLICIES:
             return f"over_limit_policy: must be one of {list(OVER_LIMIT_POLICIES)}, got {value!r}"
     elif name == "seed":
-        if not isinstance(value, int) or value < 0:
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
             return f"seed: must be an integer >= 0, got {value!r}"
     return None
 

@@ -21,7 +21,7 @@ import yaml
 
 
 MAX_TUBES = 10  # the paper uses 2 to 4; each tube is a section of Eq. 11 and two joints
-MAX_TUBE_FILE_BYTES = 1 << 20  # a tube file is a few hundred bytes; never read more than 1 MiB
+MAX_TUBE_FILE_BYTES = 64 << 10  # a tube file is a few hundred bytes; never read (or YAML-parse) more than 64 KiB
 
 
 class TubeSetError(ValueError):

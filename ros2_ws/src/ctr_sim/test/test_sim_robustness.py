@@ -82,8 +82,8 @@ def test_the_table1_sets_keep_their_seeded_draws():
 
 def test_too_many_tubes_are_refused_naming_the_field(tmp_path):
     path = tmp_path / "many.yaml"
-    path.write_text(tube_yaml([0.1] * 20_000))  # about 0.9 MB: under the file size limit
-    with pytest.raises(TubeSetError, match=f"tubes: 20000 tubes is more than the limit of {MAX_TUBES}"):
+    path.write_text(tube_yaml([0.1] * 1000))  # about 45 kB: under the file size limit
+    with pytest.raises(TubeSetError, match=f"tubes: 1000 tubes is more than the limit of {MAX_TUBES}"):
         run_bounded(lambda: load_tubes_yaml(path), 30.0)
     with pytest.raises(TubeSetError, match="tubes: 100000 tubes is more than the limit"):
         TubeSet(tuple(Tube(0.1, 1.0) for _ in range(100_000)))
@@ -237,3 +237,13 @@ def test_installed_nodes_log_localhost_discovery_by_default(tmp_path):
     finally:
         os.killpg(proc.pid, 2)
         proc.wait(timeout=20)
+
+
+def test_booleans_are_not_numbers_for_sim_node_parameters():
+    """Found by test_fuzz_parameters: backbone_rate_hz=False was accepted as 0 Hz."""
+    from ctr_sim.command_validation import parameter_problem
+
+    for name in ("backbone_rate_hz", "command_timeout_s", "rate_hz", "seed"):
+        for value in (False, True):
+            assert name in (parameter_problem(name, value) or ""), (name, value)
+    assert parameter_problem("backbone_rate_hz", 0.0) is None and parameter_problem("seed", 3) is None
