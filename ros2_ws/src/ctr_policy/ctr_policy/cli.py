@@ -46,6 +46,7 @@ class GraphClient:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self._action_clients = {}
+        self._service_clients = {}
 
     def spin_until(self, predicate, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
@@ -122,7 +123,11 @@ class GraphClient:
         """sim_node's sample_goal service response."""
         from ctr_interfaces.srv import SampleGoal
 
-        client = self.node.create_client(SampleGoal, "sample_goal")
+        # One client for the node's lifetime: a new one per call adds DDS endpoints that every
+        # participant of the domain keeps (sim_node and policy_node grew about 13 and 6 kB a call).
+        client = self._service_clients.get("sample_goal")
+        if client is None:
+            client = self._service_clients["sample_goal"] = self.node.create_client(SampleGoal, "sample_goal")
         if not self.spin_until(client.service_is_ready, timeout_s):
             raise TimeoutError("service 'sample_goal' not available (is sim_node running?)")
         future = client.call_async(SampleGoal.Request())
@@ -168,6 +173,8 @@ class GraphClient:
 
         for client in self._action_clients.values():
             client.destroy()
+        for client in self._service_clients.values():
+            self.node.destroy_client(client)
         self.executor.shutdown()
         self.node.destroy_node()
         if self._owns_context:
@@ -450,6 +457,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    apply_local_discovery_default()
     args = build_parser().parse_args(argv)
     if getattr(args, "tolerance_mm", 0.0) and not (math.isfinite(args.tolerance_mm) and args.tolerance_mm > 0):
         print("error: --tolerance-mm must be a finite number > 0", file=sys.stderr)

@@ -591,6 +591,9 @@ def main(args=None) -> None:
     exit_if_help("trainer_node", __doc__, [(n, d, t) for n, (d, t) in NODE_PARAMETERS.items()]
                  + [(f.name, FIELD_DEFAULTS.get(f.name, f.default), f.metadata.get("help", ""))
                     for f in dataclasses.fields(TrainConfig) if f.name not in EXCLUDED_FIELDS], args)
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    apply_local_discovery_default()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     # SingleThreadedExecutor spun in a thread: the main thread adds subscriptions (a new bag) while it
