@@ -17,33 +17,113 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Callable
+from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
+from ctr_policy.goal_sampling import GOAL_SAMPLERS, sample_goals
 from ctr_sim.env import BatchedCtrReach, goal_errors_m
 
 
-def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: int | None) -> BatchedCtrReach:
-    """A batched env holding the held-out start joints and goals of ``seed``."""
+def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: int | None, goal_sampler: str = "joint") -> BatchedCtrReach:
+    """A batched env holding the held-out start joints and goals of ``seed``.
+
+    ``goal_sampler="joint"`` keeps the env's own joint-uniform goals; ``"workspace"`` replaces them
+    with goals uniform over the reachable volume (:mod:`ctr_policy.goal_sampling`) drawn from a
+    generator of their own, so the start joints are the same for both samplers.
+    """
     env = BatchedCtrReach(tubes, num_envs=goals, step_preset=step_preset, max_episode_steps=episode_steps, seed=seed, full_reset=True)
     env.reset()
+    if goal_sampler != "joint":
+        env.goal_m = sample_goals(goal_sampler, env.tubes, goals, np.random.default_rng([seed, 2]))
     return env
 
 
+@dataclass(frozen=True)
+class Disturbance:
+    """What stands between the controller and the plant in an evaluation (all off by default).
+
+    Attributes:
+        tip_noise_m: standard deviation (m) of Gaussian noise added per axis to the tip the
+            controller sees (and the stop rule decides on); errors are scored on the true tip.
+        command_delay_steps: a command computed at step t reaches the plant at step t + K (the
+            first K steps apply nothing).
+        drop_rate: probability that a command is lost (the robot holds still that step).
+        seed: seed of the noise and drop draws (apart from the held-out set's).
+    """
+
+    tip_noise_m: float = 0.0
+    command_delay_steps: int = 0
+    drop_rate: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.tip_noise_m) and self.tip_noise_m >= 0.0):
+            raise ValueError(f"tip_noise_m: must be a finite standard deviation >= 0 m, got {self.tip_noise_m!r}")
+        if self.command_delay_steps < 0:
+            raise ValueError(f"command_delay_steps: must be >= 0, got {self.command_delay_steps!r}")
+        if not 0.0 <= self.drop_rate < 1.0:
+            raise ValueError(f"drop_rate: must lie in [0, 1), got {self.drop_rate!r}")
+
+
+@dataclass(frozen=True)
+class StopRule:
+    """When a stop-at-success episode ends: the mean of the last ``window`` measured tips lies
+    within the tolerance at ``dwell_steps`` consecutive steps. ``window = dwell_steps = 1`` is the
+    paper's rule (the first measured tip within tolerance); larger values keep noise from ending
+    an episode early on a lucky reading."""
+
+    window: int = 1
+    dwell_steps: int = 1
+
+    def __post_init__(self) -> None:
+        if self.window < 1 or self.dwell_steps < 1:
+            raise ValueError(f"stop rule: window and dwell_steps must be >= 1, got {self.window!r}, {self.dwell_steps!r}")
+
+
+def as_controller(act):
+    """A controller object (``act(obs, goal)`` and optional ``reset(num_envs)``) from a callable or controller."""
+    return act if hasattr(act, "act") else _CallableController(act)
+
+
+class _CallableController:
+    def __init__(self, act):
+        self._act = act
+
+    def act(self, obs, goal):
+        return self._act(obs, goal)
+
+
+HELD_TOLERANCES_MM = (0.1, 0.25, 0.5, 1.0)
+
+
 def evaluate_actions(
-    act: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    act,
     tubes,
     goals: int = 500,
     seed: int = 20_201_000,
     tolerance_m: float = 1e-3,
     step_preset: str = "release",
     episode_steps: int | None = None,
+    goal_sampler: str = "joint",
+    disturbance: Disturbance | None = None,
+    stop_rule: StopRule | None = None,
 ) -> dict:
-    """Run ``act(obs, goal)`` on the held-out set; success rate and final-error statistics (mm)."""
-    stop_error_mm, steps_to_stop = rollout(act, held_out_env(tubes, goals, seed, step_preset, episode_steps), tolerance_m, stop_on_success=True)
-    env = held_out_env(tubes, goals, seed, step_preset, episode_steps)
-    held_error_mm, _ = rollout(act, env, tolerance_m, stop_on_success=False)
+    """Run a controller on the held-out set; success rates and final-error statistics (mm).
+
+    ``act`` is ``act(obs, goal) -> actions`` or a controller object (see :func:`as_controller`);
+    ``tubes`` is the plant (a perturbed plant with a nominal controller is model mismatch).
+    Stop-at-success keys as before; ``held_*`` keys score the error after the last step of an
+    episode in which the controller kept acting (settled).
+    """
+    disturbance = disturbance or Disturbance()
+    stop_rule = stop_rule or StopRule()
+    controller = as_controller(act)
+    stop_error_mm, steps_to_stop = rollout(controller, held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler), tolerance_m,
+                                           stop_on_success=True, disturbance=disturbance, stop_rule=stop_rule)
+    env = held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler)
+    held_error_mm, _ = rollout(controller, env, tolerance_m, stop_on_success=False, disturbance=disturbance)
     reached = stop_error_mm <= tolerance_m * 1e3
     return {
         "success_rate": float(np.mean(reached)),
@@ -61,32 +141,73 @@ def evaluate_actions(
         "episode_steps": int(env.max_episode_steps),
         "step_preset": step_preset,
         "seed": int(seed),
+        "held_p95_error_mm": float(np.percentile(held_error_mm, 95)),
+        "held_success_rate_at_mm": {f"{t:g}": float(np.mean(held_error_mm <= t)) for t in HELD_TOLERANCES_MM},
+        "goal_sampler": goal_sampler,
+        "tip_noise_mm": float(disturbance.tip_noise_m * 1e3),
+        "command_delay_steps": int(disturbance.command_delay_steps),
+        "drop_rate": float(disturbance.drop_rate),
+        "stop_window": int(stop_rule.window),
+        "stop_dwell_steps": int(stop_rule.dwell_steps),
     }
 
 
-def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool, tip_path_m: list | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Deterministic episode of every held-out goal; final errors (mm) and steps taken.
+def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool, tip_path_m: list | None = None,
+            disturbance: Disturbance | None = None, stop_rule: StopRule | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Deterministic episode of every held-out goal; final errors (mm, on the true tip) and steps taken.
 
     With ``tip_path_m`` (a list), the tip positions (m, (num_envs, 3)) before every step and after
-    the last one are appended to it; the path ends early when every episode has stopped.
+    the last one are appended to it; the path ends early when every episode has stopped. The
+    controller sees the measured tip (true tip plus ``disturbance`` noise) in the observation's
+    last three entries; the stop rule decides on the measured tip as well.
     """
+    disturbance = disturbance or Disturbance()
+    stop_rule = stop_rule or StopRule()
+    controller = as_controller(act)
+    if hasattr(controller, "reset"):
+        controller.reset(env.num_envs)
+    rng = np.random.default_rng([disturbance.seed, 20_201_010])
+    pending = deque(np.zeros((disturbance.command_delay_steps, env.num_envs, env.action_dim)))
+    recent = deque(maxlen=stop_rule.window)
+    dwell = np.zeros(env.num_envs, dtype=np.int64)
+
+    def measure() -> np.ndarray:
+        if disturbance.tip_noise_m > 0.0:
+            return env.tip_m + rng.normal(0.0, disturbance.tip_noise_m, env.tip_m.shape)
+        return env.tip_m
+
+    def within(measured: np.ndarray) -> np.ndarray:
+        recent.append(measured)
+        filtered = measured if stop_rule.window == 1 else np.mean(np.stack(recent), axis=0)
+        dwell[:] = np.where(goal_errors_m(filtered, env.goal_m) <= tolerance_m, dwell + 1, 0)
+        return dwell >= stop_rule.dwell_steps
+
     obs = env.observe()
     stopped = np.zeros(env.num_envs, dtype=bool)
     steps = np.full(env.num_envs, env.max_episode_steps)
     for t in range(env.max_episode_steps):
+        measured = measure()
         if stop_on_success:
-            newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
+            newly = ~stopped & within(measured)
             steps[newly] = t
             stopped |= newly
             if stopped.all():
                 break
         if tip_path_m is not None:
             tip_path_m.append(env.tip_m.copy())
-        action = act(obs["observation"], obs["desired_goal"])
+        if measured is not env.tip_m:
+            obs["observation"][:, -3:] = measured
+        action = controller.act(obs["observation"], obs["desired_goal"])
         action[stopped] = 0.0  # a stopped episode: the robot holds still
+        if disturbance.drop_rate > 0.0:
+            action[rng.random(env.num_envs) < disturbance.drop_rate] = 0.0
+        if disturbance.command_delay_steps:
+            pending.append(action)
+            action = pending.popleft()
+            action[stopped] = 0.0
         obs, *_ = env.step(action)
     if stop_on_success:
-        newly = ~stopped & (goal_errors_m(env.tip_m, env.goal_m) <= tolerance_m)
+        newly = ~stopped & within(measure())
         steps[newly] = env.max_episode_steps
     if tip_path_m is not None:
         tip_path_m.append(env.tip_m.copy())
@@ -94,42 +215,73 @@ def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool
 
 
 def main(argv=None) -> int:
+    from ctr_policy.controllers import CONTROLLERS, NEEDS_POLICY, make_controller
     from ctr_policy.policy_io import PolicyFileError, load_policy
+    from ctr_sim.env import StepLimits
     from ctr_sim.tubes import TubeSetError, resolve_tubes, tubes_from_dict
 
-    parser = argparse.ArgumentParser(description="Evaluate a saved policy on held-out goals; prints one JSON object last.")
-    parser.add_argument("--policy", required=True, help="policy file (.pt) written by ctr-train")
-    parser.add_argument("--tubes", default="", help="tube set (preset or YAML); default: the one stored in the policy")
+    parser = argparse.ArgumentParser(description="Evaluate a controller (a saved policy by default) on held-out goals; prints one JSON object last.")
+    parser.add_argument("--policy", default="", help="policy file (.pt) written by ctr-train (needed for --controller policy and policy+fine)")
+    parser.add_argument("--tubes", default="", help="tube set (preset or YAML); default: the one stored in the policy (needed without a policy)")
     parser.add_argument("--goals", type=int, default=1000, help="number of held-out goals")
     parser.add_argument("--seed", type=int, default=20_201_000, help="seed of the held-out set")
     parser.add_argument("--tolerance-mm", type=float, default=1.0, help="success tolerance in mm")
-    parser.add_argument("--episode-steps", type=int, default=0, help="steps per goal (0: as trained)")
+    parser.add_argument("--episode-steps", type=int, default=0, help="steps per goal (0: as trained; 150 without a policy)")
+    parser.add_argument("--controller", choices=CONTROLLERS, default="policy", help="what drives the robot (see ctr_policy.controllers)")
+    parser.add_argument("--step-preset", default="", help="step limits without a policy: release (1 mm) or paper (0.1 mm); default: the policy's, else release")
+    parser.add_argument("--goal-sampler", choices=GOAL_SAMPLERS, default="joint",
+                        help="joint: tips of joint-uniform joints (as in training); workspace: uniform over the reachable volume")
+    parser.add_argument("--tip-noise-mm", type=float, default=0.0, help="Gaussian noise (mm, per axis) on the tip the controller sees")
+    parser.add_argument("--command-delay-steps", type=int, default=0, help="steps between computing a command and its reaching the robot")
+    parser.add_argument("--drop-rate", type=float, default=0.0, help="probability that a command is lost")
+    parser.add_argument("--stop-window", type=int, default=1, help="stop rule: mean of this many measured tips (1: the last one)")
+    parser.add_argument("--dwell-steps", type=int, default=1, help="stop rule: consecutive steps the filtered tip must be within tolerance")
     args = parser.parse_args(argv)
+    policy = None
     try:
-        policy = load_policy(args.policy)
-        stored = tubes_from_dict(policy.tubes, source=f"policy {args.policy!r} field 'tubes'")
-        tubes = resolve_tubes(args.tubes) if args.tubes else stored
-    except (PolicyFileError, TubeSetError) as exc:
+        if args.policy:
+            policy = load_policy(args.policy)
+            stored = tubes_from_dict(policy.tubes, source=f"policy {args.policy!r} field 'tubes'")
+            tubes = resolve_tubes(args.tubes) if args.tubes else stored
+        elif args.controller in NEEDS_POLICY:
+            print(f"error: --policy: --controller {args.controller} needs a policy file", file=sys.stderr)
+            return 2
+        elif args.tubes:
+            tubes = stored = resolve_tubes(args.tubes)
+        else:
+            print("error: --tubes: needed when no --policy is given", file=sys.stderr)
+            return 2
+        disturbance = Disturbance(args.tip_noise_mm * 1e-3, args.command_delay_steps, args.drop_rate, seed=args.seed)
+        stop_rule = StopRule(args.stop_window, args.dwell_steps)
+        step_preset = args.step_preset or (policy.env.get("step_preset", "release") if policy else "release")
+        limits = StepLimits.preset(step_preset)
+    except (PolicyFileError, TubeSetError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if tubes.to_dict() != stored.to_dict():
         print(f"warning: evaluating on tubes {tubes.to_dict()} although the policy was trained on {stored.to_dict()}", file=sys.stderr)
-    if tubes.n_tubes != policy.n_tubes:
+    if policy is not None and tubes.n_tubes != policy.n_tubes:
         print(f"error: --tubes has {tubes.n_tubes} tubes but the policy controls {policy.n_tubes}", file=sys.stderr)
         return 2
     if args.goals < 1 or not args.tolerance_mm > 0:
         print("error: --goals must be >= 1 and --tolerance-mm > 0", file=sys.stderr)
         return 2
+    controller = make_controller(args.controller, stored, limits, policy)
     result = evaluate_actions(
-        policy.act,
+        controller,
         tubes,
         goals=args.goals,
         seed=args.seed,
         tolerance_m=args.tolerance_mm * 1e-3,
-        step_preset=policy.env.get("step_preset", "release"),
-        episode_steps=args.episode_steps or policy.env.get("episode_steps"),
+        step_preset=step_preset,
+        episode_steps=args.episode_steps or (policy.env.get("episode_steps") if policy else None),
+        goal_sampler=args.goal_sampler,
+        disturbance=disturbance,
+        stop_rule=stop_rule,
     )
-    result["policy"] = str(args.policy)
+    if policy is not None:
+        result["policy"] = str(args.policy)
+    result["controller"] = args.controller
     print(json.dumps(result))
     return 0
 
