@@ -23,7 +23,8 @@ one joint at a time, ``probe_action`` in alternating directions.
 Combined (:class:`PolicyWithFineApproach`): the learned policy drives the robot until the measured
 error falls within ``switch_radius_m``, then the fine stage takes over (the window is already
 filled by the policy's own approach motions, so no probing); back to the policy beyond
-``exit_radius_m``. The success rule noise cannot end early is the evaluation's
+``exit_radius_m`` or when the fine stage stalls (no 10 % cut of its best error in
+``patience_steps``), for ``cooldown_steps``. The success rule noise cannot end early is the evaluation's
 :class:`ctr_policy.evaluation.StopRule` (a filtered tip and a dwell), which applies to any
 controller. Tuning and figures: docs/precision.md.
 """
@@ -63,6 +64,17 @@ class FineSettings:
     """Combined controller: the fine stage takes over within this measured error (m)."""
     exit_radius_m: float = 0.006
     """Combined controller: back to the policy beyond this measured error (m)."""
+    patience_steps: int = 15
+    """Combined controller: back to the policy when the fine stage has not cut its best error by
+    10 % for this many steps (while the error exceeds ``settled_m``)."""
+    settled_m: float = 5e-5
+    """Combined controller: below this measured error (m) a stall is convergence, not a failure."""
+    cooldown_steps: int = 10
+    """Combined controller: steps the policy keeps control after a stall before the fine stage may
+    take over again (its motions also refresh the estimate)."""
+    probe_on_entry: bool = True
+    """Combined controller: on taking over, forget the pairs of the policy's (large, far) motions
+    and probe the 2n joints one at a time around the current pose first."""
 
     def __post_init__(self) -> None:
         if self.window < 1:
@@ -71,6 +83,8 @@ class FineSettings:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if self.patience_steps < 1 or self.cooldown_steps < 0:
+            raise ValueError(f"patience_steps must be >= 1 and cooldown_steps >= 0, got {self.patience_steps!r}, {self.cooldown_steps!r}")
         if not self.exit_radius_m >= self.switch_radius_m:
             raise ValueError(f"exit_radius_m: must be >= switch_radius_m ({self.switch_radius_m}), got {self.exit_radius_m!r}")
 
@@ -112,6 +126,12 @@ class LocalJacobian:
         cross = np.swapaxes(dp, 1, 2) @ dq + ridge * self.jacobian[rows]  # (r, 3, m)
         # J gram = cross  ->  gram^T J^T = cross^T (gram is symmetric)
         self.jacobian[rows] = np.swapaxes(np.linalg.solve(gram, np.swapaxes(cross, 1, 2)), 1, 2)
+
+    def forget(self, rows: np.ndarray) -> None:
+        """Drop the pairs and the estimate of the robots ``rows`` (a boolean mask or indices)."""
+        self.filled[rows] = 0
+        self.slot[rows] = 0
+        self.jacobian[rows] = 0.0
 
     def ready(self) -> np.ndarray:
         """Robots whose window holds at least 2n pairs."""
@@ -177,13 +197,30 @@ class PolicyWithFineApproach:
     def reset(self, num_envs: int) -> None:
         self.fine.reset(num_envs)
         self.fine_mode = np.zeros(num_envs, dtype=bool)
+        self._best_m = np.full(num_envs, np.inf)
+        self._since_best = np.zeros(num_envs, dtype=np.int64)
+        self._cooldown = np.zeros(num_envs, dtype=np.int64)
 
     def act(self, obs: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
+        s = self.settings
         _, _, tip = self.fine.observe(obs)
         if self.fine_mode is None or len(self.fine_mode) != len(tip):
-            self.fine_mode = np.zeros(len(tip), dtype=bool)
+            self.reset(len(tip))
+            self.fine.observe(obs)
         error = np.linalg.norm(np.asarray(goal_m, dtype=float) - tip, axis=1)
-        self.fine_mode = np.where(self.fine_mode, error <= self.settings.exit_radius_m, error <= self.settings.switch_radius_m)
+        improved = error < 0.9 * self._best_m
+        self._best_m = np.where(self.fine_mode & improved, error, self._best_m)
+        self._since_best = np.where(self.fine_mode & ~improved, self._since_best + 1, 0)
+        stalled = self.fine_mode & (self._since_best >= s.patience_steps) & (error > s.settled_m)
+        leave = self.fine_mode & ((error > s.exit_radius_m) | stalled)
+        self._cooldown = np.where(leave, s.cooldown_steps, np.maximum(self._cooldown - 1, 0))
+        enter = ~self.fine_mode & (self._cooldown == 0) & (error <= s.switch_radius_m)
+        self._best_m = np.where(enter, error, self._best_m)
+        self._since_best = np.where(enter, 0, self._since_best)
+        self.fine_mode = (self.fine_mode & ~leave) | enter
+        if s.probe_on_entry and enter.any():
+            self.fine.estimate.forget(enter)
+            self.fine._probe_step[enter] = 0
         action = np.asarray(self.policy_act(obs, goal_m), dtype=float).copy()
         if self.fine_mode.any():
             fine = self.fine.command(tip, goal_m)

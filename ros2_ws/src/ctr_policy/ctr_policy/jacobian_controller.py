@@ -12,9 +12,10 @@ a in [-1, 1]^(2n) (an increment of a * the per-step limit, exactly what the envi
 3. Damped least squares, ``a = J_a^T (J_a J_a^T + lambda^2 I)^-1 (gain e)`` plus a null-space
    term ``(I - J_a^# J_a) z`` whose ``z`` moves the extensions away from the constraints of
    Eqs. 4 and 5 (a quadratic penalty on every constraint closer than ``limit_margin_m``).
-4. The constraint projection the environment applies: an extension whose commanded value would
-   leave the polytope of Eqs. 4-5 in the direction it is pushed is taken out (its Jacobian column
-   zeroed) and the step is solved again (up to ``projection_passes`` times).
+4. The constraint projection the environment applies: a constraint row of Eqs. 4-5 that the
+   commanded extensions would cross becomes an equality (active set): the step is solved again in
+   the joint directions that keep that row's slack (a bound freezes one extension; an ordering row
+   lets the two tubes move only together), up to ``projection_passes`` times.
 5. The action is scaled down uniformly (direction kept) until every entry is within [-1, 1]; the
    environment then clips, wraps alpha and projects beta as for any other controller.
 
@@ -109,9 +110,9 @@ class JacobianSettings:
     """lambda of the damped least squares, in metres of tip motion per unit action."""
     max_error_step_m: float = 0.004
     """Longest error vector (m) one step aims to remove."""
-    limit_margin_m: float = 0.002
+    limit_margin_m: float = 0.01
     """Extension constraints closer than this (m) are pushed away from in the null space."""
-    limit_gain: float = 0.5
+    limit_gain: float = 2.0
     """Null-space step per metre of margin violation, in units of the extension step limit."""
     projection_passes: int = 3
     """Re-solves with blocked extensions removed (step 4 of the module docstring)."""
@@ -160,28 +161,41 @@ class JacobianController:
         push = np.maximum(0.0, s.limit_margin_m - slack)  # m of violation of the margin
         z = np.zeros((len(beta), 2 * self.n_tubes))
         z[:, 1::2] = -s.limit_gain * (push @ self._g) / s.limit_margin_m
-        blocked = np.zeros_like(z, dtype=bool)
+        m = 2 * self.n_tubes
+        active = np.zeros((len(beta), len(self._h)), dtype=bool)  # constraint rows held as equalities
+        allowed = np.broadcast_to(np.eye(m), (len(beta), m, m))
         for _ in range(s.projection_passes):
-            jac_free = np.where(blocked[:, None, :], 0.0, jac)
+            jac_free = jac @ allowed
+            z_free = np.einsum("nij,nj->ni", allowed, z)
             primary, pinv = damped_least_squares(jac_free, s.gain * error, s.damping_m)
-            null = z - np.einsum("nmk,nkj,nj->nm", pinv, jac_free, z)
-            action = np.where(blocked, 0.0, primary + null)
+            null = z_free - np.einsum("nmk,nkj,nj->nm", pinv, jac_free, z_free)
+            action = np.einsum("nij,nj->ni", allowed, primary + null)
             peak = np.max(np.abs(action), axis=1, keepdims=True)
             action = action / np.maximum(peak, 1.0)
-            newly = self._blocked(beta, action) & ~blocked
+            newly = self._violated(beta, action) & ~active
             if not newly.any():
                 break
-            blocked |= newly
+            active |= newly
+            allowed = self._allowed_directions(active)
         return action.astype(np.float32)
 
-    def _blocked(self, beta: np.ndarray, action: np.ndarray) -> np.ndarray:
-        """Extensions whose commanded motion leaves the polytope of Eqs. 4-5 in the pushed direction."""
+    def _violated(self, beta: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """Constraint rows (N, rows) of Eqs. 4-5 that the commanded extensions would cross."""
         delta = action[:, 1::2] * self.limits.extension_m
-        new_slack = self._h[None] - (beta + delta) @ self._g.T  # (N, rows)
-        violated = new_slack < -1e-12
-        # a joint is blocked by a violated row when its motion increases G beta along that row
-        pushes = (delta[:, None, :] * self._g[None]) > 0.0  # (N, rows, n)
-        ext_blocked = np.any(violated[:, :, None] & pushes, axis=1)
-        out = np.zeros_like(action, dtype=bool)
-        out[:, 1::2] = ext_blocked
+        new_slack = self._h[None] - (beta + delta) @ self._g.T
+        return (new_slack < -1e-12) & ((delta @ self._g.T) > 0.0)
+
+    def _allowed_directions(self, active: np.ndarray) -> np.ndarray:
+        """Projector (N, 2n, 2n) onto joint motions that keep every active row's slack constant.
+
+        Rotations are free; for the extensions it is I - G_a^+ G_a with G_a the active rows (a
+        single bound removes one extension; an ordering row keeps the two tubes moving together,
+        which is how the carriages push each other in the projection of Eqs. 4-5).
+        """
+        g_active = np.where(active[:, :, None], self._g[None], 0.0)  # (N, rows, n)
+        n = self.n_tubes
+        ext = np.eye(n)[None] - np.linalg.pinv(g_active) @ g_active
+        out = np.zeros((len(active), 2 * n, 2 * n))
+        out[:, 0::2, 0::2] = np.eye(n)[None]
+        out[:, 1::2, 1::2] = ext
         return out
