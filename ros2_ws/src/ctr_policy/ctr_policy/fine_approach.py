@@ -58,7 +58,7 @@ class FineSettings:
     """Longest error vector (m) one step aims to remove."""
     max_action: float = 0.5
     """Largest action entry of the fine stage (a fraction of the per-step limits)."""
-    probe_action: float = 0.3
+    probe_action: float = 0.2
     """Action of the probing moves of a cold start."""
     switch_radius_m: float = 0.003
     """Combined controller: the fine stage takes over within this measured error (m)."""
