@@ -74,6 +74,8 @@ PARAMETERS = {
     "path_steps_per_waypoint": (10, "commands on one waypoint before moving on to the next", {}),
     "approach_steps": (300, "commands allowed to reach the first waypoint of a path", {}),
     "settle_s": (0.02, "a command that changed no joint counts as applied after this long (s)", _NUMBER),
+    "controller": ("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
+                   "kinematics), fine or policy+fine (ctr_policy.controllers; read-only)", {"read_only": True}),
 }
 
 
@@ -94,6 +96,11 @@ def _parameter_problem(name: str, value) -> str | None:
         low, high, unit = limits[name]
         if not number(value) or not low < value <= high:
             return f"{name}: must be a finite number in ({low:g}, {high:g}] {unit}, got {value!r}"
+    if name == "controller":
+        from ctr_policy.controllers import CONTROLLERS
+
+        if value not in CONTROLLERS:
+            return f"controller: must be one of {list(CONTROLLERS)}, got {value!r}"
     if name in ("path_steps_per_waypoint", "approach_steps"):
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             return f"{name}: must be an integer >= 1, got {value!r}"
@@ -149,6 +156,11 @@ class PolicyNode(Node):
         if problem:
             raise ValueError(f"policy_path / tubes: {problem}")
         self.step_sizes = policy_step_sizes(self.policy)
+        from ctr_policy.controllers import make_controller
+        from ctr_sim.env import StepLimits
+
+        # the controller gets the policy's step limits: its actions are scaled by them below
+        self.controller = make_controller(self._param("controller"), self.tubes, StepLimits(*self.step_sizes), self.policy)
         self.workspace = Workspace(self.tubes, margin_m=float(self._param("workspace_margin_m")))
         self.gate = StateGate(float(self._param("state_timeout_s")), float(self._param("settle_s")))
         self.task: Task | None = None
@@ -259,6 +271,8 @@ class PolicyNode(Node):
         if self.task is not None:
             self._finish(False, "preempted by a new goal")
         self.task = task
+        if hasattr(self.controller, "reset"):
+            self.controller.reset(1)  # stateful controllers (the fine stage) start afresh per goal
         self.gate.reset_commands()
         self._next_due_s = -math.inf
         self._timer.reset()  # ticks from now on fall on the command schedule
@@ -392,7 +406,7 @@ class PolicyNode(Node):
         if now > task.deadline_s:
             self._finish(False, f"timed out after {task.steps} commands")
             return
-        rotation, extension = policy_increments(self.policy, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+        rotation, extension = policy_increments(self.controller, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
         msg = JointDelta()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.rotation_delta_rad = rotation.tolist()

@@ -137,8 +137,37 @@ def tracking_stats_mm(errors_m) -> dict[str, float]:
     return {"mean_mm": float(errors.mean()), "std_mm": float(errors.std()), "max_mm": float(errors.max()), "waypoints": int(errors.size)}
 
 
-def plot_tracking(target_m: np.ndarray, followed_m: np.ndarray, path_png: str | Path, title: str = "") -> Path:
-    """Fig. 7 style PNG: desired path (green) and followed tips (red), 3-D view and top view, in mm."""
+def is_closed_path(points_m: np.ndarray) -> bool:
+    """True when the last waypoint is about one spacing from the first (a loop such as the paper's
+    shapes, which do not repeat the start point); an open path is drawn and measured open."""
+    points = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    if len(points) < 3:
+        return False
+    spacing = np.median(np.linalg.norm(np.diff(points, axis=0), axis=1))
+    return bool(np.linalg.norm(points[-1] - points[0]) <= 1.5 * spacing)
+
+
+def distance_to_path_m(points_m: np.ndarray, path_m: np.ndarray, closed: bool | None = None) -> np.ndarray:
+    """Distance (m) of every point (N, 3) to the polyline through ``path_m`` (k, 3), closed or open."""
+    path = np.asarray(path_m, dtype=float).reshape(-1, 3)
+    closed = is_closed_path(path) if closed is None else closed
+    if closed:
+        path = np.vstack([path, path[:1]])
+    points = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    if len(path) == 1:
+        return np.linalg.norm(points - path[0], axis=1)
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    t = np.einsum("nkd,kd->nk", points[:, None, :] - a[None], ab) / np.maximum(np.einsum("kd,kd->k", ab, ab), 1e-300)
+    nearest = a[None] + np.clip(t, 0.0, 1.0)[..., None] * ab[None]
+    return np.min(np.linalg.norm(points[:, None, :] - nearest, axis=2), axis=1)
+
+
+def plot_tracking(target_m: np.ndarray, followed_m: np.ndarray, path_png: str | Path, title: str = "", closed: bool | None = None) -> Path:
+    """Fig. 7 style PNG: desired path (green) and followed tips (red), 3-D view and top view, in mm.
+
+    A closed path (``closed``; default: :func:`is_closed_path`) is drawn as a loop, an open one open.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -146,7 +175,7 @@ def plot_tracking(target_m: np.ndarray, followed_m: np.ndarray, path_png: str | 
 
     target = np.asarray(target_m, dtype=float) * 1e3
     followed = np.asarray(followed_m, dtype=float).reshape(-1, 3) * 1e3
-    closed = np.vstack([target, target[:1]])
+    closed = np.vstack([target, target[:1]]) if (is_closed_path(target_m) if closed is None else closed) else target
     fig = plt.figure(figsize=(10, 4.6))
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     ax3.plot(closed[:, 0], closed[:, 1], closed[:, 2], color="green", label="desired")

@@ -1,0 +1,195 @@
+"""Precision tools: workspace-uniform goals, the Jacobian baseline, the model-free fine stage and the
+evaluation's disturbances (tip noise, delay, drops, stop rule). ROS-free, plain pytest."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ctr_policy.evaluation import Disturbance, StopRule, evaluate_actions, held_out_env, main as evaluate_main, rollout
+from ctr_policy.fine_approach import FineApproach, LocalJacobian, FineSettings, PolicyWithFineApproach
+from ctr_policy.goal_sampling import voxel_ids, workspace_uniform_goals
+from ctr_policy.jacobian_controller import JacobianController, extension_constraints, tip_jacobian
+from ctr_sim.env import BatchedCtrReach, StepLimits, goal_errors_m
+from ctr_sim.kinematics import extensions_feasible, paper_tubes, sample_joints, tip_positions
+
+
+def test_workspace_goals_fill_the_reachable_volume_evenly():
+    """Voxel occupancy of workspace goals is flat (close to Poisson), that of joint goals is not."""
+    tubes = paper_tubes(2)
+    goals = workspace_uniform_goals(tubes, 10_000, np.random.default_rng(1), pool_size=200_000)
+    alpha, beta = sample_joints(tubes, np.random.default_rng(2), 200_000)
+    reference = tip_positions(tubes, alpha, beta)
+    joint_goals = reference[:10_000]
+    ids = voxel_ids(np.concatenate([reference, goals, joint_goals]), 0.01)
+    inside = np.bincount(ids[:200_000]) >= 100  # interior voxels: well sampled, not on the ragged boundary
+    spread = {}
+    for name, part in (("workspace", slice(200_000, 210_000)), ("joint", slice(210_000, 220_000))):
+        counts = np.bincount(ids[part], minlength=len(inside))[inside]
+        spread[name] = counts.std() / counts.mean()
+    poisson = 1.0 / math.sqrt(10_000 / inside.sum())
+    assert spread["workspace"] < 2.0 * poisson < spread["joint"] / 3.0, spread
+    # every goal is a reachable tip: goals come from the pool of valid joints
+    assert goals.shape == (10_000, 3) and np.all(np.isfinite(goals))
+
+
+def test_tip_jacobian_predicts_small_motions():
+    tubes = paper_tubes(3)
+    alpha, beta = sample_joints(tubes, np.random.default_rng(3), 50)
+    jac = tip_jacobian(tubes, alpha, beta)
+    dq = np.random.default_rng(4).normal(0.0, 1e-5, (50, 6))
+    moved = tip_positions(tubes, alpha + dq[:, 0::2], beta + dq[:, 1::2] * 1e-2)
+    predicted = tip_positions(tubes, alpha, beta) + np.einsum("nij,nj->ni", jac, dq * np.tile([1.0, 1e-2], 3))
+    scale = np.linalg.norm(moved - tip_positions(tubes, alpha, beta), axis=1)
+    assert np.all(np.linalg.norm(moved - predicted, axis=1) <= 1e-3 * scale + 1e-12)
+
+
+def test_jacobian_controller_settles_far_below_a_millimetre():
+    env = BatchedCtrReach("paper3", num_envs=40, seed=5, full_reset=True)
+    env.reset()
+    controller = JacobianController(env.tubes, env.limits)
+    errors_mm, _ = rollout(controller, env, 1e-3, stop_on_success=False)
+    assert np.mean(errors_mm <= 0.1) >= 0.9, np.sort(errors_mm)[-5:]
+
+
+def test_jacobian_commands_respect_the_extension_constraints():
+    """Steps 4-5: from states on the constraints (bases touching, tips level, bounds), the commanded
+    extensions stay inside Eqs. 4-5, so the environment's projection changes nothing."""
+    tubes = paper_tubes(3)
+    rng = np.random.default_rng(6)
+    alpha, beta = sample_joints(tubes, rng, 300)
+    beta[:100, 0] = beta[:100, 1]  # bases of tubes 1 and 2 touching
+    beta[100:200, 2] = 0.0  # outer tube fully extended
+    beta[200:, 1] = beta[200:, 0] + (tubes.lengths_m[0] - tubes.lengths_m[1])  # tips of tubes 1, 2 level
+    beta = np.clip(beta, -np.asarray(tubes.lengths_m), 0.0)
+    feasible = extensions_feasible(tubes, beta)
+    tips = tip_positions(tubes, alpha, beta)
+    goals = tip_positions(tubes, *sample_joints(tubes, rng, 300))
+    from ctr_sim.env import joint_observation
+
+    controller = JacobianController(tubes)
+    action = controller.act(joint_observation(alpha, beta, tips), goals)
+    assert np.all(np.abs(action) <= 1.0 + 1e-6)
+    new_beta = beta + action[:, 1::2].astype(float) * controller.limits.extension_m
+    g, h = extension_constraints(tubes)
+    slack = h[None] - new_beta @ g.T
+    assert np.all(slack[feasible] >= -1e-9), slack[feasible].min()
+    assert np.any(np.abs(action[:, 1::2]) > 0.1)  # the extensions still move
+
+
+def test_local_jacobian_recovers_the_model_jacobian_from_the_robots_own_motions():
+    tubes = paper_tubes(2)
+    limits = StepLimits()
+    alpha, beta = sample_joints(tubes, np.random.default_rng(7), 20)
+    beta = np.clip(beta, -np.asarray(tubes.lengths_m) + 0.01, -0.01)  # away from the bounds
+    beta[:, 0] = np.clip(beta[:, 0], beta[:, 1] - 0.04, beta[:, 1] - 0.01)
+    estimate = LocalJacobian(20, 2, limits, FineSettings(window=8, ridge=1e-6))
+    rng = np.random.default_rng(8)
+    a, b = alpha.copy(), beta.copy()
+    estimate.observe(a, b, tip_positions(tubes, a, b))
+    for _ in range(8):
+        step = rng.normal(0.0, 0.01, (20, 4))
+        a, b = a + step[:, 0::2] * limits.rotation_rad, b + step[:, 1::2] * limits.extension_m
+        estimate.observe(a, b, tip_positions(tubes, a, b))
+    truth = tip_jacobian(tubes, a, b) * limits.scale(2)
+    relative = np.linalg.norm(estimate.jacobian - truth, axis=(1, 2)) / np.linalg.norm(truth, axis=(1, 2))
+    assert estimate.ready().all() and np.all(relative < 0.05), relative
+
+
+class CoarsePolicy:
+    """An approach controller that cannot settle: the Jacobian step rounded to +-0.5 or 0 per joint."""
+
+    def __init__(self, tubes):
+        self.inner = JacobianController(tubes)
+
+    def act(self, obs, goal):
+        return (np.round(self.inner.act(obs, goal)) * 0.5).astype(np.float32)
+
+
+def test_fine_stage_settles_where_the_approach_controller_cannot():
+    tubes = paper_tubes(2)
+    coarse = CoarsePolicy(tubes)
+    alone = evaluate_actions(coarse, tubes, goals=40, seed=9)
+    combined = evaluate_actions(PolicyWithFineApproach(coarse.act, 2), tubes, goals=40, seed=9)
+    assert alone["held_median_error_mm"] > 0.1
+    assert combined["held_median_error_mm"] < 0.01 and combined["held_success_rate"] >= alone["held_success_rate"]
+
+
+def test_fine_stage_alone_probes_then_moves_toward_the_goal():
+    env = BatchedCtrReach("paper2", num_envs=30, seed=10, full_reset=True)
+    env.reset()
+    start = goal_errors_m(env.tip_m, env.goal_m)
+    errors_mm, _ = rollout(FineApproach(2), env, 1e-3, stop_on_success=False)
+    assert np.median(errors_mm * 1e-3 / start) < 0.1
+
+
+class Recorder:
+    """Holds still and records what it sees."""
+
+    def __init__(self, action=None):
+        self.seen, self.action = [], action
+
+    def reset(self, num_envs):
+        self.seen.clear()
+
+    def act(self, obs, goal):
+        self.seen.append(np.array(obs[:, -3:], dtype=float))
+        out = np.zeros((len(obs), 4), dtype=np.float32)
+        if self.action is not None:
+            out[:] = self.action
+        return out
+
+
+def test_tip_noise_is_seen_by_the_controller_and_not_scored():
+    env = held_out_env(paper_tubes(2), 200, 11, "release", 20)
+    true_tip = env.tip_m.copy()
+    recorder = Recorder()
+    errors_mm, _ = rollout(recorder, env, 1e-3, False, disturbance=Disturbance(tip_noise_m=2.5e-4, seed=1))
+    deviation = np.stack(recorder.seen) - true_tip[None]
+    assert deviation.std() == pytest.approx(2.5e-4, rel=0.05)
+    np.testing.assert_allclose(errors_mm, goal_errors_m(true_tip, env.goal_m) * 1e3)
+
+
+@pytest.mark.parametrize("delay", [0, 1, 2])
+def test_command_delay_shifts_the_commands(delay):
+    env = held_out_env(paper_tubes(2), 5, 12, "release", 6)
+    start = env.alpha_rad[:, 0].copy()
+    rollout(Recorder(action=np.array([1.0, 0.0, 0.0, 0.0])), env, 1e-3, False, disturbance=Disturbance(command_delay_steps=delay))
+    turned = np.angle(np.exp(1j * (env.alpha_rad[:, 0] - start)))
+    np.testing.assert_allclose(turned, (6 - delay) * math.radians(5.0), atol=1e-9)
+
+
+def test_dropped_commands_hold_the_robot_still():
+    env = held_out_env(paper_tubes(2), 2000, 13, "release", 1)
+    start = env.alpha_rad[:, 0].copy()
+    rollout(Recorder(action=np.array([0.2, 0.0, 0.0, 0.0])), env, 1e-3, False, disturbance=Disturbance(drop_rate=0.1, seed=3))
+    held = np.isclose(env.alpha_rad[:, 0], start)
+    assert 0.08 < held.mean() < 0.12
+
+
+def test_dwell_stop_rule_waits_for_consecutive_readings():
+    env = held_out_env(paper_tubes(2), 10, 14, "release", 20)
+    env.goal_m = env.tip_m.copy()  # already at the goal
+    _, steps = rollout(Recorder(), env, 1e-3, True, stop_rule=StopRule(window=2, dwell_steps=3))
+    assert np.all(steps == 2)
+
+
+@pytest.mark.parametrize("field,value", [("tip_noise_m", -1.0), ("command_delay_steps", -1), ("drop_rate", 1.0)])
+def test_bad_disturbances_name_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        Disturbance(**{field: value})
+
+
+def test_evaluate_command_runs_the_jacobian_without_a_policy(capsys):
+    assert evaluate_main(["--controller", "jacobian", "--tubes", "paper2", "--goals", "10", "--seed", "15", "--goal-sampler", "workspace"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["controller"] == "jacobian" and result["goal_sampler"] == "workspace" and result["goals"] == 10
+    for key in ("success_rate", "held_success_rate", "held_median_error_mm", "held_p95_error_mm", "held_success_rate_at_mm"):
+        assert key in result
+    assert evaluate_main(["--controller", "policy", "--tubes", "paper2"]) == 2
+    assert "--policy" in capsys.readouterr().err
+    assert evaluate_main(["--controller", "jacobian", "--tubes", "paper2", "--drop-rate", "1.5"]) == 2
+    assert "drop_rate" in capsys.readouterr().err
