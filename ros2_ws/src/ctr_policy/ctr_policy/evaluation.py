@@ -216,7 +216,6 @@ def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool
 
 def main(argv=None) -> int:
     from ctr_policy.controllers import CONTROLLERS, NEEDS_POLICY, make_controller
-    from ctr_policy.policy_io import PolicyFileError, load_policy
     from ctr_sim.env import StepLimits
     from ctr_sim.tubes import TubeSetError, resolve_tubes, tubes_from_dict
 
@@ -240,6 +239,8 @@ def main(argv=None) -> int:
     policy = None
     try:
         if args.policy:
+            from ctr_policy.policy_io import load_policy  # torch: only when a policy is used
+
             policy = load_policy(args.policy)
             stored = tubes_from_dict(policy.tubes, source=f"policy {args.policy!r} field 'tubes'")
             tubes = resolve_tubes(args.tubes) if args.tubes else stored
@@ -255,7 +256,7 @@ def main(argv=None) -> int:
         stop_rule = StopRule(args.stop_window, args.dwell_steps)
         step_preset = args.step_preset or (policy.env.get("step_preset", "release") if policy else "release")
         limits = StepLimits.preset(step_preset)
-    except (PolicyFileError, TubeSetError, ValueError) as exc:
+    except (TubeSetError, ValueError) as exc:  # PolicyFileError is a ValueError
         print(f"error: {exc}", file=sys.stderr)
         return 2
     if tubes.to_dict() != stored.to_dict():

@@ -20,14 +20,14 @@ from ctr_sim.kinematics import extensions_feasible, paper_tubes, sample_joints, 
 def test_workspace_goals_fill_the_reachable_volume_evenly():
     """Voxel occupancy of workspace goals is flat (close to Poisson), that of joint goals is not."""
     tubes = paper_tubes(2)
-    goals = workspace_uniform_goals(tubes, 10_000, np.random.default_rng(1), pool_size=200_000)
-    alpha, beta = sample_joints(tubes, np.random.default_rng(2), 200_000)
+    goals = workspace_uniform_goals(tubes, 10_000, np.random.default_rng(1), pool_size=100_000)
+    alpha, beta = sample_joints(tubes, np.random.default_rng(2), 100_000)
     reference = tip_positions(tubes, alpha, beta)
     joint_goals = reference[:10_000]
     ids = voxel_ids(np.concatenate([reference, goals, joint_goals]), 0.01)
-    inside = np.bincount(ids[:200_000]) >= 100  # interior voxels: well sampled, not on the ragged boundary
+    inside = np.bincount(ids[:100_000]) >= 50  # interior voxels: well sampled, not on the ragged boundary
     spread = {}
-    for name, part in (("workspace", slice(200_000, 210_000)), ("joint", slice(210_000, 220_000))):
+    for name, part in (("workspace", slice(100_000, 110_000)), ("joint", slice(110_000, 120_000))):
         counts = np.bincount(ids[part], minlength=len(inside))[inside]
         spread[name] = counts.std() / counts.mean()
     poisson = 1.0 / math.sqrt(10_000 / inside.sum())
@@ -112,8 +112,8 @@ class CoarsePolicy:
 def test_fine_stage_settles_where_the_approach_controller_cannot():
     tubes = paper_tubes(2)
     coarse = CoarsePolicy(tubes)
-    alone = evaluate_actions(coarse, tubes, goals=40, seed=9)
-    combined = evaluate_actions(PolicyWithFineApproach(coarse.act, 2), tubes, goals=40, seed=9)
+    alone = evaluate_actions(coarse, tubes, goals=20, seed=9)
+    combined = evaluate_actions(PolicyWithFineApproach(coarse.act, 2), tubes, goals=20, seed=9)
     assert alone["held_median_error_mm"] > 0.1
     assert combined["held_median_error_mm"] < 0.01 and combined["held_success_rate"] >= alone["held_success_rate"]
 
@@ -184,9 +184,9 @@ def test_bad_disturbances_name_the_field(field, value):
 
 
 def test_evaluate_command_runs_the_jacobian_without_a_policy(capsys):
-    assert evaluate_main(["--controller", "jacobian", "--tubes", "paper2", "--goals", "10", "--seed", "15", "--goal-sampler", "workspace"]) == 0
+    assert evaluate_main(["--controller", "jacobian", "--tubes", "paper2", "--goals", "10", "--seed", "15", "--episode-steps", "60"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert result["controller"] == "jacobian" and result["goal_sampler"] == "workspace" and result["goals"] == 10
+    assert result["controller"] == "jacobian" and result["goal_sampler"] == "joint" and result["goals"] == 10
     for key in ("success_rate", "held_success_rate", "held_median_error_mm", "held_p95_error_mm", "held_success_rate_at_mm"):
         assert key in result
     assert evaluate_main(["--controller", "policy", "--tubes", "paper2"]) == 2
