@@ -90,6 +90,8 @@ PARAMETERS = {
     "path_steps_per_waypoint": (10, "commands on one waypoint before moving on to the next", {}),
     "approach_steps": (300, "commands allowed to reach the first waypoint of a path", {}),
     "settle_s": (0.02, "a command that changed no joint counts as applied after this long (s)", _NUMBER),
+    "controller": ("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
+                   "kinematics), fine or policy+fine (ctr_policy.controllers; read-only)", {"read_only": True}),
 }
 
 
@@ -110,6 +112,11 @@ def _parameter_problem(name: str, value) -> str | None:
         low, high, unit = limits[name]
         if not number(value) or not low < value <= high:
             return f"{name}: must be a finite number in ({low:g}, {high:g}] {unit}, got {value!r}"
+    if name == "controller":
+        from ctr_policy.controllers import CONTROLLERS
+
+        if value not in CONTROLLERS:
+            return f"controller: must be one of {list(CONTROLLERS)}, got {value!r}"
     if name in ("path_steps_per_waypoint", "approach_steps"):
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             return f"{name}: must be an integer >= 1, got {value!r}"
@@ -173,6 +180,13 @@ class PolicyNode(Node):
         if problem:
             raise ValueError(f"policy_path / tubes: {problem}")
         self.step_sizes = policy_step_sizes(self.policy)
+        from ctr_policy.controllers import make_controller
+        from ctr_sim.env import StepLimits
+
+        # the controller gets the policy's step limits: its actions are scaled by them below
+        name = self._param("controller")
+        # the plain policy is used as it is: NumpyPolicy's one-sample act_state is the fast path of policy_increments
+        self.controller = self.policy if name == "policy" else make_controller(name, self.tubes, StepLimits(*self.step_sizes), self.policy)
         self.workspace = Workspace(self.tubes, margin_m=float(self._param("workspace_margin_m")))
         self.gate = StateGate(float(self._param("state_timeout_s")), float(self._param("settle_s")))
         self.task: Task | None = None
@@ -307,6 +321,8 @@ class PolicyNode(Node):
         self.task = task
         self._display.show(task.goal_m if task.kind == "reach" else task.follower.goal_m,
                            None if task.kind == "reach" else task.follower.waypoints_m)
+        if hasattr(self.controller, "reset"):
+            self.controller.reset(1)  # stateful controllers (the fine stage) start afresh per goal
         self.gate.reset_commands()
         self._next_due_s = -math.inf
         self._timer.reset()  # ticks from now on fall on the command schedule
@@ -458,7 +474,7 @@ class PolicyNode(Node):
             self._finish(False, f"timed out after {task.steps} commands")
             return
         try:
-            rotation, extension = policy_increments(self.policy, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+            rotation, extension = policy_increments(self.controller, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
         except ValueError as exc:  # non-finite policy output: refused, no command, the robot holds
             self._refuse(f"policy output: {exc}")
             self._finish(False, f"aborted, no command sent: {exc}")
