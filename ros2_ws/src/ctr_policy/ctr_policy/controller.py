@@ -105,7 +105,7 @@ def policy_tube_problem(policy, tubes: TubeSet) -> str | None:
         return f"policy {policy.source} was trained on {stored.n_tubes} tubes, the robot has {tubes.n_tubes} (parameter 'tubes')"
     if policy.n_tubes != tubes.n_tubes:
         return f"policy {policy.source} outputs actions for {policy.n_tubes} tubes, the robot has {tubes.n_tubes}"
-    if stored.to_dict() != tubes.to_dict():
+    if stored.kinematic_dict() != tubes.kinematic_dict():  # diameters are display-only
         return (
             f"policy {policy.source} was trained on tubes {stored.to_dict()['tubes']}, "
             f"the robot (parameter 'tubes') has {tubes.to_dict()['tubes']}"

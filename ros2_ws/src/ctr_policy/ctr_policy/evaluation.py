@@ -259,7 +259,7 @@ def main(argv=None) -> int:
     except (TubeSetError, ValueError) as exc:  # PolicyFileError is a ValueError
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if tubes.to_dict() != stored.to_dict():
+    if tubes.kinematic_dict() != stored.kinematic_dict():
         print(f"warning: evaluating on tubes {tubes.to_dict()} although the policy was trained on {stored.to_dict()}", file=sys.stderr)
     if policy is not None and tubes.n_tubes != policy.n_tubes:
         print(f"error: --tubes has {tubes.n_tubes} tubes but the policy controls {policy.n_tubes}", file=sys.stderr)

@@ -129,7 +129,7 @@ def main(argv=None) -> int:
         if any(c in NEEDS_POLICY for c in args.controllers):
             path = args.policy or str(default_policy_for(args.tubes))
             policy = load_policy(path)
-            if tubes_from_dict(policy.tubes).to_dict() != tubes.to_dict():
+            if tubes_from_dict(policy.tubes).kinematic_dict() != tubes.kinematic_dict():
                 raise ValueError(f"--policy: {path} was trained on other tubes than --tubes {args.tubes}")
         preset = (policy.env or {}).get("step_preset", "release") if policy else "release"
         limits = StepLimits.preset(preset)

@@ -119,7 +119,7 @@ def main(argv=None) -> int:
     except (PolicyFileError, TubeSetError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if tubes.to_dict() != stored.to_dict():
+    if tubes.kinematic_dict() != stored.kinematic_dict():
         print(f"error: --tubes differs from the tube set the policy was trained on ({path})", file=sys.stderr)
         return 2
     from ctr_policy.controllers import make_controller

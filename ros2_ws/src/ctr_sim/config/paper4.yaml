@@ -1,6 +1,7 @@
 # Table 1 of Iyengar et al. (2020), first 4 tubes; tube 1 is the innermost.
 # length_m: overall length L_i (m); curvature_per_m: pre-curvature kappa_i (1/m);
 # straight_length_m: straight part at the tube base (m); 0 = curved along the whole length.
+# outer_diameter_m (optional): display-only diameter (m) for the RViz markers; Table 1 gives none.
 tubes:
   - name: tube_1
     length_m: 0.15

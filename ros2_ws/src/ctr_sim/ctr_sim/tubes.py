@@ -37,12 +37,15 @@ class Tube:
         curvature_per_m: constant pre-curvature kappa_i of the curved part in 1/m (Table 1).
         straight_length_m: length of the straight part at the base of the tube, in metres.
         name: a human-readable label.
+        outer_diameter_m: outer diameter in metres, for display only (markers); 0 = not given.
+            Table 1 gives none, and the dominant-stiffness kinematics does not use it.
     """
 
     length_m: float
     curvature_per_m: float
     straight_length_m: float = 0.0
     name: str = ""
+    outer_diameter_m: float = 0.0
 
     @property
     def curved_length_m(self) -> float:
@@ -93,10 +96,15 @@ class TubeSet:
                     "length_m": t.length_m,
                     "curvature_per_m": t.curvature_per_m,
                     "straight_length_m": t.straight_length_m,
+                    **({"outer_diameter_m": t.outer_diameter_m} if t.outer_diameter_m > 0.0 else {}),
                 }
                 for t in self.tubes
             ]
         }
+
+    def kinematic_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` without the display-only fields: what two robots must share to share a policy."""
+        return {"tubes": [{k: v for k, v in t.items() if k != "outer_diameter_m"} for t in self.to_dict()["tubes"]]}
 
 
 # Table 1 of Iyengar et al. (2020): curvature (1/m) and overall length (m), innermost first.
@@ -129,7 +137,7 @@ def validate_tubes(tubes: Sequence[Tube]) -> None:
         raise TubeSetError(f"tubes: {len(tubes)} tubes is more than the limit of {MAX_TUBES}")
     for i, t in enumerate(tubes):
         where = f"tubes[{i}]"
-        for field in ("length_m", "curvature_per_m", "straight_length_m"):
+        for field in ("length_m", "curvature_per_m", "straight_length_m", "outer_diameter_m"):
             value = getattr(t, field)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
                 raise TubeSetError(f"{where}.{field}: must be a finite number, got {value!r}")
@@ -140,6 +148,13 @@ def validate_tubes(tubes: Sequence[Tube]) -> None:
         if not 0.0 <= t.straight_length_m <= t.length_m:
             raise TubeSetError(
                 f"{where}.straight_length_m: must lie in [0, length_m={t.length_m}] m, got {t.straight_length_m!r}"
+            )
+        if t.outer_diameter_m < 0.0:
+            raise TubeSetError(f"{where}.outer_diameter_m: must be >= 0 m (0 = not given), got {t.outer_diameter_m!r}")
+        if i > 0 and 0.0 < t.outer_diameter_m <= tubes[i - 1].outer_diameter_m:
+            raise TubeSetError(
+                f"{where}.outer_diameter_m: tube {i + 1} ({t.outer_diameter_m} m) must be wider than the tube inside it "
+                f"({tubes[i - 1].outer_diameter_m} m)"
             )
         if i > 0 and t.length_m > tubes[i - 1].length_m:
             raise TubeSetError(
@@ -158,7 +173,7 @@ def tubes_from_dict(data: Any, source: str = "tube set") -> TubeSet:
     if len(raw) > MAX_TUBES:
         raise TubeSetError(f"{source}: tubes: {len(raw)} tubes is more than the limit of {MAX_TUBES}")
     tubes = []
-    allowed = {"name", "length_m", "curvature_per_m", "straight_length_m"}
+    allowed = {"name", "length_m", "curvature_per_m", "straight_length_m", "outer_diameter_m"}
     for i, entry in enumerate(raw):
         if not isinstance(entry, dict):
             raise TubeSetError(f"{source}: tubes[{i}] must be a mapping")
@@ -174,6 +189,7 @@ def tubes_from_dict(data: Any, source: str = "tube set") -> TubeSet:
                 curvature_per_m=entry["curvature_per_m"],
                 straight_length_m=entry.get("straight_length_m", 0.0),
                 name=str(entry.get("name", f"tube_{i + 1}")),
+                outer_diameter_m=entry.get("outer_diameter_m", 0.0),
             )
         except TypeError as exc:  # pragma: no cover - dataclass signature errors
             raise TubeSetError(f"{source}: tubes[{i}]: {exc}") from exc

@@ -90,7 +90,7 @@ def rpy_matrix(xyz_m, rpy_rad) -> np.ndarray:
 
 def tube_diameters_m(tubes: TubeSet) -> list[float]:
     """Drawn diameter (m) of each tube: its ``outer_diameter_m`` or the display default (see the module docstring)."""
-    return [float(getattr(t, "outer_diameter_m", 0.0) or 0.0) or (1.0e-3 + 0.5e-3 * i) for i, t in enumerate(tubes.tubes)]
+    return [t.outer_diameter_m or (1.0e-3 + 0.5e-3 * i) for i, t in enumerate(tubes.tubes)]
 
 
 def tube_polylines_m(tubes: TubeSet, rotation_rad, extension_m, points_per_section: int = 10) -> list[np.ndarray]:

@@ -65,3 +65,36 @@ def test_base_parameters_are_checked_with_the_field_named():
     assert vis.vis_parameter_problem("base_xyz_m", [0.0, 0.0]).startswith("base_xyz_m:")
     assert vis.vis_parameter_problem("base_rpy_rad", [0.0, float("nan"), 0.0]).startswith("base_rpy_rad:")
     assert vis.vis_parameter_problem("base_xyz_m", [0.1, 0.0, 0.2]) is None
+
+
+def test_tube_file_diameters_are_drawn_and_do_not_change_the_kinematics(tmp_path):
+    from ctr_sim.tubes import load_tubes_yaml
+
+    path = tmp_path / "with_diameters.yaml"
+    path.write_text(
+        "tubes:\n"
+        "  - {length_m: 0.15, curvature_per_m: 16.0, outer_diameter_m: 0.0012}\n"
+        "  - {length_m: 0.10, curvature_per_m: 9.0, outer_diameter_m: 0.0018}\n"
+    )
+    tubes = load_tubes_yaml(path)
+    assert vis.tube_diameters_m(tubes) == [0.0012, 0.0018]
+    markers = vis.tube_markers(None, tubes, np.zeros(2), np.array([-0.05, -0.03]))
+    assert [m.scale.x for m in markers.markers if m.ns == "tubes"] == [0.0012, 0.0018]
+    # display-only: the same robot as Table 1's, so a paper2 policy may drive it
+    assert tubes.kinematic_dict() == paper_tubes(2).kinematic_dict()
+    assert tubes.to_dict() != paper_tubes(2).to_dict()
+    assert "outer_diameter_m" not in paper_tubes(2).to_dict()["tubes"][0]  # older files stay byte-identical
+
+
+@pytest.mark.parametrize("diameters, field", [
+    ((-0.001, 0.002), "tubes[0].outer_diameter_m"),
+    ((0.002, 0.0015), "tubes[1].outer_diameter_m"),
+    ((float("nan"), 0.002), "tubes[0].outer_diameter_m"),
+])
+def test_bad_diameters_are_refused_naming_the_field(diameters, field):
+    from ctr_sim.tubes import TubeSetError, tubes_from_dict
+
+    data = {"tubes": [{"length_m": 0.15, "curvature_per_m": 16.0, "outer_diameter_m": diameters[0]},
+                      {"length_m": 0.10, "curvature_per_m": 9.0, "outer_diameter_m": diameters[1]}]}
+    with pytest.raises(TubeSetError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        tubes_from_dict(data)
