@@ -16,7 +16,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ctr_policy.policy_io import PolicyFileError, load_policy, save_policy
+from ctr_policy.policy_io import PolicyFileError, load_policy
 from ctr_sim import kinematics
 from ctr_sim.tubes import TubeSetError, load_tubes_yaml
 from test_policy_validation import make_payload
@@ -114,7 +114,7 @@ def _mutate(payload: dict, data) -> dict:
 def test_policy_files_load_or_are_refused_naming_the_field(tmp_path, data):
     payload = _mutate(make_payload(), data)
     path = tmp_path / "policy.pt"
-    save_policy(payload, path)
+    torch.save(payload, path)  # written as a hostile file would be: save_policy refuses non-finite tensors
     try:
         policy = load_policy(path)
     except PolicyFileError as exc:

@@ -66,8 +66,19 @@ def still_serving(graph):
     assert np.all(np.abs(graph.sim.rotation_rad) <= math.pi)
 
 
-def stop_task(graph):
-    """End an active goal (a refused goal never ends one, so the next example starts clean)."""
+def stop_task(graph, release_joint_delta: bool = True):
+    """End an active goal (a refused goal never ends one, so the next example starts clean).
+
+    With ``release_joint_delta`` the test's own ``joint_delta`` publisher (made by the joint_delta
+    fuzz) is removed first, and this waits until policy_node no longer sees it: while it exists,
+    policy_node refuses every goal (one controller at a time, :mod:`ctr_policy.command_arbiter`).
+    """
+    from ctr_policy.command_arbiter import other_publishers
+
+    if release_joint_delta and getattr(graph, "delta_pub", None) is not None:
+        graph.client.node.destroy_publisher(graph.delta_pub)
+        graph.delta_pub = None
+        assert graph.client.spin_until(lambda: not other_publishers(graph.policy), 10.0), other_publishers(graph.policy)
     if graph.policy.task is not None:
         graph.policy._finish(False, "fuzz: next example")
     graph.client.spin_for(0.01)
@@ -85,7 +96,7 @@ stamps = st.one_of(st.just("now"), st.just("zero"), st.floats(-1e7, 1e7), st.int
 @FUZZ
 @given(rotation=arrays(0.2), extension=arrays(0.003), stamp=stamps)
 def test_fuzz_joint_delta(graph, rotation, extension, stamp):
-    stop_task(graph)
+    stop_task(graph, release_joint_delta=False)  # this test's publisher is reused across its examples
     sim = graph.sim
     msg = JointDelta(rotation_delta_rad=[float(v) for v in rotation], extension_delta_m=[float(v) for v in extension])
     now = graph.client.node.get_clock().now()
@@ -103,7 +114,7 @@ def test_fuzz_joint_delta(graph, rotation, extension, stamp):
     bad_length = len(rotation) not in (0, N) or len(extension) not in (0, N)
     before = sim.rotation_rad.copy(), sim.extension_m.copy()
     counts = sim.commands_applied, sim.commands_rejected, sim.commands_stale
-    if not hasattr(graph, "delta_pub"):
+    if getattr(graph, "delta_pub", None) is None:
         graph.delta_pub = graph.client.node.create_publisher(JointDelta, "joint_delta", 10)
         assert graph.client.spin_until(lambda: graph.delta_pub.get_subscription_count() > 0, 10.0)
     graph.delta_pub.publish(msg)

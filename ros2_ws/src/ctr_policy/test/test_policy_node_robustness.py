@@ -10,7 +10,6 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import time
 
 import numpy as np
 import pytest
@@ -137,8 +136,10 @@ def test_nan_state_during_a_goal_is_ignored_and_the_goal_ends_with_a_result(grap
 
 
 def test_non_finite_policy_output_is_refused_the_robot_holds_and_the_goal_aborts(graph):
-    with __import__("torch").no_grad():
-        graph.policy.policy.actor.body[0].weight[0, 0] = math.nan  # weights corrupted after loading
+    # weights corrupted after loading, in the deployed NumPy policy (both of its code paths)
+    deployed = graph.policy.policy
+    deployed._layers[0][1][0][0, 0] = math.nan
+    deployed._aug_weights[0][0, 0] = math.nan
     before = graph.sim.commands_applied
     status, result = graph.client.reach(graph.sampled(), timeout_s=10.0)
     assert status == "aborted" and not result.success

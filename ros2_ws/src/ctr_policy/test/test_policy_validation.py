@@ -49,7 +49,7 @@ def test_policy_files_with_non_finite_weights_or_normaliser_are_refused(tmp_path
     for key in where:
         tensor = tensor[key]
     tensor.view(-1)[0] = bad
-    save_policy(payload, tmp_path / "bad.pt")
+    torch.save(payload, tmp_path / "bad.pt")  # written as a hostile file would be: save_policy refuses non-finite tensors
     with pytest.raises(PolicyFileError, match=expected.replace("[", r"\[").replace("]", r"\]")):
         load_policy(tmp_path / "bad.pt")
 
