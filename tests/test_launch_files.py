@@ -81,17 +81,18 @@ def _node_parameters(client: GraphClient, node_name: str, timeout_s: float = 60.
 
 @pytest.mark.timeout(240)
 def test_each_node_starts_with_its_parameter_file_and_takes_every_value(tmp_path):
-    domain_id = 1 + (os.getpid() * 7 + 31 + next(_COUNTER)) % 101
     targets = {}
     for path in LAUNCH_FILES:
         for node in launch_nodes(path):
             for name in node["param_files"]:
                 targets[(node["package"], node["executable"], node["name"])] = SHARE / "config" / name
-    processes = [NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log", ros_args=["--params-file", str(file)], cwd=tmp_path)
-                 for (pkg, exe, _), file in targets.items()]
-    client = GraphClient("launch_check", domain_id=domain_id)
-    try:
-        for (pkg, exe, node_name), file in targets.items():
+    # One node at a time, each on a domain of its own: trainer_node refuses to start beside a
+    # policy_node that publishes on joint_delta (one controller at a time), as a launch of both would.
+    for (pkg, exe, node_name), file in targets.items():
+        domain_id = 1 + (os.getpid() * 7 + 31 + next(_COUNTER)) % 101
+        process = NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log", ros_args=["--params-file", str(file)], cwd=tmp_path)
+        client = GraphClient("launch_check", domain_id=domain_id)
+        try:
             expected = yaml.safe_load(file.read_text())[node_name]["ros__parameters"]
             actual = _node_parameters(client, node_name)
             missing = sorted(set(expected) - set(actual))
@@ -101,9 +102,8 @@ def test_each_node_starts_with_its_parameter_file_and_takes_every_value(tmp_path
                     assert actual[key] == pytest.approx(value), key
                 else:
                     assert actual[key] == value, key
-    finally:
-        client.close()
-        for process in processes:
+        finally:
+            client.close()
             process.stop()
 
 

@@ -116,6 +116,10 @@ def test_every_third_party_import_is_in_install_requires(pkg):
 
     text = (SRC / pkg / "setup.py").read_text()
     declared = {_norm(re.split(r"[ <>=!]", r)[0]) for r in re.findall(r"'([^']+)'", text[text.index("install_requires"):].split("]")[0])}
+    # optional features (extras_require, e.g. ctr_policy[onnx]) count as declared too; 'test' does not
+    if "extras_require" in text:
+        extras = text[text.index("extras_require"):].split("}")[0]
+        declared |= {_norm(r) for r in re.findall(r"'([^']+)'", extras) if r not in ("test", "pytest")}
     distributions = md.packages_distributions()
     imported = _imported_top_levels(SRC / pkg / pkg) - set(sys.stdlib_module_names) - ROS_MODULES - {pkg, "ctr_sim", "ctr_policy"}
     missing = {}
@@ -123,6 +127,6 @@ def test_every_third_party_import_is_in_install_requires(pkg):
         dists = {_norm(d) for d in distributions.get(module, [module])}
         if not dists & declared:
             missing[module] = sorted(dists)
-    assert not missing, f"{pkg}/setup.py install_requires lacks {missing}"
+    assert not missing, f"{pkg}/setup.py install_requires (or extras_require) lacks {missing}"
     if pkg == "ctr_policy":
         assert "ctr-sim" in declared

@@ -15,7 +15,6 @@ from __future__ import annotations
 import itertools
 import math
 import os
-import time
 
 import numpy as np
 import pytest
@@ -173,18 +172,14 @@ def test_invalid_goals_are_refused_with_nothing_applied(tmp_path, untrained):
                  ((0.02, 0.0, 0.12), "world", "goal.header.frame_id: must be 'ctr_base'"),
                  ((0.0, 0.0, 0.5), "ctr_base", "outside the workspace")]
         for xyz, frame, text in cases:
+            # the topic goal: its refusal is in the node's log before the action goal is sent (the log
+            # is throttled per refused field, so the action's refusal of the same field shows in its result)
             nodes.publish_goal(xyz, frame)
+            assert nodes.client.spin_until(lambda: text in nodes.policy.log_text(), 10.0), nodes.policy.log_text()
             status, result = nodes.client.reach(xyz, frame_id=frame, timeout_s=5.0)
             assert status == "aborted" and not result.success and text in result.message, result.message
         nodes.client.spin_for(1.0)
         for joints in nodes.joints[-50:]:
             np.testing.assert_array_equal(joints, before)
-        log = nodes.policy.log_text()
-        deadline = time.monotonic() + 5
-        while any(text not in log for _, _, text in cases) and time.monotonic() < deadline:
-            time.sleep(0.1)
-            log = nodes.policy.log_text()
-        for _, _, text in cases:
-            assert log.count(text) >= 2, log  # the topic goal and the action goal, each refused
     finally:
         nodes.close()

@@ -22,7 +22,8 @@ setup(
     description='DDPG + HER learner and policy nodes for concentric tube robot control.',
     license='MIT',
     # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
-    extras_require={'test': ['pytest']},
+    # onnx: the optional ONNX export of the deployed policy (ctr_policy.onnx_policy; policy_node uses NumPy).
+    extras_require={'test': ['pytest'], 'onnx': ['onnx', 'onnxruntime']},
     entry_points={
         'console_scripts': [
             'policy_node = ctr_policy.policy_node:main',

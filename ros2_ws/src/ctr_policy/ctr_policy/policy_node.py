@@ -195,6 +195,7 @@ class PolicyNode(Node):
         self.last_outcome = ""
         self.states_ignored = 0
         self.refusals = 0
+        self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
@@ -299,8 +300,16 @@ class PolicyNode(Node):
     def _refuse(self, text: str) -> None:
         self.last_refusal = text
         self.refusals += 1
-        # Throttled (a flood of bad goals must not flood the log); the text is already short.
-        self.get_logger().warning(f"refused: {text}", throttle_duration_sec=self.REFUSAL_LOG_PERIOD_S)
+        # Throttled per refused field (the text up to its first ':'): a flood of one bad input does
+        # not flood the log, and a refusal of another field is still logged at once. The text is
+        # already short; the table of fields is bounded.
+        field = text.split(":", 1)[0][:80]
+        now_s = time.monotonic()
+        if now_s - self._refusal_logged_s.get(field, -math.inf) >= self.REFUSAL_LOG_PERIOD_S:
+            if len(self._refusal_logged_s) >= 256:
+                self._refusal_logged_s.clear()
+            self._refusal_logged_s[field] = now_s
+            self.get_logger().warning(f"refused: {text}")
 
     def _check_point(self, point, frame_id: str, field_prefix: str):
         return check_goal((point.x, point.y, point.z), frame_id, self.workspace, field_prefix=field_prefix)
