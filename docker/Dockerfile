@@ -22,7 +22,7 @@ COPY ros2_ws/src/ /ws/src/
 RUN apt-get update \
     && apt-get install -y --no-install-recommends python3-pip \
     && rosdep update --rosdistro jazzy \
-    && rosdep install --from-paths src --ignore-src --rosdistro jazzy -y --skip-keys "python3-pytorch-pip python3-gymnasium-pip python3-mcap-pip python3-mcap-ros2-support-pip" \
+    && rosdep install --from-paths src --ignore-src --rosdistro jazzy -y --skip-keys "python3-pytorch-pip python3-gymnasium-pip mcap-ros2-support" \
     && rm -rf /var/lib/apt/lists/*
 
 # Non-apt Python dependencies, same pins as requirements/python.txt (numpy, PyYAML, pytest,

@@ -50,9 +50,12 @@ def test_interface_definitions_are_installed():
     assert "msg/JointDelta.msg" in index.read_text()
 
 
-ROSDEP_NAMES = {  # every dependency must be a ROS package or a rosdep key, for `rosdep install`
+# Every dependency must be a ROS package or a rosdep key, for `rosdep install`. These keys were looked
+# up by hand in ros/rosdistro's rosdep/python.yaml (snapshot of 2026-08-22): rosdep cannot be
+# queried offline here. mcap has no key of its own; the mcap-ros2-support key installs it.
+ROSDEP_NAMES = {
     "python3-numpy", "python3-yaml", "python3-pytest", "python3-hypothesis", "python3-matplotlib", "python3-pytorch-pip",
-    "python3-tqdm", "python3-gymnasium-pip", "python3-mcap-pip", "python3-mcap-ros2-support-pip",
+    "python3-tqdm", "python3-gymnasium-pip", "mcap-ros2-support",
     # ROS packages that a full install has and the wheels do not (ctr_bringup's launch files need them).
     "launch", "launch_ros",
 }

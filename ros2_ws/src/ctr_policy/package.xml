@@ -22,13 +22,15 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- torch, mcap, mcap-ros2-support and gymnasium (through ctr_sim) are pip-type rosdep keys, which
+  <!-- torch, mcap-ros2-support and gymnasium (through ctr_sim) are pip-type rosdep keys, which
        install whatever version pip picks: docker/Dockerfile and scripts/setup.sh skip them
        (rosdep install with skip-keys) and pip-install the pins of requirements/python.txt instead
-       (torch==2.13.0 is the CPU wheel; an unpinned torch pulls a CUDA build of several GB). -->
+       (torch==2.13.0 is the CPU wheel; an unpinned torch pulls a CUDA build of several GB).
+       Keys as in ros/rosdistro rosdep/python.yaml: the mcap-ros2-support key is spelled so (no
+       python3- prefix) and pip-installs mcap with it; there is no key for mcap alone. The optional
+       ONNX path (ctr_policy[onnx]) has python3-onnxruntime-pip; policy_node does not need it. -->
   <exec_depend>python3-pytorch-pip</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
-  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
