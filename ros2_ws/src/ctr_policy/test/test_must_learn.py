@@ -9,6 +9,8 @@ defaults (twin critics), reaches 90.0 % (seed 3), against the threshold of 50 %
 
 import json
 
+import pytest
+
 from ctr_policy.config import TrainConfig
 from ctr_policy.evaluation import main as evaluate_main
 from ctr_policy.train import Trainer
@@ -25,6 +27,7 @@ def must_learn_config(out_dir) -> TrainConfig:
     )
 
 
+@pytest.mark.timeout(600)  # about 130 s on a quiet machine; test.sh's 300 s default was hit on a loaded one
 def test_short_run_reaches_loose_goals(tmp_path, capsys):
     config = must_learn_config(tmp_path)
     summary = Trainer(config).run()
