@@ -7,7 +7,6 @@ import itertools
 import os
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -18,6 +17,7 @@ from sensor_msgs.msg import JointState
 from ctr_policy import bag_io
 from ctr_policy.bag_reindex import reindex_bag
 from ctr_policy.cli import main as ctr_main
+from ctr_policy.processes import wait_until
 
 pytestmark = pytest.mark.timeout(120)
 _COUNTER = itertools.count()
@@ -39,15 +39,6 @@ def installed(package: str, executable: str) -> Path:
     return Path(get_package_prefix(package)) / "lib" / package / executable
 
 
-def _wait_for(predicate, timeout_s: float, poll_s: float = 0.05) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(poll_s)
-    return bool(predicate())
-
-
 def test_recorder_killed_with_sigkill_then_reindexed_reads_every_message(tmp_path):
     env = dict(os.environ, ROS_DOMAIN_ID=str(160 + (os.getpid() * 7 + next(_COUNTER)) % 60),
                ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", RCUTILS_LOGGING_BUFFERED_STREAM="0", PYTHONUNBUFFERED="1")
@@ -61,9 +52,9 @@ def test_recorder_killed_with_sigkill_then_reindexed_reads_every_message(tmp_pat
                                      "-p", "topics:=['/joint_states', '/tip_pose']", "-p", "flush_interval_s:=0.1"],
                                     env=env, stdout=log_file, stderr=subprocess.STDOUT)
     try:
-        assert _wait_for(lambda: log.read_text().count("recording /") >= 2 or recorder.poll() is not None, 60), log.read_text()
+        assert wait_until(lambda: log.read_text().count("recording /") >= 2 or recorder.poll() is not None, 60), log.read_text()
         # wait for flushed data on both topics (the event: chunks in the file), then kill mid-recording
-        assert _wait_for(lambda: mcap_path.exists() and min(
+        assert wait_until(lambda: mcap_path.exists() and min(
             [t["count"] for t in bag_io.bag_summary(mcap_path)["topics"]] or [0]) >= 50, 60, 0.2), log.read_text()
         assert recorder.poll() is None, log.read_text()
         recorder.send_signal(signal.SIGKILL)
