@@ -63,6 +63,7 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from ctr_policy import policy_validation
+from ctr_policy.command_arbiter import joint_delta_conflict
 from ctr_policy.controller import (
     PathFollower,
     StateGate,
@@ -343,21 +344,20 @@ class PolicyNode(Node):
     def _on_goal_point(self, point, frame_id: str, topic: str) -> None:
         check = self._check_point(point, frame_id, topic)
         message = check.message if topic != "goal_pose" else check.message.replace("goal_pose.point", "goal_pose.pose.position")
-        if not check.accepted or self._conflict():
-            self._refuse(message or self._conflict())
+        message = message if not check.accepted else self._conflict()
+        if message:
+            self._refuse(message)
             return
         tolerance = self._tolerance(0.0)
         self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
 
     def _conflict(self) -> str:
-        from ctr_policy.command_arbiter import joint_delta_conflict
-
         return joint_delta_conflict(self)
 
     def _on_path_topic(self, msg: Path) -> None:
         points, message = self._check_path(msg)
-        if points is None or self._conflict():
-            message = message or self._conflict()
+        message = message if points is None else self._conflict()
+        if message:
             self._refuse(message)
             return
         self._start(self._path_task(points, self._tolerance(0.0), self._timeout(0.0, "path_timeout_s")))
