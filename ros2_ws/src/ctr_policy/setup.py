@@ -7,7 +7,7 @@ package_name = 'ctr_policy'
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name],
+    packages=[package_name, package_name + '.experiments'],
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -15,7 +15,7 @@ setup(
         ('share/' + package_name + '/policies', sorted(glob.glob('policies/*.pt'))),
     ],
     # The ROS-free core (learner, evaluation, bags); rclpy and the messages come from ROS, not pip.
-    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'matplotlib', 'mcap', 'mcap-ros2-support', 'ctr_sim'],
+    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'matplotlib', 'mcap', 'mcap-ros2-support', 'optuna', 'ctr_sim'],
     zip_safe=True,
     maintainer='CTR maintainers',
     maintainer_email='maintainer@example.com',

@@ -105,22 +105,76 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls) -> None:
             parser.add_argument(flag, type=kind, default=f.default, help=help_text)
 
 
+def config_problems(config: TrainConfig) -> list[str]:
+    """Every problem of ``config`` as ``"--flag: ..."`` messages (empty when it is valid)."""
+    from ctr_policy.noise import NOISE_TYPES
+    from ctr_sim.env import STEP_PRESETS_M
+    from ctr_sim.goal_tolerance import SCHEDULE_KINDS
+
+    c, problems = config, []
+    if c.noise_type not in NOISE_TYPES:
+        problems.append(f"--noise-type: must be one of {', '.join(NOISE_TYPES)}, got {c.noise_type!r}")
+    if c.tolerance_schedule not in SCHEDULE_KINDS:
+        problems.append(f"--tolerance-schedule: must be one of {', '.join(SCHEDULE_KINDS)}, got {c.tolerance_schedule!r}")
+    if c.step_preset not in STEP_PRESETS_M:
+        problems.append(f"--step-preset: must be one of {', '.join(STEP_PRESETS_M)}, got {c.step_preset!r}")
+    for name in ("total_steps", "num_envs", "batch_size", "eval_interval", "eval_goals", "checkpoint_interval"):
+        if getattr(c, name) < 1:
+            problems.append(f"--{name.replace('_', '-')}: must be >= 1, got {getattr(c, name)}")
+    if not c.lr_final_scale > 0.0:
+        problems.append(f"--lr-final-scale: must be > 0, got {c.lr_final_scale}")
+    if c.lr_decay_start_steps < 0:
+        problems.append(f"--lr-decay-start-steps: must be >= 0, got {c.lr_decay_start_steps}")
+    if c.target_policy_noise < 0.0 or not c.target_noise_clip > 0.0:
+        problems.append(f"--target-policy-noise must be >= 0 and --target-noise-clip > 0, got {c.target_policy_noise} and {c.target_noise_clip}")
+    if not 0.0 <= c.policy_average_tau < 1.0:
+        problems.append(f"--policy-average-tau: must be in [0, 1), got {c.policy_average_tau}")
+    if c.tolerance_decay_steps < 0:
+        problems.append(f"--tolerance-decay-steps: must be >= 0 (0 = follow the budget), got {c.tolerance_decay_steps}")
+    if not 0.0 < c.tolerance_decay_fraction <= 1.0:
+        problems.append(f"--tolerance-decay-fraction: must be in (0, 1], got {c.tolerance_decay_fraction}")
+    if c.policy_delay < 1:
+        problems.append(f"--policy-delay: must be >= 1, got {c.policy_delay}")
+    return problems
+
+
+def config_file_defaults(path: str) -> dict:
+    """Training options from a JSON or YAML file (``--config``): a mapping of TrainConfig fields."""
+    import json
+
+    import yaml
+
+    try:
+        text = open(path, encoding="utf-8").read()
+        data = json.loads(text) if path.endswith(".json") else yaml.safe_load(text)
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise ValueError(f"--config {path!r}: cannot be read ({exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"--config {path!r}: must be a mapping of training options")
+    fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = sorted(set(data) - fields)
+    if unknown:
+        raise ValueError(f"--config {path!r}: unknown training options {unknown}")
+    return data
+
+
 def config_from_args(argv=None) -> TrainConfig:
+    """Parse the ``ctr_policy.train`` command line; ``--config FILE`` gives defaults that flags override."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--config", default="")
+    known, _ = pre.parse_known_args(argv)
     parser = argparse.ArgumentParser(description="Train a DDPG + HER policy for a concentric tube robot.")
+    parser.add_argument("--config", default="", help="JSON or YAML file of training options (e.g. a search's best_config.json); flags override it")
     add_dataclass_arguments(parser, TrainConfig)
-    args = parser.parse_args(argv)
-    if not args.lr_final_scale > 0.0:
-        parser.error(f"--lr-final-scale: must be > 0, got {args.lr_final_scale}")
-    if args.lr_decay_start_steps < 0:
-        parser.error(f"--lr-decay-start-steps: must be >= 0, got {args.lr_decay_start_steps}")
-    if args.target_policy_noise < 0.0 or not args.target_noise_clip > 0.0:
-        parser.error(f"--target-policy-noise must be >= 0 and --target-noise-clip > 0, got {args.target_policy_noise} and {args.target_noise_clip}")
-    if not 0.0 <= args.policy_average_tau < 1.0:
-        parser.error(f"--policy-average-tau: must be in [0, 1), got {args.policy_average_tau}")
-    if args.tolerance_decay_steps < 0:
-        parser.error(f"--tolerance-decay-steps: must be >= 0 (0 = follow the budget), got {args.tolerance_decay_steps}")
-    if not 0.0 < args.tolerance_decay_fraction <= 1.0:
-        parser.error(f"--tolerance-decay-fraction: must be in (0, 1], got {args.tolerance_decay_fraction}")
-    if args.policy_delay < 1:
-        parser.error(f"--policy-delay: must be >= 1, got {args.policy_delay}")
-    return TrainConfig(**vars(args))
+    if known.config:
+        try:
+            parser.set_defaults(**config_file_defaults(known.config))
+        except ValueError as exc:
+            parser.error(str(exc))
+    args = vars(parser.parse_args(argv))
+    args.pop("config")
+    config = TrainConfig(**args)
+    problems = config_problems(config)
+    if problems:
+        parser.error(problems[0])
+    return config

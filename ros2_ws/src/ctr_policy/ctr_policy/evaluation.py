@@ -125,6 +125,9 @@ def evaluate_actions(
     env = held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler)
     held_error_mm, _ = rollout(controller, env, tolerance_m, stop_on_success=False, disturbance=disturbance)
     reached = stop_error_mm <= tolerance_m * 1e3
+    # Eq. 9 summed over the paper's episode (it ends at the first success): -1 for every command
+    # after which the tip is still outside the tolerance; the paper's search cost is minus its mean.
+    returns = np.where(reached, -np.maximum(steps_to_stop - 1, 0), -env.max_episode_steps)
     return {
         "success_rate": float(np.mean(reached)),
         "mean_error_mm": float(np.mean(stop_error_mm)),
@@ -149,6 +152,7 @@ def evaluate_actions(
         "drop_rate": float(disturbance.drop_rate),
         "stop_window": int(stop_rule.window),
         "stop_dwell_steps": int(stop_rule.dwell_steps),
+        "mean_return": float(np.mean(returns)),
     }
 
 

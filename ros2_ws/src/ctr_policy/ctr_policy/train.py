@@ -252,7 +252,13 @@ class Trainer:
             save_policy(self.policy_payload(evaluation), self.out_dir / "policy_best.pt")
         return evaluation
 
-    def run(self) -> dict:
+    def run(self, on_evaluation=None) -> dict:
+        """Train to ``config.total_steps`` (resuming first with ``config.resume``); the final summary.
+
+        ``on_evaluation(trainer, evaluation)`` is called after every periodic evaluation (a
+        hyperparameter search reports and prunes there: an exception it raises ends the run,
+        nothing is checkpointed for it).
+        """
         c = self.config
         self.out_dir.mkdir(parents=True, exist_ok=True)
         if c.resume and self.load_checkpoint():
@@ -278,6 +284,8 @@ class Trainer:
                     evaluation = self.log_evaluation(self.env_steps / max(self.wall_s, 1e-9))
                     bar.set_postfix(success=f"{evaluation['success_rate']:.3f}", err_mm=f"{evaluation['mean_error_mm']:.2f}")
                     next_eval += c.eval_interval
+                    if on_evaluation is not None:
+                        on_evaluation(self, evaluation)
                 if self.env_steps >= next_ckpt:
                     self.save_checkpoint(evaluation)
                     next_ckpt += c.checkpoint_interval

@@ -1,0 +1,98 @@
+"""Final evaluations of one grid cell's policy, cached in the cell folder (``report_eval.json``).
+
+For the report: the held-out set of ``eval_seed`` (joint-uniform starts and goals) at every
+evaluation tolerance (Fig. 6: the paper's stop-at-first-success error and success rate per
+tolerance), the settled error (the policy acts for the whole episode), the same on
+workspace-uniform goals, and the three Table 3 shapes (per-waypoint error, waypoints reached,
+error settled on the last waypoint).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+CACHE_VERSION = 1
+
+
+def _load(policy_path: Path):
+    from ctr_policy.numpy_policy import NumpyPolicy
+    from ctr_policy.policy_io import load_policy
+    from ctr_sim.tubes import tubes_from_dict
+
+    policy = load_policy(policy_path)
+    return NumpyPolicy.from_policy(policy), tubes_from_dict(policy.tubes, source=str(policy_path))
+
+
+def stop_errors_mm(errors_mm: np.ndarray, tolerance_mm: float) -> np.ndarray:
+    """Final errors under the paper's stop-at-first-success rule, from the errors of an episode run to its end.
+
+    ``errors_mm`` is (steps + 1, goals): the error before every command and after the last. A
+    deterministic controller takes the same path with or without the stop until the stop, so the
+    stopped error is the first error within the tolerance, else the last error; this gives every
+    tolerance of Fig. 6 from one rollout (``test_experiments`` checks it against
+    :func:`ctr_policy.evaluation.rollout` with ``stop_on_success=True``).
+    """
+    within = errors_mm <= tolerance_mm
+    first = np.where(within.any(axis=0), within.argmax(axis=0), errors_mm.shape[0] - 1)
+    return errors_mm[first, np.arange(errors_mm.shape[1])]
+
+
+def tolerance_sweep(act, tubes, tolerances_mm, goals: int, seed: int, step_preset: str, goal_sampler: str = "joint") -> dict:
+    """Stop-at-first-success success rate and final-error mean/std (mm) per tolerance, and the settled error."""
+    from ctr_policy.evaluation import held_out_env, rollout
+
+    env = held_out_env(tubes, goals, seed, step_preset, None, goal_sampler)
+    tips: list = []
+    rollout(act, env, 1e-3, stop_on_success=False, tip_path_m=tips)
+    errors_mm = np.linalg.norm(np.stack(tips) - env.goal_m[None], axis=-1) * 1e3
+    held_mm = errors_mm[-1]
+    rows = []
+    for tol_mm in tolerances_mm:
+        error_mm = stop_errors_mm(errors_mm, float(tol_mm))
+        rows.append({"tolerance_mm": float(tol_mm), "success_rate": float(np.mean(error_mm <= tol_mm)),
+                     "mean_error_mm": float(np.mean(error_mm)), "std_error_mm": float(np.std(error_mm)),
+                     "median_error_mm": float(np.median(error_mm))})
+    return {"per_tolerance": rows, "settled_mean_error_mm": float(np.mean(held_mm)), "settled_median_error_mm": float(np.median(held_mm)),
+            "settled_success_rate_1mm": float(np.mean(held_mm <= 1.0)), "settled_p95_error_mm": float(np.percentile(held_mm, 95))}
+
+
+def track_shapes(policy, tubes, step_preset: str) -> list[dict]:
+    """Table 3's circle, square and triangle from sim_node's default joints (as ``ctr_policy.track_shapes``)."""
+    from ctr_policy.track_shapes import path_metrics_mm, track_offline
+    from ctr_policy.trajectories import SHAPES, shape_waypoints, tracking_stats_mm
+
+    rows = []
+    for shape in SHAPES:
+        waypoints = shape_waypoints(shape, tubes)
+        follower, tips = track_offline(policy, tubes, waypoints, 1e-3, settle_steps=50)
+        rows.append({"shape": shape, **tracking_stats_mm(follower.errors_m), **path_metrics_mm(follower, tips, waypoints, 1e-3, 50),
+                     "followed_m": np.asarray(follower.followed_m).tolist(), "target_m": waypoints.tolist()})
+    return rows
+
+
+def evaluate_cell(cell_dir: Path, tolerances_mm, goals: int, seed: int) -> dict:
+    """The cell's report evaluation, from the cache when it was made with the same settings and policy."""
+    policy_path = cell_dir / "policy.pt"
+    cache = cell_dir / "report_eval.json"
+    settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),
+                "policy_mtime_ns": policy_path.stat().st_mtime_ns}
+    if cache.exists():
+        try:
+            data = json.loads(cache.read_text())
+            if data.get("settings") == settings:
+                return data
+        except ValueError:
+            pass
+    policy, tubes = _load(policy_path)
+    preset = (policy.env or {}).get("step_preset", "release")
+    data = {"settings": settings,
+            "joint": tolerance_sweep(policy, tubes, tolerances_mm, goals, seed, preset, "joint"),
+            "workspace": tolerance_sweep(policy, tubes, [1.0], goals, seed, preset, "workspace"),
+            "shapes": track_shapes(policy, tubes, preset)}
+    tmp = cache.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data))
+    tmp.replace(cache)
+    return data

@@ -1,0 +1,217 @@
+"""Experiment grids: the grid file, cell identity, the Optuna work queue (claims, heartbeat, retry),
+workers that really train and resume, and the report's one-rollout tolerance sweep."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+optuna = pytest.importorskip("optuna")
+
+from ctr_policy.config import TrainConfig, config_from_args  # noqa: E402
+from ctr_policy.experiments import queue  # noqa: E402
+from ctr_policy.experiments.grid import GridError, load_grid  # noqa: E402
+from ctr_policy.processes import wait_until  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[4]
+PAPER_STUDY = REPO / "experiments" / "paper_study.yaml"
+TINY_BASE = "{total_steps: 2400, eval_interval: 1200, eval_goals: 10, warmup_steps: 1200, checkpoint_interval: 1200}"
+
+
+def write_grid(tmp_path: Path, body: str, name: str = "grid.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(body))
+    return path
+
+
+def tiny_grid(tmp_path: Path, seeds=(1, 2)) -> Path:
+    return write_grid(tmp_path, f"""
+        name: tiny
+        runs_dir: {tmp_path / 'runs'}
+        base: {TINY_BASE}
+        blocks:
+          a:
+            vary: {{seed: {list(seeds)}}}
+        """)
+
+
+def child_env() -> dict:
+    src = REPO / "ros2_ws" / "src"
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(src / "ctr_policy"), str(src / "ctr_sim"), os.environ.get("PYTHONPATH", "")])}
+
+
+# ----------------------------------------------------------------------------- grid file
+def test_shipped_grid_parses_with_shared_cells():
+    grid = load_grid(PAPER_STUDY)
+    cells = grid.cells()
+    assert len(cells) == 36 + 6  # 4 types x 3 tube sets x 3 seeds, plus linear and constant x 3 seeds
+    shared = [c for c in cells if set(c.blocks) == {"exploration", "curriculum"}]
+    assert len(shared) == 3 and all(c.value("noise_type") == "type4" and c.value("tubes") == "paper2" for c in shared)
+    assert len({c.key for c in cells}) == len(cells)
+    constant = grid.block_cells("curriculum_constant")
+    assert {c.value("tolerance_initial_mm") for c in constant} == {1.0}
+
+
+def test_cell_key_ignores_options_left_at_their_default(tmp_path):
+    explicit = write_grid(tmp_path, f"""
+        name: g
+        base: {TINY_BASE}
+        blocks:
+          a: {{set: {{tolerance_schedule: exponential, noise_type: type4}}, vary: {{seed: [3]}}}}
+        """, "a.yaml")
+    implicit = write_grid(tmp_path, f"""
+        name: g
+        base: {TINY_BASE}
+        blocks:
+          b: {{vary: {{seed: [3]}}}}
+        """, "b.yaml")
+    (a,), (b,) = load_grid(explicit).cells(), load_grid(implicit).cells()
+    assert a.key == b.key and a.key.startswith("paper2-type4-exponential-seed3-")
+    other = load_grid(write_grid(tmp_path, f"name: g\nbase: {TINY_BASE}\nblocks: {{c: {{vary: {{seed: [4]}}}}}}\n", "c.yaml")).cells()[0]
+    assert other.key != a.key
+
+
+def test_train_argv_round_trips_to_the_cell_config(tmp_path):
+    grid = load_grid(PAPER_STUDY, tmp_path)
+    for cell in grid.cells()[::7]:
+        argv = grid.train_argv(cell)
+        parsed = config_from_args(argv)
+        assert parsed == TrainConfig(**{**dict(cell.overrides), "out_dir": str(grid.cell_dir(cell)), "resume": True, "progress": False, "threads": 1})
+
+
+@pytest.mark.parametrize("body, field", [
+    ("name: g\nblocks: {a: {vary: {seeds: [1]}}}\n", "blocks.a.vary.seeds"),
+    ("name: g\nblocks: {a: {vary: {seed: 3}}}\n", "blocks.a.vary.seed"),
+    ("name: g\nblocks: {a: {vary: {seed: []}}}\n", "blocks.a.vary.seed"),
+    ("name: g\nbase: {total_steps: lots}\nblocks: {a: {vary: {seed: [1]}}}\n", "base.total_steps"),
+    ("name: g\nbase: {out_dir: x}\nblocks: {a: {vary: {seed: [1]}}}\n", "base.out_dir"),
+    ("name: g\nblocks: {a: {vary: {noise_type: [type9]}}}\n", "--noise-type"),
+    ("name: g\nblocks: {}\n", "blocks"),
+    ("name: g\nblocks: {a: {vary: {seed: [1]}, other: 1}}\n", "blocks.a"),
+    ("name: ''\nblocks: {a: {vary: {seed: [1]}}}\n", "name"),
+    ("[1, 2]\n", "mapping"),
+    ("name: g\nblocks: {a: {vary: {seed: [1]}}\n", "YAML"),
+    ("name: g\nextra: 1\nblocks: {a: {vary: {seed: [1]}}}\n", "unknown keys"),
+])
+def test_malformed_grid_files_name_the_field(tmp_path, body, field):
+    with pytest.raises(GridError, match=field.replace(".", r"\.").replace("[", r"\[")):
+        load_grid(write_grid(tmp_path, body))
+
+
+def test_cli_reports_a_bad_grid_with_exit_code_2(tmp_path, capsys):
+    from ctr_policy.experiments.__main__ import main
+
+    assert main(["status", str(write_grid(tmp_path, "name: g\nblocks: {a: {vary: {seeds: [1]}}}\n"))]) == 2
+    assert "blocks.a.vary.seeds" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- queue
+def test_each_cell_is_claimed_once_and_enqueueing_is_idempotent(tmp_path):
+    grid = load_grid(tiny_grid(tmp_path, seeds=(1, 2, 3)))
+    study = queue.open_study(grid)
+    assert queue.enqueue_cells(study, grid) == 3
+    assert queue.enqueue_cells(study, grid) == 0
+    claims = [queue.claim_next(study, f"w{i}") for i in range(4)]
+    assert claims[3] is None
+    assert sorted(c.cell_key for c in claims[:3]) == sorted(c.key for c in grid.cells())
+    assert all(study._storage.get_trial(c.trial_id).user_attrs["worker"] == f"w{i}" for i, c in enumerate(claims[:3]))
+
+
+def test_a_stale_claim_is_failed_and_queued_again(tmp_path):
+    grid = load_grid(tiny_grid(tmp_path, seeds=(1,)))
+    study = queue.open_study(grid, heartbeat_interval_s=1, grace_period_s=1)
+    queue.enqueue_cells(study, grid)
+    first = queue.claim_next(study, "dead")
+    assert first is not None and queue.claim_next(study, "alive") is None  # the only cell is held (and fresh)
+    # the holder never beats again: after the grace period the next claimant fails it and takes its copy
+    retry = []
+    assert wait_until(lambda: retry.append(queue.claim_next(study, "alive")) or retry[-1] is not None, timeout_s=30, poll_s=0.5)
+    assert retry[-1].cell_key == first.cell_key and retry[-1].trial_id != first.trial_id
+    assert study._storage.get_trial(first.trial_id).state == optuna.trial.TrialState.FAIL
+
+
+# ----------------------------------------------------------------------------- workers
+@pytest.mark.timeout(600)
+def test_local_workers_train_every_cell_and_a_rerun_skips_them(tmp_path):
+    path = tiny_grid(tmp_path)
+    run = [sys.executable, "-m", "ctr_policy.experiments", "run", str(path), "--workers", "2", "--no-progress"]
+    done = subprocess.run(run, env=child_env(), capture_output=True, text=True, timeout=500)
+    assert done.returncode == 0, done.stderr[-2000:]
+    grid = load_grid(path)
+    for cell in grid.cells():
+        folder = grid.cell_dir(cell)
+        assert grid.is_done(cell)
+        assert json.loads((folder / "summary.json").read_text())["env_steps"] >= 2400
+        assert (folder / "policy.pt").exists() and (folder / "progress.csv").exists()
+        assert json.loads((folder / "cell.json").read_text())["key"] == cell.key
+    workers = {t.user_attrs.get("worker") for t in queue.open_study(grid).get_trials() if t.state == optuna.trial.TrialState.COMPLETE}
+    assert len(workers) >= 1
+    again = subprocess.run(run, env=child_env(), capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0 and "0 newly queued" in again.stderr
+
+
+@pytest.mark.timeout(600)
+def test_a_killed_worker_s_cell_resumes_from_its_checkpoint(tmp_path):
+    path = write_grid(tmp_path, f"""
+        name: kill
+        runs_dir: {tmp_path / 'runs'}
+        base: {{total_steps: 6000, eval_interval: 1200, eval_goals: 10, warmup_steps: 1200, checkpoint_interval: 1200}}
+        blocks: {{a: {{vary: {{seed: [1]}}}}}}
+        """)
+    grid = load_grid(path)
+    (cell,) = grid.cells()
+    study = queue.open_study(grid)
+    queue.enqueue_cells(study, grid)
+    worker = subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--name", "doomed"], env=child_env(),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoints = grid.cell_dir(cell) / "checkpoints"
+    try:
+        assert wait_until(lambda: checkpoints.exists() and any(checkpoints.iterdir()), timeout_s=300, poll_s=0.2), "no checkpoint written"
+    finally:
+        worker.send_signal(signal.SIGKILL)
+        worker.wait()
+    # the trainer got SIGINT from the kernel when its worker died, and stops after a checkpoint
+    log = grid.cell_dir(cell) / "train.log"
+    assert wait_until(lambda: "interrupted: writing checkpoint" in log.read_text(), timeout_s=60, poll_s=0.2)
+    assert not grid.is_done(cell)
+    # a new worker fails the stale claim (short grace period), retries the cell and resumes it
+    from ctr_policy.experiments.runner import work
+
+    trained = work(grid, heartbeat_interval_s=1, grace_period_s=2, poll_s=0.5)
+    assert trained == 1 and grid.is_done(cell)
+    assert "resumed from" in log.read_text()
+    states = sorted(t.state.name for t in queue.open_study(grid).get_trials())
+    assert states == ["COMPLETE", "FAIL"]
+
+
+# ----------------------------------------------------------------------------- report
+def test_one_rollout_tolerance_sweep_equals_stopping_rollouts():
+    from ctr_policy.evaluation import evaluate_actions
+    from ctr_policy.experiments.cell_eval import _load, tolerance_sweep
+
+    policy, tubes = _load(REPO / "ros2_ws" / "src" / "ctr_policy" / "policies" / "paper2.pt")
+    sweep = tolerance_sweep(policy, tubes, [0.3, 1.0, 2.0], goals=60, seed=5, step_preset="release")
+    for row in sweep["per_tolerance"]:
+        direct = evaluate_actions(policy, tubes, goals=60, seed=5, tolerance_m=row["tolerance_mm"] * 1e-3)
+        assert row["success_rate"] == direct["success_rate"]
+        assert row["mean_error_mm"] == pytest.approx(direct["mean_error_mm"], abs=1e-9)
+        assert sweep["settled_mean_error_mm"] == pytest.approx(direct["held_mean_error_mm"], abs=1e-9)
+    rates = [r["success_rate"] for r in sweep["per_tolerance"]]
+    assert rates == sorted(rates)
+
+
+def test_stop_errors_take_the_first_error_within_tolerance():
+    from ctr_policy.experiments.cell_eval import stop_errors_mm
+
+    errors = np.array([[5.0, 5.0, 0.5], [0.9, 3.0, 0.1], [0.2, 2.5, 0.05]])
+    assert stop_errors_mm(errors, 1.0).tolist() == [0.9, 2.5, 0.5]
+    assert stop_errors_mm(errors, 0.1).tolist() == [0.2, 2.5, 0.1]
