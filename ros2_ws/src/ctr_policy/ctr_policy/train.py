@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from ctr_policy.checkpoint_io import CheckpointError, load_checkpoint_state, load_replay, save_unit
-from ctr_policy.config import TrainConfig, config_from_args
+from ctr_policy.config import TrainConfig, config_from_args, config_problems
 from ctr_policy.file_checks import NonFiniteError, require_finite
 from ctr_policy.ddpg import DdpgAgent, DdpgSettings
 from ctr_policy.evaluation import evaluate_actions
@@ -47,6 +47,9 @@ class Trainer:
     """State of one training run; :meth:`run` trains to ``config.total_steps``."""
 
     def __init__(self, config: TrainConfig):
+        problems = config_problems(config)
+        if problems:  # a config built in code gets the command line's checks
+            raise ValueError("training config: " + "; ".join(problems))
         self.config = c = config
         torch.set_num_threads(c.threads)
         torch.manual_seed(c.seed)

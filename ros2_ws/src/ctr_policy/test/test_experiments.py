@@ -215,3 +215,25 @@ def test_stop_errors_take_the_first_error_within_tolerance():
     errors = np.array([[5.0, 5.0, 0.5], [0.9, 3.0, 0.1], [0.2, 2.5, 0.05]])
     assert stop_errors_mm(errors, 1.0).tolist() == [0.9, 2.5, 0.5]
     assert stop_errors_mm(errors, 0.1).tolist() == [0.2, 2.5, 0.1]
+
+
+# ----------------------------------------------------------------------------- config checks shared with the grid
+@pytest.mark.parametrize("field, value, flag", [("noise_type", "type9", "--noise-type"), ("tolerance_schedule", "cosine", "--tolerance-schedule"),
+                                                ("policy_delay", 0, "--policy-delay"), ("total_steps", 0, "--total-steps")])
+def test_a_config_built_in_code_is_checked_like_the_command_line(field, value, flag):
+    from ctr_policy.train import Trainer
+
+    with pytest.raises(ValueError, match=flag):
+        Trainer(TrainConfig(**{field: value}))
+    with pytest.raises(SystemExit):
+        config_from_args([flag, str(value)])
+
+
+def test_train_reads_a_config_file_and_flags_override_it(tmp_path):
+    path = tmp_path / "best.json"
+    path.write_text(json.dumps({"learning_rate": 0.0005, "seed": 4, "noise_type": "type2"}))
+    config = config_from_args(["--config", str(path), "--seed", "9"])
+    assert (config.learning_rate, config.seed, config.noise_type) == (0.0005, 9, "type2")
+    path.write_text(json.dumps({"learning_rat": 0.1}))
+    with pytest.raises(SystemExit):
+        config_from_args(["--config", str(path)])
