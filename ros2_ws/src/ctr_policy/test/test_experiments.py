@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import numpy as np
@@ -237,3 +236,27 @@ def test_train_reads_a_config_file_and_flags_override_it(tmp_path):
     path.write_text(json.dumps({"learning_rat": 0.1}))
     with pytest.raises(SystemExit):
         config_from_args(["--config", str(path)])
+
+
+# ----------------------------------------------------------------------------- several machines
+@pytest.mark.timeout(600)
+def test_two_workers_share_one_grid_through_postgresql(postgres_url, tmp_path):
+    """Two worker processes on one PostgreSQL queue (as two machines would be): every cell is
+    trained exactly once, and the queue ends with one COMPLETE trial per cell."""
+    path = tiny_grid(tmp_path, seeds=(1, 2, 3))
+    grid = load_grid(path)
+    study = queue.open_study(grid, postgres_url)
+    assert queue.enqueue_cells(study, grid) == 3
+    workers = [subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--storage", postgres_url,
+                                 "--name", f"machine{i}"], env=child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+               for i in range(2)]
+    for w in workers:
+        _, err = w.communicate(timeout=500)
+        assert w.returncode == 0, err[-2000:]
+    assert all(grid.is_done(c) for c in grid.cells())
+    trials = queue.open_study(grid, postgres_url).get_trials()
+    assert sorted(t.user_attrs["cell"] for t in trials) == sorted(c.key for c in grid.cells())
+    assert all(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    assert {t.user_attrs["worker"] for t in trials} <= {"machine0", "machine1"}
+    # each cell's log shows a single training from step 0 (nobody trained a cell twice)
+    assert all((grid.cell_dir(c) / "train.log").read_text().count("resumed from") == 0 for c in grid.cells())

@@ -324,9 +324,8 @@ def fig8_q_values(grid: Grid, cells: list[Cell], out: Path, types=("type1", "typ
     fig = plt.figure(figsize=(6 * len(chosen), 5))
     rows = []
     for k, cell in enumerate(chosen):
-        config = cell.config
-        trainer = Trainer(type(config)(**{**json.loads((grid.cell_dir(cell) / "config.json").read_text()), "out_dir": str(grid.cell_dir(cell)),
-                                           "resume": True, "progress": False}))
+        stored = json.loads((grid.cell_dir(cell) / "config.json").read_text())
+        trainer = Trainer(type(cell.config)(**{**stored, "out_dir": str(grid.cell_dir(cell)), "resume": True, "progress": False}))
         if not trainer.load_checkpoint():
             continue
         batch = trainer.buffer.sample(points)
@@ -375,7 +374,8 @@ def summary_table(rows: list[dict], field: str, block_rows: list[dict]) -> list[
     for r in block_rows:
         if r["heldout_success_rate_1mm"] != "":
             groups[(r["tubes"], r[field])].append(r)
-    md = [f"| tubes | {field} | seeds | held-out success at 1 mm, mean (min-max) | mean error mm | settled success at 1 mm | settled mean / median mm | workspace goals: success / settled mean mm | wall s per run |",
+    md = [f"| tubes | {field} | seeds | held-out success at 1 mm, mean (min-max) | mean error mm | settled success at 1 mm "
+          "| settled mean / median mm | workspace goals: success / settled mean mm | wall s per run |",
           "|---|---|---|---|---|---|---|---|---|"]
     for (tubes, value), members in sorted(groups.items()):
         def stat(key):

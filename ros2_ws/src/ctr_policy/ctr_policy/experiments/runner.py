@@ -17,7 +17,6 @@ import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 from ctr_policy.experiments import queue
 from ctr_policy.experiments.grid import Grid
@@ -39,9 +38,9 @@ def train_cell(grid: Grid, cell) -> int:
     """Train ``cell`` to its budget in a child process (resuming its checkpoint); the exit code."""
     folder = grid.cell_dir(cell)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / "cell.json").write_text(json.dumps({"grid": grid.name, "key": cell.key, "blocks": list(cell.blocks),
-                                                   "overrides": dict(cell.overrides),
-                                                   "command": "python -m ctr_policy.train " + " ".join(grid.train_argv(cell))}, indent=2) + "\n")
+    info = {"grid": grid.name, "key": cell.key, "blocks": list(cell.blocks), "overrides": dict(cell.overrides),
+            "command": "python -m ctr_policy.train " + " ".join(grid.train_argv(cell))}
+    (folder / "cell.json").write_text(json.dumps(info, indent=2) + "\n")
     with open(folder / "train.log", "ab") as log:
         child = subprocess.Popen([sys.executable, "-m", "ctr_policy.train", *grid.train_argv(cell)], stdout=log, stderr=subprocess.STDOUT,
                                  preexec_fn=_die_with_parent, env={**os.environ, "OMP_NUM_THREADS": "1"})
