@@ -61,13 +61,19 @@ def tolerance_sweep(act, tubes, tolerances_mm, goals: int, seed: int, step_prese
 
 def track_shapes(policy, tubes, step_preset: str) -> list[dict]:
     """Table 3's circle, square and triangle from sim_node's default joints (as ``ctr_policy.track_shapes``)."""
+    return track_shapes_with(None, tubes, policy)
+
+
+def track_shapes_with(controller, tubes, policy=None) -> list[dict]:
+    """The three shapes followed by ``controller`` (or ``policy`` when it is None), 1 mm waypoint
+    tolerance, 50 settling commands on the last waypoint."""
     from ctr_policy.track_shapes import path_metrics_mm, track_offline
     from ctr_policy.trajectories import SHAPES, shape_waypoints, tracking_stats_mm
 
     rows = []
     for shape in SHAPES:
         waypoints = shape_waypoints(shape, tubes)
-        follower, tips = track_offline(policy, tubes, waypoints, 1e-3, settle_steps=50)
+        follower, tips = track_offline(policy, tubes, waypoints, 1e-3, settle_steps=50, controller=controller)
         rows.append({"shape": shape, **tracking_stats_mm(follower.errors_m), **path_metrics_mm(follower, tips, waypoints, 1e-3, 50),
                      "followed_m": np.asarray(follower.followed_m).tolist(), "target_m": waypoints.tolist()})
     return rows
@@ -95,4 +101,41 @@ def evaluate_cell(cell_dir: Path, tolerances_mm, goals: int, seed: int) -> dict:
     tmp = cache.with_suffix(".tmp")
     tmp.write_text(json.dumps(data))
     tmp.replace(cache)
+    return data
+
+
+def evaluate_baselines(out_cache: Path, tube_sets, tolerances_mm, goals: int, seed: int) -> dict:
+    """The same evaluation for the baselines beside the grid: the shipped policy of each tube set
+    (type 4, 500k steps, ``ctr_policy/policies``) and the model-based Jacobian controller
+    (:mod:`ctr_policy.jacobian_controller`, which knows the kinematics). Cached in ``out_cache``."""
+    from ctr_policy.jacobian_controller import JacobianController
+    from ctr_policy.policy_paths import default_policy_for
+    from ctr_sim.env import StepLimits
+    from ctr_sim.tubes import resolve_tubes
+
+    settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),
+                "tube_sets": list(tube_sets)}
+    if out_cache.exists():
+        try:
+            data = json.loads(out_cache.read_text())
+            if data.get("settings") == settings:
+                return data
+        except ValueError:
+            pass
+    data = {"settings": settings, "rows": {}}
+    for name in tube_sets:
+        path = default_policy_for(name)
+        policy, tubes = _load(path)
+        data["rows"][f"shipped:{name}"] = {"tubes": name, "controller": f"shipped policy ({path.name}, type 4, 500k steps)",
+                                           "joint": tolerance_sweep(policy, tubes, tolerances_mm, goals, seed, "release"),
+                                           "workspace": tolerance_sweep(policy, tubes, [1.0], goals, seed, "release", "workspace"),
+                                           "shapes": track_shapes(policy, tubes, "release")}
+        tubes = resolve_tubes(name)
+        jacobian = JacobianController(tubes, StepLimits.preset("release"))
+        data["rows"][f"jacobian:{name}"] = {"tubes": name, "controller": "Jacobian (model-based)",
+                                            "joint": tolerance_sweep(jacobian, tubes, tolerances_mm, goals, seed, "release"),
+                                            "workspace": tolerance_sweep(jacobian, tubes, [1.0], goals, seed, "release", "workspace"),
+                                            "shapes": track_shapes_with(jacobian, tubes)}
+    out_cache.parent.mkdir(parents=True, exist_ok=True)
+    out_cache.write_text(json.dumps(data))
     return data

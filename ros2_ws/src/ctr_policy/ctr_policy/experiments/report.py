@@ -274,6 +274,48 @@ def table3_tracking(cells: list[Cell], evals: dict, out: Path) -> tuple[list[Pat
     return [_write_csv(out / "table3_tracking.csv", rows), out / "table3_tracking.md"], rows
 
 
+def table3_best(rows: list[dict], baselines: dict, out: Path) -> list[Path]:
+    """Per tube set and shape: the paper's best type against our best grid type (mean over seeds),
+    the shipped policy and the Jacobian baseline; 'beaten' needs a lower mean error and every
+    waypoint reached."""
+    table, md = [], ["| tubes | shape | paper best: type, mean mm | ours, best grid type: mean (min-max) mm, reached, settled mm | beaten | "
+                     "shipped policy (type 4, 500k): mean mm, reached, settled mm | beaten | Jacobian: mean mm, reached, settled mm |",
+                     "|---|---|---|---|---|---|---|---|"]
+    for tubes in sorted({r["tubes"] for r in rows}):
+        n = int(str(tubes)[-1])
+        for shape in SHAPES:
+            paper_type, (paper_mean, _) = min(((t, v[shape]) for t, v in PAPER_TABLE3[n].items()), key=lambda kv: kv[1][0])
+            ours = min((r for r in rows if r["tubes"] == tubes and r["shape"] == shape), key=lambda r: r["mean_mm"])
+            shipped = next(x for x in baselines["rows"][f"shipped:{tubes}"]["shapes"] if x["shape"] == shape)
+            jac = next(x for x in baselines["rows"][f"jacobian:{tubes}"]["shapes"] if x["shape"] == shape)
+            ours_beats = ours["mean_mm"] < paper_mean and ours["reached"] == ours["waypoints"]
+            shipped_beats = shipped["mean_mm"] < paper_mean and shipped["reached"] == shipped["waypoints"]
+            table.append({"tubes": tubes, "shape": shape, "paper_best_type": paper_type, "paper_best_mean_mm": paper_mean,
+                          "grid_best_type": ours["noise_type"], "grid_best_mean_mm": ours["mean_mm"], "grid_best_reached": ours["reached"],
+                          "grid_best_settled_mm": ours["settled_error_mm"], "grid_beats_paper": ours_beats,
+                          "shipped_mean_mm": shipped["mean_mm"], "shipped_reached": shipped["reached"], "shipped_settled_mm": shipped["settled_error_mm"],
+                          "shipped_beats_paper": shipped_beats, "jacobian_mean_mm": jac["mean_mm"], "jacobian_reached": jac["reached"],
+                          "jacobian_settled_mm": jac["settled_error_mm"], "waypoints": shipped["waypoints"]})
+            md.append(f"| {tubes} | {shape} | {paper_type}, {paper_mean:.2f} | {ours['noise_type']}: {ours['mean_mm']:.2f} ({ours['mean_mm_min']:.2f}-"
+                      f"{ours['mean_mm_max']:.2f}), {ours['reached']:.1f}/{ours['waypoints']}, {ours['settled_error_mm']:.3f} | {'yes' if ours_beats else 'no'} | "
+                      f"{shipped['mean_mm']:.2f}, {shipped['reached']}/{shipped['waypoints']}, {shipped['settled_error_mm']:.3f} | "
+                      f"{'yes' if shipped_beats else 'no'} | {jac['mean_mm']:.2f}, {jac['reached']}/{jac['waypoints']}, {jac['settled_error_mm']:.3f} |")
+    (out / "table3_best.md").write_text("\n".join(md) + "\n")
+    return [_write_csv(out / "table3_best.csv", table), out / "table3_best.md"]
+
+
+def baseline_summary(baselines: dict) -> list[str]:
+    md = ["| tubes | controller | held-out success at 1 mm | mean error mm | settled success at 1 mm | settled mean / median mm | "
+          "workspace goals: success / settled mean mm |", "|---|---|---|---|---|---|---|"]
+    for row in baselines["rows"].values():
+        one = next(r for r in row["joint"]["per_tolerance"] if abs(r["tolerance_mm"] - 1.0) < 1e-9)
+        md.append(f"| {row['tubes']} | {row['controller']} | {100 * one['success_rate']:.1f} % | {one['mean_error_mm']:.2f} | "
+                  f"{100 * row['joint']['settled_success_rate_1mm']:.1f} % | {row['joint']['settled_mean_error_mm']:.2f} / "
+                  f"{row['joint']['settled_median_error_mm']:.2f} | {100 * row['workspace']['per_tolerance'][0]['success_rate']:.1f} % / "
+                  f"{row['workspace']['settled_mean_error_mm']:.2f} |")
+    return md
+
+
 def fig7_tracking(cells: list[Cell], evals: dict, out: Path) -> list[Path]:
     plt = _plt()
     groups = _group([c for c in cells if c.key in evals], "noise_type")
@@ -409,8 +451,15 @@ def report(grid: Grid, out_dir: str, goals: int = 500, only=None) -> int:
     evals = evaluations(grid, cells, tolerances, goals, seed) if want & {"fig6", "table3", "fig7", "curriculum", "cells"} else {}
     if "fig6" in want:
         written += fig6_tolerance(exploration, evals, out)
+    baselines = {}
+    if want & {"table3", "cells"}:
+        from ctr_policy.experiments.cell_eval import evaluate_baselines
+
+        tube_sets = sorted({c.value("tubes") for c in exploration if str(c.value("tubes")).startswith("paper")})
+        baselines = evaluate_baselines(out / "baselines_eval.json", tube_sets, tolerances, goals, seed)
     if "table3" in want:
-        written += table3_tracking(exploration, evals, out)[0]
+        paths, table_rows = table3_tracking(exploration, evals, out)
+        written += paths + (table3_best(table_rows, baselines, out) if table_rows else [])
     if "fig7" in want:
         written += fig7_tracking(exploration, evals, out)
     if "fig8" in want:
@@ -431,7 +480,8 @@ def report(grid: Grid, out_dir: str, goals: int = 500, only=None) -> int:
               "settled = the policy acts for the whole episode and the error after the last step counts; workspace goals: uniform over "
               "the reachable volume (ctr_policy.goal_sampling).", "", "## Exploration types", ""]
         md += summary_table(rows, "noise_type", [r for r in rows if r["cell"] in keys])
-        md += ["", f"Paper (Fig. 5 text): {PAPER_FIG5_TEXT}.", ""]
+        md += ["", f"Paper (Fig. 5 text): {PAPER_FIG5_TEXT}.", "", "## Baselines on the same goals", ""]
+        md += baseline_summary(baselines) if baselines else ["(not evaluated)"]
         (out / "summary.md").write_text("\n".join(md) + "\n")
         written.append(out / "summary.md")
     for path in written:
