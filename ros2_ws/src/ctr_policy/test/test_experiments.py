@@ -23,7 +23,10 @@ from ctr_policy.processes import wait_until  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[4]
 PAPER_STUDY = REPO / "experiments" / "paper_study.yaml"
-TINY_BASE = "{total_steps: 2400, eval_interval: 1200, eval_goals: 10, warmup_steps: 1200, checkpoint_interval: 1200}"
+# a training of a few seconds: 50-step episodes of 4 robots, small networks, 3 evaluations of 10 goals
+TINY_OPTIONS = ("eval_goals: 10, warmup_steps: 400, num_envs: 4, episode_steps: 50, batch_size: 32, hidden_sizes: '32,32', "
+                "buffer_size: 5000, checkpoint_interval: 400")
+TINY_BASE = "{total_steps: 1200, eval_interval: 400, " + TINY_OPTIONS + "}"
 
 
 def write_grid(tmp_path: Path, body: str, name: str = "grid.yaml") -> Path:
@@ -149,7 +152,7 @@ def test_local_workers_train_every_cell_and_a_rerun_skips_them(tmp_path):
     for cell in grid.cells():
         folder = grid.cell_dir(cell)
         assert grid.is_done(cell)
-        assert json.loads((folder / "summary.json").read_text())["env_steps"] >= 2400
+        assert json.loads((folder / "summary.json").read_text())["env_steps"] >= 1200
         assert (folder / "policy.pt").exists() and (folder / "progress.csv").exists()
         assert json.loads((folder / "cell.json").read_text())["key"] == cell.key
     workers = {t.user_attrs.get("worker") for t in queue.open_study(grid).get_trials() if t.state == optuna.trial.TrialState.COMPLETE}
@@ -163,7 +166,7 @@ def test_a_killed_worker_s_cell_resumes_from_its_checkpoint(tmp_path):
     path = write_grid(tmp_path, f"""
         name: kill
         runs_dir: {tmp_path / 'runs'}
-        base: {{total_steps: 6000, eval_interval: 1200, eval_goals: 10, warmup_steps: 1200, checkpoint_interval: 1200}}
+        base: {{total_steps: 8000, eval_interval: 400, {TINY_OPTIONS}}}
         blocks: {{a: {{vary: {{seed: [1]}}}}}}
         """)
     grid = load_grid(path)
@@ -243,10 +246,10 @@ def test_train_reads_a_config_file_and_flags_override_it(tmp_path):
 def test_two_workers_share_one_grid_through_postgresql(postgres_url, tmp_path):
     """Two worker processes on one PostgreSQL queue (as two machines would be): every cell is
     trained exactly once, and the queue ends with one COMPLETE trial per cell."""
-    path = tiny_grid(tmp_path, seeds=(1, 2, 3))
+    path = tiny_grid(tmp_path, seeds=(1, 2))
     grid = load_grid(path)
     study = queue.open_study(grid, postgres_url)
-    assert queue.enqueue_cells(study, grid) == 3
+    assert queue.enqueue_cells(study, grid) == 2
     workers = [subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--storage", postgres_url,
                                  "--name", f"machine{i}"], env=child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                for i in range(2)]

@@ -115,7 +115,10 @@ def run_local(grid: Grid, workers: int, storage_url: str = "", progress: bool = 
             bar.n = done_steps
             bar.set_postfix(cells=f"{sum(grid.is_done(c) for c in cells)}/{len(cells)}")
             bar.refresh()
-            time.sleep(poll_s)
+            try:  # wake when a worker ends (the last one: the grid is done), else redraw every poll_s
+                next(p for p in procs if p.poll() is None).wait(timeout=poll_s)
+            except (StopIteration, subprocess.TimeoutExpired):
+                pass
     except KeyboardInterrupt:
         for p in procs:
             p.send_signal(signal.SIGINT)
