@@ -232,7 +232,8 @@ def fig6_tolerance(cells: list[Cell], evals: dict, out: Path) -> list[Path]:
             mean = np.array([[r["mean_error_mm"] for r in p] for p in per])
             std = np.array([[r["std_error_mm"] for r in p] for p in per])
             success = np.array([[r["success_rate"] for r in p] for p in per])
-            axes[0, j].errorbar(tol, mean.mean(0), yerr=std.mean(0), color=colour, marker="o", ms=3, capsize=2, label=f"{noise} (n={len(per)})")
+            m, sd = mean.mean(0), std.mean(0)  # the lower bar stops at 0 mm (errors are >= 0)
+            axes[0, j].errorbar(tol, m, yerr=[np.minimum(m, sd), sd], color=colour, marker="o", ms=3, capsize=2, label=f"{noise} (n={len(per)})")
             axes[1, j].plot(tol, success.mean(0), color=colour, marker="o", ms=3, label=noise)
             for k, t in enumerate(tol):
                 rows.append({"tubes": tubes, "noise_type": noise, "seeds": len(per), "tolerance_mm": float(t),
