@@ -59,14 +59,10 @@ def tolerance_sweep(act, tubes, tolerances_mm, goals: int, seed: int, step_prese
             "settled_success_rate_1mm": float(np.mean(held_mm <= 1.0)), "settled_p95_error_mm": float(np.percentile(held_mm, 95))}
 
 
-def track_shapes(policy, tubes, step_preset: str) -> list[dict]:
-    """Table 3's circle, square and triangle from sim_node's default joints (as ``ctr_policy.track_shapes``)."""
-    return track_shapes_with(None, tubes, policy)
-
-
-def track_shapes_with(controller, tubes, policy=None) -> list[dict]:
-    """The three shapes followed by ``controller`` (or ``policy`` when it is None), 1 mm waypoint
-    tolerance, 50 settling commands on the last waypoint."""
+def track_shapes(tubes, policy=None, controller=None) -> list[dict]:
+    """Table 3's circle, square and triangle from sim_node's default joints (as ``ctr_policy.track_shapes``),
+    followed by ``controller`` (or ``policy`` when it is None), 1 mm waypoint tolerance, 50
+    settling commands on the last waypoint."""
     from ctr_policy.track_shapes import path_metrics_mm, track_offline
     from ctr_policy.trajectories import SHAPES, shape_waypoints, tracking_stats_mm
 
@@ -79,29 +75,41 @@ def track_shapes_with(controller, tubes, policy=None) -> list[dict]:
     return rows
 
 
+def evaluate_controller(act, tubes, step_preset: str, tolerances_mm, goals: int, seed: int, policy=None) -> dict:
+    """Every report figure of one controller: the tolerance sweep on joint-uniform goals, 1 mm on
+    workspace-uniform goals, and the Table 3 shapes (followed by ``act``; ``policy`` gives their step preset)."""
+    return {"joint": tolerance_sweep(act, tubes, tolerances_mm, goals, seed, step_preset, "joint"),
+            "workspace": tolerance_sweep(act, tubes, [1.0], goals, seed, step_preset, "workspace"),
+            "shapes": track_shapes(tubes, policy=policy, controller=None if act is policy else act)}
+
+
+def cached(path: Path, settings: dict, compute) -> dict:
+    """``path``'s JSON when it was written with ``settings``; else ``{"settings": settings, **compute()}``, written atomically."""
+    try:
+        data = json.loads(path.read_text())
+        if data.get("settings") == settings:
+            return data
+    except (OSError, ValueError):
+        pass
+    data = {"settings": settings, **compute()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data))
+    tmp.replace(path)
+    return data
+
+
 def evaluate_cell(cell_dir: Path, tolerances_mm, goals: int, seed: int) -> dict:
-    """The cell's report evaluation, from the cache when it was made with the same settings and policy."""
+    """The cell's report evaluation, from the cache (``report_eval.json``) when it was made with the same settings and policy."""
     policy_path = cell_dir / "policy.pt"
-    cache = cell_dir / "report_eval.json"
     settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),
                 "policy_mtime_ns": policy_path.stat().st_mtime_ns}
-    if cache.exists():
-        try:
-            data = json.loads(cache.read_text())
-            if data.get("settings") == settings:
-                return data
-        except ValueError:
-            pass
-    policy, tubes = _load(policy_path)
-    preset = (policy.env or {}).get("step_preset", "release")
-    data = {"settings": settings,
-            "joint": tolerance_sweep(policy, tubes, tolerances_mm, goals, seed, preset, "joint"),
-            "workspace": tolerance_sweep(policy, tubes, [1.0], goals, seed, preset, "workspace"),
-            "shapes": track_shapes(policy, tubes, preset)}
-    tmp = cache.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data))
-    tmp.replace(cache)
-    return data
+
+    def compute() -> dict:
+        policy, tubes = _load(policy_path)
+        return evaluate_controller(policy, tubes, (policy.env or {}).get("step_preset", "release"), tolerances_mm, goals, seed, policy)
+
+    return cached(cell_dir / "report_eval.json", settings, compute)
 
 
 def evaluate_baselines(out_cache: Path, tube_sets, tolerances_mm, goals: int, seed: int) -> dict:
@@ -115,27 +123,18 @@ def evaluate_baselines(out_cache: Path, tube_sets, tolerances_mm, goals: int, se
 
     settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),
                 "tube_sets": list(tube_sets)}
-    if out_cache.exists():
-        try:
-            data = json.loads(out_cache.read_text())
-            if data.get("settings") == settings:
-                return data
-        except ValueError:
-            pass
-    data = {"settings": settings, "rows": {}}
-    for name in tube_sets:
-        path = default_policy_for(name)
-        policy, tubes = _load(path)
-        data["rows"][f"shipped:{name}"] = {"tubes": name, "controller": f"shipped policy ({path.name}, type 4, 500k steps)",
-                                           "joint": tolerance_sweep(policy, tubes, tolerances_mm, goals, seed, "release"),
-                                           "workspace": tolerance_sweep(policy, tubes, [1.0], goals, seed, "release", "workspace"),
-                                           "shapes": track_shapes(policy, tubes, "release")}
-        tubes = resolve_tubes(name)
-        jacobian = JacobianController(tubes, StepLimits.preset("release"))
-        data["rows"][f"jacobian:{name}"] = {"tubes": name, "controller": "Jacobian (model-based)",
-                                            "joint": tolerance_sweep(jacobian, tubes, tolerances_mm, goals, seed, "release"),
-                                            "workspace": tolerance_sweep(jacobian, tubes, [1.0], goals, seed, "release", "workspace"),
-                                            "shapes": track_shapes_with(jacobian, tubes)}
-    out_cache.parent.mkdir(parents=True, exist_ok=True)
-    out_cache.write_text(json.dumps(data))
-    return data
+
+    def compute() -> dict:
+        rows = {}
+        for name in tube_sets:
+            path = default_policy_for(name)
+            policy, tubes = _load(path)
+            rows[f"shipped:{name}"] = {"tubes": name, "controller": f"shipped policy ({path.name}, type 4, 500k steps)",
+                                       **evaluate_controller(policy, tubes, "release", tolerances_mm, goals, seed, policy)}
+            tubes = resolve_tubes(name)
+            jacobian = JacobianController(tubes, StepLimits.preset("release"))
+            rows[f"jacobian:{name}"] = {"tubes": name, "controller": "Jacobian (model-based)",
+                                        **evaluate_controller(jacobian, tubes, "release", tolerances_mm, goals, seed)}
+        return {"rows": rows}
+
+    return cached(out_cache, settings, compute)

@@ -106,12 +106,19 @@ class Grid:
     def cell_dir(self, cell: Cell) -> Path:
         return self.root / "cells" / cell.key
 
+    def summary(self, cell: Cell) -> dict:
+        """The cell's ``summary.json`` (what ``ctr_policy.train`` writes at the end), or {} while there is none."""
+        try:
+            data = json.loads((self.cell_dir(cell) / "summary.json").read_text())
+        except (OSError, ValueError):
+            return {}
+        return data if isinstance(data, dict) else {}
+
     def is_done(self, cell: Cell) -> bool:
         """True when the cell's ``summary.json`` says it trained to ``total_steps``."""
-        summary = self.cell_dir(cell) / "summary.json"
         try:
-            return int(json.loads(summary.read_text())["env_steps"]) >= cell.config.total_steps
-        except (OSError, ValueError, KeyError, TypeError):
+            return int(self.summary(cell)["env_steps"]) >= cell.config.total_steps
+        except (KeyError, TypeError, ValueError):
             return False
 
     def train_argv(self, cell: Cell) -> list[str]:

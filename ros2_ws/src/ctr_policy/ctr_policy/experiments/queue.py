@@ -105,11 +105,9 @@ class Heartbeat:
 
 
 def _summary_value(grid: Grid, cell: Cell) -> float:
-    import json
-
     try:
-        return float(json.loads((grid.cell_dir(cell) / "summary.json").read_text())["success_rate"])
-    except (OSError, ValueError, KeyError, TypeError):
+        return float(grid.summary(cell)["success_rate"])
+    except (KeyError, TypeError, ValueError):
         return float("nan")
 
 

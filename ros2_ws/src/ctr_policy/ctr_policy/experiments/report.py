@@ -75,16 +75,19 @@ def _write_csv(path: Path, rows: list[dict]) -> Path:
     return path
 
 
+def _save(plt, fig, png: Path, dpi: int = 90) -> Path:
+    fig.tight_layout()
+    fig.savefig(png, dpi=dpi)
+    plt.close(fig)
+    return png
+
+
 def _progress(grid: Grid, cell: Cell) -> list[dict]:
     path = grid.cell_dir(cell) / "progress.csv"
     if not path.exists():
         return []
     with open(path) as fh:
         return list(csv.DictReader(fh))
-
-
-def _n_tubes(cell: Cell) -> int:
-    return int(str(cell.value("tubes"))[-1]) if str(cell.value("tubes")).startswith("paper") else 0
 
 
 # ----------------------------------------------------------------------------- Fig. 3 and 4
@@ -110,10 +113,7 @@ def fig3_goal_sampling(out: Path, tube_sets=("paper2", "paper3", "paper4"), coun
         ax.hist(np.hypot(workspace[:, 0], workspace[:, 1]), bins=bins, alpha=0.6, label="workspace-uniform")
         ax.set(title=f"{tubes}: radial distribution", xlabel="radial distance (mm)", ylabel="goals")
         ax.legend()
-    fig.tight_layout()
-    png = out / "fig3_goal_sampling.png"
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    png = _save(plt, fig, out / "fig3_goal_sampling.png")
     return [png, _write_csv(out / "fig3_goal_sampling.csv", rows)]
 
 
@@ -138,10 +138,7 @@ def fig4_workspace(out: Path, tube_sets=("paper2", "paper3", "paper4"), seed: in
         ax.legend(fontsize=7, loc="lower left")
         rows.append({"tubes": name, "tip_x_range_mm": float(np.ptp(tips[:, 0])), "tip_z_max_mm": float(tips[:, 2].max()),
                      "tip_z_min_mm": float(tips[:, 2].min())})
-    fig.tight_layout()
-    png = out / "fig4_workspace.png"
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    png = _save(plt, fig, out / "fig4_workspace.png")
     return [png, _write_csv(out / "fig4_workspace.csv", rows)]
 
 
@@ -189,10 +186,7 @@ def fig5_learning(grid: Grid, cells: list[Cell], out: Path, group_field: str = "
         axes[1, j].set(title=f"{tubes}: evaluation mean error", xlabel="training steps", ylabel="mean final error (mm)", yscale="log")
         axes[0, j].legend(fontsize=8)
     fig.suptitle("mean over seeds, band = min-max over seeds (held-out evaluation set of each run)")
-    fig.tight_layout()
-    png = out / f"{stem}.png"
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    png = _save(plt, fig, out / f"{stem}.png")
     return [png, _write_csv(out / f"{stem}.csv", rows)]
 
 
@@ -244,10 +238,7 @@ def fig6_tolerance(cells: list[Cell], evals: dict, out: Path) -> list[Path]:
         axes[1, j].set(title=f"{tubes}: success vs evaluation tolerance", xlabel="evaluation tolerance (mm)", ylabel="success rate", ylim=(0, 1.02))
         axes[0, j].legend(fontsize=8)
     fig.suptitle("stop at first success (the paper's rule); mean over seeds")
-    fig.tight_layout()
-    png = out / "fig6_tolerance.png"
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    png = _save(plt, fig, out / "fig6_tolerance.png")
     return [png, _write_csv(out / "fig6_tolerance.csv", rows)]
 
 
@@ -341,11 +332,7 @@ def fig7_tracking(cells: list[Cell], evals: dict, out: Path) -> list[Path]:
                 ax.title.set_fontsize(8)
         axes[0, 0].legend(fontsize=7)
         fig.suptitle(f"{tubes}: trajectories per exploration type (Fig. 7)")
-        fig.tight_layout()
-        png = out / f"fig7_tracking_{tubes}.png"
-        fig.savefig(png, dpi=80)
-        plt.close(fig)
-        pngs.append(png)
+        pngs.append(_save(plt, fig, out / f"fig7_tracking_{tubes}.png", dpi=80))
     return pngs
 
 
@@ -384,10 +371,7 @@ def fig8_q_values(grid: Grid, cells: list[Cell], out: Path, types=("type1", "typ
         rows.append({"cell": cell.key, "noise_type": cell.value("noise_type"), "points": points, "q_min": float(q.min()), "q_max": float(q.max()),
                      "q_std": float(q.std()), "q01_std": float(q01.std()), "explored_radius_max_mm": float(np.hypot(tips[:, 0], tips[:, 1]).max()),
                      "explored_z_max_mm": float(tips[:, 2].max())})
-    fig.tight_layout()
-    png = out / "fig8_q_values.png"
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    png = _save(plt, fig, out / "fig8_q_values.png")
     return [png, _write_csv(out / "fig8_q_values.csv", rows)]
 
 
@@ -395,9 +379,7 @@ def fig8_q_values(grid: Grid, cells: list[Cell], out: Path, types=("type1", "typ
 def cell_rows(grid: Grid, cells: list[Cell], evals: dict) -> list[dict]:
     rows = []
     for cell in cells:
-        summary = {}
-        if grid.is_done(cell):
-            summary = json.loads((grid.cell_dir(cell) / "summary.json").read_text())
+        summary = grid.summary(cell) if grid.is_done(cell) else {}
         e = evals.get(cell.key)
         one = next((r for r in e["joint"]["per_tolerance"] if abs(r["tolerance_mm"] - 1.0) < 1e-9), {}) if e else {}
         rows.append({"cell": cell.key, "blocks": "+".join(cell.blocks), "tubes": cell.value("tubes"), "noise_type": cell.value("noise_type"),

@@ -138,10 +138,7 @@ def run_local(grid: Grid, workers: int, storage_url: str = "", progress: bool = 
 def status_rows(grid: Grid) -> list[dict]:
     rows = []
     for cell in grid.cells():
-        folder = grid.cell_dir(cell)
-        summary = {}
-        if grid.is_done(cell):
-            summary = json.loads((folder / "summary.json").read_text())
+        summary = grid.summary(cell) if grid.is_done(cell) else {}
         rows.append({"cell": cell.key, "blocks": ",".join(cell.blocks), "steps": cell_steps(grid, cell), "budget": cell.config.total_steps,
                      "success_rate": summary.get("success_rate", ""), "wall_s": summary.get("wall_s", "")})
     return rows
