@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ctr_policy import bag_io
-from ctr_policy.bag_reindex import reindex_bag
+from ctr_policy import bags as bag_io
+from ctr_policy.bags.reindex import reindex_bag
 
 
 def installed(package: str, executable: str) -> Path:

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ctr_policy.cli import GraphClient
-from ctr_policy.policy_paths import default_policy_for
-from ctr_policy.processes import NodeProcess
+from ctr_policy.nodes.graph_client import GraphClient
+from ctr_policy.deploy.policy_paths import default_policy_for
+from ctr_policy.testing.processes import NodeProcess
 
 SECTION = "## Closed loop"
 

@@ -10,7 +10,7 @@ Nothing in the nodes is instrumented; everything is derived from the messages:
 
 * **which state each command was computed from**: the policy is deterministic, so each command
   is matched to the joint state (and its tip, recomputed with the sim's kinematics) that
-  reproduces it through :func:`ctr_policy.controller.policy_increments` with the same NumPy
+  reproduces it through :func:`ctr_policy.control.controller.policy_increments` with the same NumPy
   policy (bit-identical for policy_node's NumPy policy; within 1e-4 of a step, for a node from
   ``--node-source`` that still runs the float32 torch policy). A command is *stale* when that state is not newer than the state of the previous
   command (the same state acted on twice, or an older one); *unmatched* when no recent state
@@ -42,11 +42,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ctr_policy.cli import GraphClient
-from ctr_policy.controller import policy_increments, policy_step_sizes
-from ctr_policy.numpy_policy import load_numpy_policy
-from ctr_policy.policy_paths import default_policy_for
-from ctr_policy.processes import NodeProcess
+from ctr_policy.nodes.graph_client import GraphClient
+from ctr_policy.control.controller import policy_increments, policy_step_sizes
+from ctr_policy.deploy.numpy_policy import load_numpy_policy
+from ctr_policy.deploy.policy_paths import default_policy_for
+from ctr_policy.testing.processes import NodeProcess
 from ctr_sim import kinematics
 from ctr_sim.command_validation import validate_joint_delta
 from ctr_sim.ros_conversions import joints_from_joint_state, stamp_to_s

@@ -5,14 +5,14 @@
 Paths, all on the same shipped policy file and the same inputs, in one process, one thread each
 (``torch.set_num_threads(1)``, ``OPENBLAS_NUM_THREADS=1``, onnxruntime with one intra-op thread):
 
-* ``torch eager``: :meth:`ctr_policy.policy_io.Policy.act` (the previous deployed path: torch
+* ``torch eager``: :meth:`ctr_policy.deploy.policy_io.Policy.act` (the previous deployed path: torch
   under ``no_grad``, float32) -- the baseline of every ratio;
 * ``torch inference_mode``: the same modules under ``torch.inference_mode()``;
-* ``numpy act_one``: :meth:`ctr_policy.numpy_policy.NumpyPolicy.act_one`, float64 (what
+* ``numpy act_one``: :meth:`ctr_policy.deploy.numpy_policy.NumpyPolicy.act_one`, float64 (what
   policy_node uses) and float32;
 * ``numpy act (batch of 1)``: the batched NumPy path;
-* ``onnxruntime``: :class:`ctr_policy.onnx_policy.OnnxPolicy` (float64 graph);
-* ``control step``: what policy_node runs per command, :func:`ctr_policy.controller.policy_increments`
+* ``onnxruntime``: :class:`ctr_policy.deploy.onnx_policy.OnnxPolicy` (float64 graph);
+* ``control step``: what policy_node runs per command, :func:`ctr_policy.control.controller.policy_increments`
   (Eq. 2 observation, inference, Eq. 7 scaling), with the torch and with the NumPy policy.
 
 Each figure is the median over ``--repeats`` blocks of ``--calls`` calls after a warm-up; the
@@ -35,10 +35,10 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from ctr_policy.controller import policy_increments, policy_step_sizes  # noqa: E402
-from ctr_policy.numpy_policy import NumpyPolicy  # noqa: E402
-from ctr_policy.policy_io import load_policy  # noqa: E402
-from ctr_policy.policy_paths import default_policy_for  # noqa: E402
+from ctr_policy.control.controller import policy_increments, policy_step_sizes  # noqa: E402
+from ctr_policy.deploy.numpy_policy import NumpyPolicy  # noqa: E402
+from ctr_policy.deploy.policy_io import load_policy  # noqa: E402
+from ctr_policy.deploy.policy_paths import default_policy_for  # noqa: E402
 from ctr_sim.env import CtrReachEnv  # noqa: E402
 
 
@@ -88,7 +88,7 @@ def bench_tubes(tubes: str, calls: int, repeats: int, seed: int) -> dict:
         "numpy act (batch of 1)": (fast.act, batched),
     }
     try:
-        from ctr_policy.onnx_policy import OnnxPolicy
+        from ctr_policy.deploy.onnx_policy import OnnxPolicy
 
         onnx_policy = OnnxPolicy(fast)
         paths["onnxruntime (float64 graph)"] = (onnx_policy.act, batched)

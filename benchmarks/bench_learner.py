@@ -26,9 +26,9 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from torch import nn  # noqa: E402
 
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings  # noqa: E402
-from ctr_policy.her_buffer import HerReplayBuffer  # noqa: E402
-from ctr_sim.env import BatchedCtrReach, sparse_reward  # noqa: E402
+from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings  # noqa: E402
+from ctr_policy.learning.her_buffer import HerReplayBuffer  # noqa: E402
+from ctr_sim.env import BatchedCtrReach  # noqa: E402
 
 
 def mlp(i, o, hidden):
@@ -84,7 +84,7 @@ def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False):
     obs = env.reset()
     t_max = env.max_episode_steps
     agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(hidden_sizes=hidden, twin_critics=twin, target_noise=0.2 if td3 else 0.0, policy_delay=2 if td3 else 1))
-    buf = HerReplayBuffer(env.obs_dim, 3, env.action_dim, t_max, 100 * t_max, lambda g1, g2: sparse_reward(g1, g2, 1e-3), seed=0)
+    buf = HerReplayBuffer(env.obs_dim, 3, env.action_dim, t_max, 100 * t_max, seed=0)
     rng = np.random.default_rng(0)
     for _ in range(4):  # fill with real episodes
         o = np.empty((8, t_max + 1, env.obs_dim), np.float32)
@@ -98,7 +98,7 @@ def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False):
         o[:, t_max], ag[:, t_max] = obs["observation"], obs["achieved_goal"]
         buf.add_episodes(o, ag, g, act)
         agent.features.update(o, ag, np.repeat(g[:, :1], t_max + 1, axis=1))
-    return (lambda: agent.update(buf.sample(batch))), agent.features.dim, env.action_dim
+    return (lambda: agent.update(buf.sample(batch, 1e-3))), agent.features.dim, env.action_dim
 
 
 def rate(fn, seconds, clock=time.perf_counter):

@@ -19,7 +19,7 @@ import time
 import numpy as np
 import rclpy
 from ctr_interfaces.msg import JointDelta
-from ctr_policy.processes import NodeProcess
+from ctr_policy.testing.processes import NodeProcess
 from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node

@@ -12,7 +12,9 @@ import argparse
 
 import numpy as np
 
-from ctr_sim.env import DEFAULT_EPISODE_STEPS, BatchedCtrReach
+from ctr_sim.env import BatchedCtrReach
+
+from ctr_sim.limits import DEFAULT_EPISODE_STEPS
 from ctr_sim.kinematics import sample_joints
 
 

@@ -2,7 +2,7 @@
 
     python benchmarks/failure_breakdown.py --policy ros2_ws/src/ctr_policy/policies/paper2.pt [--goals 1000] [--seed 7] [--episode-steps 0] [--plot out.png]
 
-Runs the evaluation's episode (``ctr_policy.evaluation.rollout``: the episode stops at the first
+Runs the evaluation's episode (``ctr_policy.evaluation.rollout.rollout``: the episode stops at the first
 step within the tolerance) on the held-out set and prints, in millimetres,
 * the mean final error, the share of it owed to goals ending more than 10 mm off, and the mean of
   the others;
@@ -22,9 +22,9 @@ import json
 
 import numpy as np
 
-from ctr_policy.evaluation import held_out_env, rollout
-from ctr_policy.policy_io import load_policy
-from ctr_sim.env import goal_errors_m
+from ctr_policy.evaluation.rollout import held_out_env, rollout
+from ctr_policy.deploy.policy_io import load_policy
+from ctr_sim.mdp import goal_errors_m
 from ctr_sim.tubes import tubes_from_dict
 
 FAR_MM = 10.0

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings
-from ctr_policy.evaluation import evaluate_actions
-from ctr_policy.train import Trainer
+from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.evaluation.rollout import evaluate_actions
+from ctr_policy.learning.train import Trainer
 
 TEST_FILE = Path(__file__).resolve().parents[1] / "ros2_ws/src/ctr_policy/test/test_must_learn.py"
 

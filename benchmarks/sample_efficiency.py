@@ -7,7 +7,7 @@
 Every learner trains on the same environment (``ctr_sim.env``: the batched env inside our
 Trainer, its Gymnasium form ``CtrReachEnv`` for SB3, same tube set, step limits and episode
 length), for the same budgets of environment steps, with the same seeds, one torch thread each,
-and is scored the same way: :func:`ctr_policy.evaluation.evaluate_actions` on ``--eval-goals``
+and is scored the same way: :func:`ctr_policy.evaluation.rollout.evaluate_actions` on ``--eval-goals``
 held-out goals of ``--eval-seed`` at 1 mm (success = the tip within 1 mm at some step, the
 episode stopping there, as policy_node's reach_goal does; the mean / median final error in mm).
 Training stops at each budget, is evaluated, and continues; the CPU seconds printed are those of
@@ -15,7 +15,7 @@ training up to that budget (``time.process_time`` of this process, evaluations e
 
 Learners:
 
-* ``ours``: :class:`ctr_policy.train.Trainer` with :class:`ctr_policy.config.TrainConfig`'s
+* ``ours``: :class:`ctr_policy.learning.train.Trainer` with :class:`ctr_policy.learning.config.TrainConfig`'s
   defaults and ``total_steps`` = the largest budget (so schedules that follow the budget see the
   whole run), plus ``--ours key=value`` overrides (e.g. ``--ours tolerance_decay_steps=90000``).
 * ``sb3-ddpg``: SB3 DDPG with HerReplayBuffer (future strategy, 4 sampled goals) and the paper's
@@ -47,9 +47,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from ctr_policy.config import TrainConfig  # noqa: E402
-from ctr_policy.evaluation import evaluate_actions  # noqa: E402
-from ctr_sim.env import CtrReachEnv, StepLimits  # noqa: E402
+from ctr_policy.learning.config import TrainConfig  # noqa: E402
+from ctr_policy.evaluation.rollout import evaluate_actions  # noqa: E402
+from ctr_sim.env import CtrReachEnv  # noqa: E402
+from ctr_sim.limits import StepLimits  # noqa: E402
 
 LEARNERS = ("ours", "sb3-ddpg", "sb3-td3")
 TABLE2 = {"buffer_size": 10_000, "batch_size": 256, "gamma": 0.95, "tau": 0.001, "learning_rate": 1e-3, "net_arch": [128, 128, 128],
@@ -76,7 +77,7 @@ def parse_overrides(pairs) -> dict:
 
 def run_ours(seed: int, budgets, args, overrides: dict):
     """Yield (budget, cpu_s, scores) for our Trainer, stopping at each budget."""
-    from ctr_policy.train import Trainer
+    from ctr_policy.learning.train import Trainer
 
     with tempfile.TemporaryDirectory(prefix="sample_efficiency_") as out_dir:
         config = TrainConfig(tubes=args.tubes, total_steps=max(budgets), seed=seed, threads=1, progress=False, out_dir=out_dir, **overrides)

@@ -92,9 +92,9 @@ def main(argv=None) -> int:
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState
 
-    from ctr_policy.cli import GraphClient
-    from ctr_policy.processes import NodeProcess
-    from ctr_policy.trajectories import circle
+    from ctr_policy.nodes.graph_client import GraphClient
+    from ctr_policy.testing.processes import NodeProcess
+    from ctr_policy.control.trajectories import circle
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))

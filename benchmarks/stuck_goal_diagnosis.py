@@ -21,11 +21,11 @@ import json
 import numpy as np
 import torch
 
-from ctr_policy.config import TrainConfig
-from ctr_policy.ddpg import extension_window_coordinates
-from ctr_policy.evaluation import held_out_env
-from ctr_policy.train import Trainer
-from ctr_sim.env import goal_errors_m
+from ctr_policy.learning.config import TrainConfig
+from ctr_policy.deploy.actor import extension_window_coordinates
+from ctr_policy.evaluation.rollout import held_out_env
+from ctr_policy.learning.train import Trainer
+from ctr_sim.mdp import goal_errors_m
 
 
 def main() -> None:

@@ -8,7 +8,7 @@ Table 2)::
     python examples/sb3_her.py --env-id CtrReach2Tube-v0 --steps 3000 --seed 0 --out runs/sb3_her
 
 A few thousand steps only prove the wiring; the project's own learner (``python -m
-ctr_policy.train``) is what reaches the figures of docs/learning.md. Needs
+ctr_policy.learning.train``) is what reaches the figures of docs/learning.md. Needs
 ``stable-baselines3==2.9.2`` (requirements/python.txt).
 """
 

@@ -9,7 +9,7 @@ action, and prints the mean tracking error. Leaves in ``demo_output/``:
 * ``bag/``: an MCAP bag (rosbag2 layout: ``bag_0.mcap`` + ``metadata.yaml``) of ``joint_states``,
   ``tip_pose``, ``joint_delta``, ``backbone``, ``tf``, ``robot_markers``, the policy's
   ``current_goal`` and ``current_path``, and the requested path (``demo/path``), recorded by
-  ``ctr_policy.bag_recorder.BagRecorder`` from before the nodes start;
+  ``ctr_policy.nodes.bag_recorder.BagRecorder`` from before the nodes start;
 * ``sim_node.log``, ``policy_node.log`` and ``result.json`` (``outcome``: see below).
 
 Outcome and exit status (:func:`outcome`), printed as the last line, after both nodes are stopped
@@ -55,9 +55,9 @@ def main() -> int:
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
-    from ctr_policy.policy_paths import default_policy_for
-    from ctr_policy.processes import NodeProcess
-    from ctr_policy.trajectories import plot_tracking, shape_waypoints, tracking_stats_mm
+    from ctr_policy.deploy.policy_paths import default_policy_for
+    from ctr_policy.testing.processes import NodeProcess
+    from ctr_policy.control.trajectories import plot_tracking, shape_waypoints, tracking_stats_mm
 
     policy = args.policy or str(default_policy_for(args.tubes))
     if not Path(policy).exists():
@@ -86,7 +86,7 @@ def main() -> int:
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
     print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}", flush=True)
-    from ctr_policy.cli import GraphClient
+    from ctr_policy.nodes.graph_client import GraphClient
 
     # The recorder subscribes before the nodes start, so the bag holds the run from its first message.
     client = GraphClient("demo_policy", domain_id=domain_id)
@@ -111,10 +111,9 @@ def main() -> int:
                 print(f"  waypoint {fb.waypoint_index + 1:3d}/{len(waypoints)}: error {fb.error_m * 1e3:6.3f} mm", flush=True)
 
         started = time.monotonic()
-        if recorder is not None:
-            from ctr_sim.ros_conversions import path_msg
+        from ctr_sim.ros_conversions import path_msg
 
-            recorder.publish(path_pub, path_msg(client.node.get_clock().now().to_msg(), waypoints))
+        recorder.publish(path_pub, path_msg(client.node.get_clock().now().to_msg(), waypoints))
         status, result = client.follow(waypoints, tolerance_m=args.tolerance_mm * 1e-3, on_feedback=feedback,
                                        wait_s=max(10.0, args.timeout_s - 30.0))
         elapsed = time.monotonic() - started
@@ -124,10 +123,8 @@ def main() -> int:
         return 1
     finally:
         signal.alarm(0)
-        if recorder is not None:
-            recorder.close()
-        if client is not None:
-            client.close()
+        recorder.close()
+        client.close()
         pol.stop()
         sim.stop()
 
@@ -142,15 +139,13 @@ def main() -> int:
     code, verdict = outcome(status, len(waypoints), errors, args.tolerance_mm * 1e-3, args.require_tolerance)
     summary = {"outcome": verdict, "exit_status": code, "status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,
                "waypoints": len(waypoints), "followed": len(followed), "elapsed_s": elapsed, **stats,
-               "png": str(png), "bag": str(bag_dir) if recorder is not None else None,
-               "bag_counts": dict(recorder.counts) if recorder is not None else None}
+               "png": str(png), "bag": str(bag_dir), "bag_counts": dict(recorder.counts)}
     (out / "result.json").write_text(json.dumps(summary, indent=2))
     print(f"demo: follow_path {status}: {result.message}")
     print(f"demo: mean tracking error {stats['mean_mm']:.3f} mm (std {stats['std_mm']:.3f} mm, max {stats['max_mm']:.3f} mm) "
           f"over {len(followed)} waypoints in {elapsed:.1f} s")
     print(f"demo: plot {png}")
-    if recorder is not None:
-        print(f"demo: bag {bag_dir} ({sum(recorder.counts.values())} messages: {dict(recorder.counts)})")
+    print(f"demo: bag {bag_dir} ({sum(recorder.counts.values())} messages: {dict(recorder.counts)})")
     print(f"demo: {verdict} (exit {code})")
     return code
 
@@ -195,8 +190,8 @@ def start_recorder(node, bag_dir: Path):
     from nav_msgs.msg import Path as PathMsg
     from rclpy.qos import DurabilityPolicy, QoSProfile
 
-    from ctr_policy.bag_recorder import BagRecorder, message_class
-    from ctr_policy.bag_io import BagError
+    from ctr_policy.nodes.bag_recorder import BagRecorder, message_class
+    from ctr_policy.bags import BagError
 
     topics = {}
     for topic, type_name in RECORDED.items():

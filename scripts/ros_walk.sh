@@ -36,7 +36,7 @@ ctr goal-pose 0.030 -0.006 0.076 --timeout-s 60
 ctr tf ctr_base ctr_tip | tee $OUT/tip_after.txt
 kill -INT $RECORDER && wait $RECORDER
 ctr bag-info $OUT/bag
-python -m ctr_policy.marker_render --bag $OUT/bag --view rviz --out $OUT/rviz.png
-python -m ctr_policy.marker_render --bag $OUT/bag --view foxglove --out $OUT/foxglove.png
+python -m ctr_policy.nodes.marker_render --bag $OUT/bag --view rviz --out $OUT/rviz.png
+python -m ctr_policy.nodes.marker_render --bag $OUT/bag --view foxglove --out $OUT/foxglove.png
 # walk:end
 echo "ros_walk: done ($OUT)"

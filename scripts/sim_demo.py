@@ -23,7 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from ctr_policy.processes import NodeProcess
+from ctr_policy.testing.processes import NodeProcess
 from ctr_sim import kinematics
 from ctr_sim.ros_conversions import joints_from_joint_state
 

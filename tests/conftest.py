@@ -1,8 +1,7 @@
 """Cross-package tests run against the built workspace (``source scripts/env.sh`` first; make test does).
 
-None of them joins a DDS graph; discovery is kept on this machine all the same.
+The shared harness (domain ids, ros_context, waits, installed executables) is :mod:`ctr_sim.testing`;
+it keeps DDS discovery on this machine.
 """
 
-import os
-
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+pytest_plugins = ["ctr_sim.testing"]

@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
+
+from ctr_sim.testing import import_script
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _demo():
-    spec = importlib.util.spec_from_file_location("demo_policy", ROOT / "scripts" / "demo_policy.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["demo_policy"] = module
-    spec.loader.exec_module(module)
-    return module
+    return import_script(ROOT / "scripts" / "demo_policy.py")
 
 
 def test_every_waypoint_within_tolerance_is_success():

@@ -3,7 +3,6 @@ once (not after its 90 s wait) and never leaves sim_node / policy_node running."
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import time
@@ -11,29 +10,30 @@ from pathlib import Path
 
 import pytest
 
+from ctr_sim.testing import ros_env, wait_until
+
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.timeout(180)
 
 
-def start_demo(tmp_path: Path, *args: str) -> subprocess.Popen:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(80 + os.getpid() % 20), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+def start_demo(tmp_path: Path, domain_id: int, *args: str) -> subprocess.Popen:
     return subprocess.Popen(["bash", str(ROOT / "scripts" / "demo.sh"), "--out", str(tmp_path / "out"), *args],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
-def test_a_policy_that_does_not_load_is_reported_at_once(tmp_path):
+def test_a_policy_that_does_not_load_is_reported_at_once(tmp_path, domain_id):
     bad = tmp_path / "broken.pt"
     bad.write_bytes(b"not a torch file")
     started = time.monotonic()
-    proc = start_demo(tmp_path, "--policy", str(bad))
+    proc = start_demo(tmp_path, domain_id, "--policy", str(bad))
     output, _ = proc.communicate(timeout=120)
     assert proc.returncode != 0
     assert "policy_node exited with code 2" in output and "policy_path" in output, output
     assert time.monotonic() - started < 80  # the server wait alone was 90 s
 
 
-def test_sigterm_stops_both_nodes(tmp_path):
-    proc = start_demo(tmp_path, "--points", "400")
+def test_sigterm_stops_both_nodes(tmp_path, domain_id):
+    proc = start_demo(tmp_path, domain_id, "--points", "400")
     try:
         for line in proc.stdout:  # the nodes are up once the demo starts following
             if "following" in line:
@@ -44,10 +44,7 @@ def test_sigterm_stops_both_nodes(tmp_path):
         assert children, "no node processes found"
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=60)
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and any(_alive(p) for p in children):
-            time.sleep(0.2)
-        assert not any(_alive(p) for p in children), "nodes orphaned after SIGTERM"
+        wait_until(lambda: not any(_alive(p) for p in children), 30, "the nodes to exit after SIGTERM (orphaned?)", interval_s=0.2)
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -29,11 +29,16 @@ def _is_command(path: Path) -> bool:
 
 
 def python_modules() -> list[str]:
+    """Every ``python -m`` target of the packages: modules with a ``__main__`` guard, and packages with ``__main__.py``."""
     modules = []
     for pkg in ("ctr_sim", "ctr_policy"):
-        for path in sorted((SRC / pkg / pkg).glob("*.py")):
-            if path.name != "__init__.py" and _is_command(path):
-                modules.append(f"{pkg}.{path.stem}")
+        root = SRC / pkg / pkg
+        for path in sorted(root.rglob("*.py")):
+            parts = (pkg,) + path.relative_to(root).with_suffix("").parts
+            if path.name == "__main__.py":
+                modules.append(".".join(parts[:-1]))
+            elif path.name != "__init__.py" and _is_command(path):
+                modules.append(".".join(parts))
     return modules
 
 
@@ -58,7 +63,10 @@ def _run(cmd):
 def test_the_command_lists_are_complete():
     names = {p.name for p in installed_executables()}
     assert {"sim_node", "policy_node", "trainer_node", "recorder_node", "ctr", "ctr_cli"} <= names
-    assert {"ctr_policy.train", "ctr_policy.evaluate", "ctr_policy.track_shapes", "ctr_sim.cli"} <= set(python_modules())
+    # the documented entry points, kept where the layout moved their code, and the packages' own
+    documented = {"ctr_policy.train", "ctr_policy.evaluate", "ctr_policy.track_shapes", "ctr_policy.export_policy", "ctr_policy.search",
+                  "ctr_policy.robustness", "ctr_policy.experiments", "ctr_policy.bags", "ctr_policy.cli", "ctr_sim.cli"}
+    assert documented | {"ctr_policy.learning.train", "ctr_policy.evaluation.evaluate"} <= set(python_modules())
 
 
 def test_every_command_answers_help():
@@ -79,7 +87,7 @@ def test_node_help_lists_its_parameters(node, parameter):
 
 def test_train_help_keeps_its_percent_signs():
     out = _run([sys.executable, "-m", "ctr_policy.train", "--help"]).stdout
-    assert "40 % of goals" in " ".join(out.split())  # argparse wraps the help text
+    assert "(Table 2: 29.4 %)" in " ".join(out.split())  # argparse wraps the help text
 
 
 def test_ctr_is_on_path_after_sourcing_env_sh():

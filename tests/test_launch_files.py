@@ -11,7 +11,6 @@ value. Where ``launch`` imports (a full ROS 2 install), the descriptions are als
 from __future__ import annotations
 
 import ast
-import itertools
 import os
 from pathlib import Path
 
@@ -19,14 +18,14 @@ import pytest
 import yaml
 
 rclpy = pytest.importorskip("rclpy")
-from ament_index_python.packages import get_package_prefix, get_package_share_directory  # noqa: E402
+from ament_index_python.packages import get_package_share_directory  # noqa: E402
 
-from ctr_policy.cli import GraphClient  # noqa: E402
-from ctr_policy.processes import NodeProcess  # noqa: E402
+from ctr_policy.nodes.graph_client import GraphClient  # noqa: E402
+from ctr_policy.testing.processes import NodeProcess  # noqa: E402
+from ctr_sim.testing import allocate_domain_id, installed_executable  # noqa: E402
 
 SHARE = Path(get_package_share_directory("ctr_bringup"))
 LAUNCH_FILES = sorted((SHARE / "launch").glob("*.launch.py"))
-_COUNTER = itertools.count()
 
 
 def _literal_strings(node) -> list[str]:
@@ -56,7 +55,7 @@ def test_launch_files_name_installed_executables_and_files(path):
     for node in nodes:
         if node["optional"]:  # rviz2: only with rviz:=true, from a full ROS install
             continue
-        exe = Path(get_package_prefix(node["package"])) / "lib" / node["package"] / node["executable"]
+        exe = installed_executable(node["package"], node["executable"])  # FileNotFoundError naming it if not
         assert exe.is_file() and os.access(exe, os.X_OK), exe
         for name in node["param_files"]:
             file = SHARE / "config" / name
@@ -89,22 +88,26 @@ def test_each_node_starts_with_its_parameter_file_and_takes_every_value(tmp_path
     # One node at a time, each on a domain of its own: trainer_node refuses to start beside a
     # policy_node that publishes on joint_delta (one controller at a time), as a launch of both would.
     for (pkg, exe, node_name), file in targets.items():
-        domain_id = 1 + (os.getpid() * 7 + 31 + next(_COUNTER)) % 101
-        process = NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log", ros_args=["--params-file", str(file)], cwd=tmp_path)
-        client = GraphClient("launch_check", domain_id=domain_id)
-        try:
-            expected = yaml.safe_load(file.read_text())[node_name]["ros__parameters"]
-            actual = _node_parameters(client, node_name)
-            missing = sorted(set(expected) - set(actual))
-            assert not missing, f"{file.name}: not parameters of {node_name}: {missing}"
-            for key, value in expected.items():
-                if isinstance(value, (int, float, list)):
-                    assert actual[key] == pytest.approx(value), key
-                else:
-                    assert actual[key] == value, key
-        finally:
-            client.close()
-            process.stop()
+        with allocate_domain_id() as domain:
+            _check_node_takes_its_file(tmp_path, pkg, exe, node_name, file, domain.value)
+
+
+def _check_node_takes_its_file(tmp_path, pkg, exe, node_name, file, domain_id):
+    process = NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log", ros_args=["--params-file", str(file)], cwd=tmp_path)
+    client = GraphClient("launch_check", domain_id=domain_id)
+    try:
+        expected = yaml.safe_load(file.read_text())[node_name]["ros__parameters"]
+        actual = _node_parameters(client, node_name)
+        missing = sorted(set(expected) - set(actual))
+        assert not missing, f"{file.name}: not parameters of {node_name}: {missing}"
+        for key, value in expected.items():
+            if isinstance(value, (int, float, list)):
+                assert actual[key] == pytest.approx(value), key
+            else:
+                assert actual[key] == value, key
+    finally:
+        client.close()
+        process.stop()
 
 
 def test_launch_descriptions_generate_where_launch_is_installed():

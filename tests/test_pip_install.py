@@ -73,8 +73,8 @@ def test_the_ros_free_core_runs_from_the_pip_install(fresh_venv):
         "for _ in range(5): obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
         "v = gymnasium.make_vec('CtrReach3Tube-v0', num_envs=4); v.reset(seed=1); v.step(v.action_space.sample())\n"
         "from ctr_sim.visualization import tip_transform\n"
-        "from ctr_policy.policy_io import load_policy\n"
-        "from ctr_policy.evaluation import evaluate_actions\n"
+        "from ctr_policy.deploy.policy_io import load_policy\n"
+        "from ctr_policy.evaluation.rollout import evaluate_actions\n"
         "assert 'rclpy' not in sys.modules, 'the ROS-free core imported rclpy'\n"
         "print('ok')\n"
     )
@@ -83,7 +83,7 @@ def test_the_ros_free_core_runs_from_the_pip_install(fresh_venv):
 
 def test_evaluate_runs_the_shipped_policy_from_the_pip_install(fresh_venv):
     python, env, root, _ = fresh_venv
-    out = _run([python, "-m", "ctr_policy.evaluate", "--policy", str(SRC / "ctr_policy" / "policies" / "paper2.pt"),
+    out = _run([python, "-m", "ctr_policy.evaluation.evaluate", "--policy", str(SRC / "ctr_policy" / "policies" / "paper2.pt"),
                 "--goals", "20", "--seed", "7", "--tolerance-mm", "1"], env, root)
     assert "success" in out.lower()
 
@@ -92,16 +92,15 @@ ROS_MODULES = {"rclpy", "rcl_interfaces", "ament_index_python", "builtin_interfa
                "geometry_msgs", "nav_msgs", "sensor_msgs", "std_msgs", "visualization_msgs", "tf2_msgs", "launch", "launch_ros"}
 
 
-def _imported_top_levels(package_dir: Path) -> set[str]:
+def _imported_top_levels(path: Path) -> set[str]:
     import ast
 
     names = set()
-    for path in package_dir.glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
-                names |= {a.name.split(".")[0] for a in node.names}
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                names.add(node.module.split(".")[0])
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
     return names
 
 
@@ -109,24 +108,39 @@ def _norm(name: str) -> str:
     return name.lower().replace("_", "-")
 
 
-@pytest.mark.parametrize("pkg", ["ctr_sim", "ctr_policy"])
-def test_every_third_party_import_is_in_install_requires(pkg):
-    import importlib.metadata as md
+def _setup_requirements(pkg: str) -> tuple[set[str], dict[str, set[str]]]:
+    """install_requires and extras_require of ``<pkg>/setup.py``, as normalised distribution names."""
+    import ast
     import re
 
-    text = (SRC / pkg / "setup.py").read_text()
-    declared = {_norm(re.split(r"[ <>=!]", r)[0]) for r in re.findall(r"'([^']+)'", text[text.index("install_requires"):].split("]")[0])}
-    # optional features (extras_require, e.g. ctr_policy[onnx]) count as declared too; 'test' does not
-    if "extras_require" in text:
-        extras = text[text.index("extras_require"):].split("}")[0]
-        declared |= {_norm(r) for r in re.findall(r"'([^']+)'", extras) if r not in ("test", "pytest")}
+    call = next(n for n in ast.walk(ast.parse((SRC / pkg / "setup.py").read_text()))
+                if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "setup")
+    kw = {k.arg: k.value for k in call.keywords}
+    name = lambda req: _norm(re.split(r"[ <>=!;\[]", req)[0])  # noqa: E731
+    extras = ast.literal_eval(kw["extras_require"]) if "extras_require" in kw else {}
+    return {name(r) for r in ast.literal_eval(kw["install_requires"])}, {e: {name(r) for r in reqs} for e, reqs in extras.items()}
+
+
+@pytest.mark.parametrize("pkg", ["ctr_sim", "ctr_policy"])
+def test_every_third_party_import_is_in_install_requires(pkg):
+    """Every module of the package (subpackages included): its imports are declared in install_requires
+    or an optional extra (e.g. ctr_policy[onnx]); the test harness (``testing`` modules) may also use
+    the ``test`` extra (pytest), which the rest may not."""
+    import importlib.metadata as md
+
+    install, extras = _setup_requirements(pkg)
+    declared = install.union(*(reqs for extra, reqs in extras.items() if extra != "test"))
     distributions = md.packages_distributions()
-    imported = _imported_top_levels(SRC / pkg / pkg) - set(sys.stdlib_module_names) - ROS_MODULES - {pkg, "ctr_sim", "ctr_policy"}
+    package_dir = SRC / pkg / pkg
     missing = {}
-    for module in sorted(imported):
-        dists = {_norm(d) for d in distributions.get(module, [module])}
-        if not dists & declared:
-            missing[module] = sorted(dists)
-    assert not missing, f"{pkg}/setup.py install_requires (or extras_require) lacks {missing}"
+    for path in sorted(package_dir.rglob("*.py")):
+        harness = "testing" in path.relative_to(package_dir).with_suffix("").parts
+        allowed = declared | extras.get("test", set()) if harness else declared
+        imported = _imported_top_levels(path) - set(sys.stdlib_module_names) - ROS_MODULES - {pkg, "ctr_sim", "ctr_policy"}
+        for module in sorted(imported):
+            dists = {_norm(d) for d in distributions.get(module, [module])}
+            if not dists & allowed:
+                missing.setdefault(module, []).append(str(path.relative_to(package_dir)))
+    assert not missing, f"{pkg}/setup.py install_requires (or extras_require) lacks what these modules import: {missing}"
     if pkg == "ctr_policy":
         assert "ctr-sim" in declared

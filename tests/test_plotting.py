@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ctr_policy.plotting import plot_learning_curve
+from ctr_policy.learning.plotting import plot_learning_curve
 
 
 def _orange_pixels(path) -> int:

@@ -6,57 +6,34 @@
   policy_node drives the robot again;
 * invalid goals (NaN, wrong frame, outside the workspace) are refused and nothing is applied.
 
-The last two need any policy for the tube set, so they use an untrained network written here;
-only the first needs the shipped policy and skips when its file is missing.
+The last two need any policy for the tube set, so they use an untrained network
+(ctr_policy.testing.policy_factories); only the first needs the shipped policy and skips when its file is missing.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
-import os
 
 import numpy as np
 import pytest
 
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 pytest.importorskip("rclpy")
 
-from ctr_policy.cli import GraphClient  # noqa: E402
-from ctr_policy.policy_paths import default_policy_path  # noqa: E402
-from ctr_policy.processes import NodeProcess  # noqa: E402
+from ctr_policy.nodes.graph_client import GraphClient  # noqa: E402
+from ctr_policy.deploy.policy_paths import default_policy_path  # noqa: E402
+from ctr_policy.testing.policy_factories import untrained_policy_file  # noqa: E402
+from ctr_policy.testing.processes import NodeProcess  # noqa: E402
 
 pytestmark = pytest.mark.timeout(240)
 TUBES = "paper3"
 HELD_OUT_SEED = 31_337  # training uses seeds 0..10 and the evaluation set 20_201_000
-_COUNTER = itertools.count()
-
-
-def unique_domain_id() -> int:
-    return 1 + (os.getpid() * 7 + 31 + next(_COUNTER)) % 101
-
-
-def untrained_policy(path, n_tubes: int = 3) -> str:
-    """A policy file with random weights for the Table 1 tube set: it drives, it does not aim."""
-    import torch
-
-    from ctr_policy.ddpg import DdpgAgent, DdpgSettings
-    from ctr_policy.policy_io import policy_payload, save_policy
-    from ctr_sim.kinematics import paper_tubes
-
-    torch.manual_seed(0)
-    obs_dim = 3 * n_tubes + 3
-    agent = DdpgAgent(obs_dim, 3, 2 * n_tubes, DdpgSettings(hidden_sizes=(32, 32)))
-    env = {"step_preset": "release", "episode_steps": 150, "rotation_step_rad": math.radians(5.0), "extension_step_m": 1e-3}
-    save_policy(policy_payload(agent.features, agent.actor, paper_tubes(n_tubes).to_dict(), env, (32, 32), False), path)
-    return str(path)
 
 
 class Nodes:
-    """sim_node + policy_node processes and a client in this process, on a fresh domain id."""
+    """sim_node + policy_node processes and a client in this process, on the test's domain id."""
 
-    def __init__(self, tmp_path, policy: str, sim_parameters=None, policy_parameters=None):
-        self.domain_id = unique_domain_id()
+    def __init__(self, domain_id: int, tmp_path, policy: str, sim_parameters=None, policy_parameters=None):
+        self.domain_id = domain_id
         self.tmp_path = tmp_path
         self.policy_path = policy
         self.policy_parameters = dict(tubes=TUBES, policy_path=policy, **(policy_parameters or {}))
@@ -74,8 +51,10 @@ class Nodes:
     def start_policy(self, log_name: str = "policy_node.log") -> NodeProcess:
         return NodeProcess("ctr_policy", "policy_node", self.policy_parameters, self.domain_id, self.tmp_path / log_name)
 
-    def latest_joints(self, settle_s: float = 0.1) -> np.ndarray:
-        self.client.spin_for(settle_s)
+    def latest_joints(self) -> np.ndarray:
+        """The joints of a state published from now on (sim_node publishes at 100 Hz)."""
+        count = len(self.joints)
+        assert self.client.spin_until(lambda: len(self.joints) > count, 10.0), self.sim.log_text()
         return self.joints[-1].copy()
 
     def publish_goal(self, xyz, frame="ctr_base") -> None:
@@ -99,19 +78,19 @@ class Nodes:
 
 @pytest.fixture
 def untrained(tmp_path):
-    return untrained_policy(tmp_path / "untrained_paper3.pt")
+    return untrained_policy_file(tmp_path / "untrained_paper3.pt")
 
 
 E2E_GOALS = 5
 E2E_MIN_REACHED = 4  # the shipped 3-tube policy reaches 99.7 % of held-out goals offline (docs/learning.md); one miss allowed for timing over DDS
 
 
-def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path):
+def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path, domain_id):
     """Each goal is reached (as sim_node itself reports the tip) to < 1 mm, or the action says it failed."""
     policy = default_policy_path(3)
     if not policy.exists():
         pytest.skip(f"shipped policy {policy} is missing (train it and rebuild the workspace)")
-    nodes = Nodes(tmp_path, str(policy))
+    nodes = Nodes(domain_id, tmp_path, str(policy))
     try:
         reached = []
         for _ in range(E2E_GOALS):
@@ -122,32 +101,33 @@ def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path):
             if status == "succeeded" and result.success:
                 assert result.final_error_m < 1e-3
                 assert sim_error_m < 1e-3  # as sim_node reports it, not only as policy_node saw it
-            else:
-                assert result.final_error_m >= 1e-3 or not result.success
+            else:  # not reached: the action says so (status and result agree, with a reason)
+                assert status != "succeeded" and not result.success and result.message, (status, result)
             reached.append(bool(result.success))
         assert sum(reached) >= E2E_MIN_REACHED, f"reached {reached}\n{nodes.policy.log_text()}"
     finally:
         nodes.close()
 
 
-def test_kill_9_of_policy_node_leaves_the_robot_still_and_a_restart_takes_over(tmp_path, untrained):
+def test_kill_9_of_policy_node_leaves_the_robot_still_and_a_restart_takes_over(tmp_path, domain_id, untrained):
     command_timeout_s = 0.5
-    nodes = Nodes(tmp_path, untrained, sim_parameters={"command_timeout_s": command_timeout_s})
+    nodes = Nodes(domain_id, tmp_path, untrained, sim_parameters={"command_timeout_s": command_timeout_s})
     try:
         goal = nodes.client.sample_goal().goal.point
         start = nodes.latest_joints()
         nodes.publish_goal((goal.x, goal.y, goal.z))
         assert nodes.client.spin_until(lambda: not np.array_equal(nodes.joints[-1], start), 15.0), "policy_node never moved the robot"
 
+        holds = nodes.sim.log_text().count("holding still")
         nodes.policy.kill9()
-        nodes.client.spin_for(command_timeout_s + 0.3)
+        # the event: sim_node's command timeout has passed without a command (it logs that it holds still)
+        assert nodes.client.spin_until(lambda: nodes.sim.log_text().count("holding still") > holds, 30.0), nodes.sim.log_text()
         held = nodes.latest_joints()
         count = len(nodes.joints)
         # alive (100 Hz): 50 more states, waited for as an event (a 1.5 s window failed under load)
         assert nodes.client.spin_until(lambda: len(nodes.joints) > count + 50, 30.0), "sim_node stopped publishing"
         for joints in nodes.joints[count:]:
             np.testing.assert_array_equal(joints, held)  # holds still
-        assert "holding still" in nodes.sim.log_text()
 
         nodes.policy = nodes.start_policy("policy_node_restarted.log")
         assert nodes.client.wait_for_server("reach_goal", 90.0), nodes.policy.log_text()
@@ -164,8 +144,8 @@ def test_kill_9_of_policy_node_leaves_the_robot_still_and_a_restart_takes_over(t
         nodes.close()
 
 
-def test_invalid_goals_are_refused_with_nothing_applied(tmp_path, untrained):
-    nodes = Nodes(tmp_path, untrained)
+def test_invalid_goals_are_refused_with_nothing_applied(tmp_path, domain_id, untrained):
+    nodes = Nodes(domain_id, tmp_path, untrained)
     try:
         before = nodes.latest_joints()
         cases = [((math.nan, 0.0, 0.1), "ctr_base", "goal.point.x: must be finite"),
@@ -178,7 +158,7 @@ def test_invalid_goals_are_refused_with_nothing_applied(tmp_path, untrained):
             assert nodes.client.spin_until(lambda: text in nodes.policy.log_text(), 10.0), nodes.policy.log_text()
             status, result = nodes.client.reach(xyz, frame_id=frame, timeout_s=5.0)
             assert status == "aborted" and not result.success and text in result.message, result.message
-        nodes.client.spin_for(1.0)
+        nodes.client.spin_for(1.0)  # a window under test: the robot may not move in it
         for joints in nodes.joints[-50:]:
             np.testing.assert_array_equal(joints, before)
     finally:

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import re
 import subprocess
 from pathlib import Path
 
 import pytest
+
+from ctr_sim.testing import ros_env
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -27,10 +28,10 @@ def test_the_doc_lists_the_commands_of_the_script():
 
 
 @pytest.mark.timeout(400)
-def test_the_walk_runs_and_the_tip_moves(tmp_path):
+def test_the_walk_runs_and_the_tip_moves(tmp_path, domain_id):
     out = tmp_path / "walk"
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(1 + os.getpid() % 97))
-    run = subprocess.run(["bash", "scripts/ros_walk.sh", str(out)], cwd=ROOT, env=env, capture_output=True, text=True, timeout=380)
+    run = subprocess.run(["bash", "scripts/ros_walk.sh", str(out)], cwd=ROOT, env=ros_env(domain_id), capture_output=True, text=True,
+                         timeout=380)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert "world -> ctr_base: translation (0.000000, 0.000000, 0.000000)" in run.stdout
     assert "reached" in run.stdout

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,11 +12,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _example():
-    spec = importlib.util.spec_from_file_location("sb3_her", ROOT / "examples" / "sb3_her.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["sb3_her"] = module
-    spec.loader.exec_module(module)
-    return module
+    from ctr_sim.testing import import_script
+
+    return import_script(ROOT / "examples" / "sb3_her.py")
 
 
 def test_sb3_her_trains_on_ctr_reach_and_relabels_with_our_reward(tmp_path):

@@ -29,7 +29,7 @@
        Keys as in ros/rosdistro rosdep/python.yaml: the mcap-ros2-support key is spelled so (no
        python3- prefix) and pip-installs mcap with it; there is no key for mcap alone. The optional
        ONNX path (ctr_policy[onnx]) has python3-onnxruntime-pip; policy_node does not need it.
-       Optuna (ctr_policy.experiments and ctr_policy.search, ROS-free tools) has no rosdep key;
+       Optuna (ctr_policy.experiments and ctr_policy.learning.search, ROS-free tools) has no rosdep key;
        requirements/python.txt pins it with sqlalchemy and psycopg2-binary. -->
   <exec_depend>python3-pytorch-pip</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>

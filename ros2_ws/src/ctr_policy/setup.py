@@ -1,13 +1,13 @@
 import glob
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 package_name = 'ctr_policy'
 
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name, package_name + '.experiments'],
+    packages=find_packages(exclude=['test', 'test.*']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -22,14 +22,14 @@ setup(
     description='DDPG + HER learner and policy nodes for concentric tube robot control.',
     license='MIT',
     # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
-    # onnx: the optional ONNX export of the deployed policy (ctr_policy.onnx_policy; policy_node uses NumPy).
+    # onnx: the optional ONNX export of the deployed policy (ctr_policy.deploy.onnx_policy; policy_node uses NumPy).
     extras_require={'test': ['pytest'], 'onnx': ['onnx', 'onnxruntime']},
     entry_points={
         'console_scripts': [
-            'policy_node = ctr_policy.policy_node:main',
-            'ctr = ctr_policy.cli:main',
-            'trainer_node = ctr_policy.trainer_node:main',
-            'recorder_node = ctr_policy.bag_recorder:main',
+            'policy_node = ctr_policy.nodes.policy_node:main',
+            'ctr = ctr_policy.cli.ctr:main',
+            'trainer_node = ctr_policy.nodes.trainer_node:main',
+            'recorder_node = ctr_policy.nodes.bag_recorder:main',
         ],
     },
 )

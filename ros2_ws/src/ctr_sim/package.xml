@@ -27,6 +27,8 @@
   <exec_depend>python3-gymnasium-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- ctr_sim.testing.installed_executable (the shared test harness) looks executables up in the ament index. -->
+  <test_depend>ament_index_python</test_depend>
   <test_depend>python3-hypothesis</test_depend>
 
   <export>

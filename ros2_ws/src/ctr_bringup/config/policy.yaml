@@ -15,3 +15,6 @@ policy_node:
     # a loaded machine's sim_node can take longer than 20 ms to apply a command, and the policy then sends
     # more from the same state, which the sim applies after the goal was reached (seen in the walk).
     settle_s: 0.1
+    # The robot's per-step limits: must equal sim_node's (sim.yaml); a policy trained with other step sizes is refused.
+    max_rotation_step_rad: 0.0872664626   # 5 deg per command
+    max_extension_step_m: 0.001   # 1 mm per command

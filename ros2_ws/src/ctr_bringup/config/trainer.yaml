@@ -1,4 +1,4 @@
-# trainer_node parameters (the learner's fields are those of ctr_policy.config.TrainConfig).
+# trainer_node parameters (the learner's fields are those of ctr_policy.learning.config.TrainConfig).
 trainer_node:
   ros__parameters:
     tubes: paper3
@@ -6,5 +6,7 @@ trainer_node:
     output_dir: ""                # default runs/ros-<tubes>-<noise>-<preset>-seed<seed>
     checkpoint_interval_episodes: 10
     noise_type: type4
-    step_preset: release          # must match sim_node's step limits (5 deg, 1 mm)
+    step_preset: release          # must match sim_node's step limits (5 deg, 1 mm), given here:
+    max_rotation_step_rad: 0.0872664626
+    max_extension_step_m: 0.001
     seed: 1

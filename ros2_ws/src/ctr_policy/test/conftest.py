@@ -1,4 +1,5 @@
-"""Fixtures shared by the ctr_policy tests: a real PostgreSQL server for the Optuna storages."""
+"""Fixtures of the ctr_policy tests: the shared harness (:mod:`ctr_sim.testing`, :mod:`ctr_policy.testing.fixtures`)
+and, for this suite only, a real PostgreSQL server for the Optuna storages (test_search, test_experiments)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import tempfile
 from pathlib import Path
 
 import pytest
+
+pytest_plugins = ["ctr_sim.testing", "ctr_policy.testing.fixtures"]
 
 
 def _run_as(user: str | None, cmd: list[str], **kw):

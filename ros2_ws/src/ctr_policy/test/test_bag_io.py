@@ -14,7 +14,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from ctr_policy import bag_io
+from ctr_policy import bags as bag_io
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -157,7 +157,7 @@ def test_writer_refuses_misuse(tmp_path):
 
 def test_episodes_from_a_synthetic_trainer_bag(tmp_path):
     """Events in the trainer's order give back the observations, goals and normalised actions."""
-    from ctr_sim.env import joint_observation
+    from ctr_sim.mdp import joint_observation
 
     n, steps = 2, 3
     rot_step, ext_step = math.radians(5.0), 1e-3
@@ -199,3 +199,17 @@ def test_episodes_from_a_synthetic_trainer_bag(tmp_path):
     np.testing.assert_allclose(achieved[0], obs[0][:, -3:])
     with pytest.raises(bag_io.BagError, match="tube_3_rotation"):
         bag_io.episodes_from_bags([tmp_path / "t.mcap"], 3, rot_step, ext_step, steps)
+
+
+def test_python_m_ctr_policy_bags_info_json(tmp_path):
+    """``python -m ctr_policy.bags`` is the command line; its JSON is bag_summary's, type hashes included."""
+    import json
+    import subprocess
+    import sys
+
+    with bag_io.BagWriter(tmp_path / "b.mcap") as writer:
+        writer.write_message("/joint_states", JointState(position=[1.0]), log_time_ns=5)
+    out = subprocess.run([sys.executable, "-m", "ctr_policy.bags", "info", "--json", str(tmp_path / "b.mcap")],
+                         capture_output=True, text=True, timeout=60, check=True).stdout
+    (topic,) = json.loads(out)["topics"]
+    assert topic["count"] == 1 and topic["type_hash"] == bag_io.type_hash("sensor_msgs/msg/JointState") != ""

@@ -3,8 +3,6 @@ mcap's default reader and its metadata.yaml counts match; cut-off files of BagWr
 
 from __future__ import annotations
 
-import itertools
-import os
 import signal
 import subprocess
 from pathlib import Path
@@ -14,13 +12,12 @@ import yaml
 from mcap.reader import make_reader
 from sensor_msgs.msg import JointState
 
-from ctr_policy import bag_io
-from ctr_policy.bag_reindex import reindex_bag
-from ctr_policy.cli import main as ctr_main
-from ctr_policy.processes import wait_until
+from ctr_policy import bags as bag_io
+from ctr_policy.bags.reindex import reindex_bag
+from ctr_policy.cli.ctr import main as ctr_main
+from ctr_sim.testing import installed_executable, ros_env, stop_processes, wait_until
 
 pytestmark = pytest.mark.timeout(120)
-_COUNTER = itertools.count()
 
 
 def default_reader_count(path: Path) -> int:
@@ -33,40 +30,27 @@ def default_reader_count(path: Path) -> int:
             return None
 
 
-def installed(package: str, executable: str) -> Path:
-    from ament_index_python.packages import get_package_prefix
-
-    return Path(get_package_prefix(package)) / "lib" / package / executable
-
-
-def test_recorder_killed_with_sigkill_then_reindexed_reads_every_message(tmp_path):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(160 + (os.getpid() * 7 + next(_COUNTER)) % 60),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", RCUTILS_LOGGING_BUFFERED_STREAM="0", PYTHONUNBUFFERED="1")
+def test_recorder_killed_with_sigkill_then_reindexed_reads_every_message(tmp_path, domain_id):
+    env = ros_env(domain_id, RCUTILS_LOGGING_BUFFERED_STREAM="0")
     bag = tmp_path / "rec"
     mcap_path = bag / "rec_0.mcap"
     log = tmp_path / "recorder.log"
-    sim = subprocess.Popen([str(installed("ctr_sim", "sim_node")), "--ros-args", "-p", "tubes:=paper3", "-p", "rate_hz:=200.0"],
+    sim = subprocess.Popen([str(installed_executable("ctr_sim", "sim_node")), "--ros-args", "-p", "tubes:=paper3", "-p", "rate_hz:=200.0"],
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(log, "w") as log_file:
-        recorder = subprocess.Popen([str(installed("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={bag}",
+        recorder = subprocess.Popen([str(installed_executable("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={bag}",
                                      "-p", "topics:=['/joint_states', '/tip_pose']", "-p", "flush_interval_s:=0.1"],
                                     env=env, stdout=log_file, stderr=subprocess.STDOUT)
     try:
-        assert wait_until(lambda: log.read_text().count("recording /") >= 2 or recorder.poll() is not None, 60), log.read_text()
+        wait_until(lambda: log.read_text().count("recording /") >= 2, 60, lambda: f"the recorder to subscribe\n{log.read_text()}", [recorder])
         # wait for flushed data on both topics (the event: chunks in the file), then kill mid-recording
-        assert wait_until(lambda: mcap_path.exists() and min(
-            [t["count"] for t in bag_io.bag_summary(mcap_path)["topics"]] or [0]) >= 50, 60, 0.2), log.read_text()
+        wait_until(lambda: mcap_path.exists() and min([t["count"] for t in bag_io.bag_summary(mcap_path)["topics"]] or [0]) >= 50, 60,
+                   lambda: f"50 flushed messages a topic\n{log.read_text()}", [recorder], interval_s=0.2)
         assert recorder.poll() is None, log.read_text()
         recorder.send_signal(signal.SIGKILL)
         recorder.wait(timeout=10)
     finally:
-        for proc in (recorder, sim):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
+        stop_processes(recorder, sim)
     assert recorder.returncode == -signal.SIGKILL
     assert not (bag / "metadata.yaml").exists()
     scanned = bag_io.bag_summary(bag)  # the non-seeking scan: every complete record written

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from ctr_policy import bag_io
+from ctr_policy import bags as bag_io
 
 pytestmark = pytest.mark.timeout(120)
 N, STEPS = 2, 3

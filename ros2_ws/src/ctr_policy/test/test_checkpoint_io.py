@@ -14,32 +14,18 @@ import numpy as np
 import pytest
 import torch
 
-from ctr_policy import checkpoint_io
-from ctr_policy.checkpoint_io import CheckpointError
-from ctr_policy.config import TrainConfig
-from ctr_policy.file_checks import NonFiniteError
-from ctr_policy.train import Trainer
+from ctr_policy.learning import checkpoint_io
+from ctr_policy.learning.checkpoint_io import CheckpointError
+from ctr_policy.deploy.file_checks import NonFiniteError
+from ctr_policy.learning.train import Trainer
+from ctr_policy.testing.policy_factories import small_train_config, trainer_with_saves
+from ctr_sim.testing import python_env
 
 pytestmark = pytest.mark.timeout(120)
 
 
-def small_config(out_dir: Path) -> TrainConfig:
-    return TrainConfig(tubes="paper2", num_envs=2, episode_steps=5, warmup_steps=0, batch_size=8, hidden_sizes="8,8",
-                       buffer_size=200, progress=False, out_dir=str(out_dir))
-
-
-def trainer_at(out_dir: Path, saves: int = 1) -> Trainer:
-    trainer = Trainer(small_config(out_dir))
-    trainer.out_dir.mkdir(parents=True, exist_ok=True)
-    for _ in range(saves):
-        trainer.collect_episodes()
-        trainer.train_batch(1)
-        trainer.save_checkpoint()
-    return trainer
-
-
 def resumed(out_dir: Path) -> Trainer:
-    trainer = Trainer(small_config(out_dir))
+    trainer = Trainer(small_train_config(out_dir))
     assert trainer.load_checkpoint()
     return trainer
 
@@ -51,7 +37,7 @@ class Crash(Exception):
 def test_a_crash_at_every_step_of_a_save_leaves_the_previous_or_the_new_unit(tmp_path, monkeypatch):
     """Each file operation of save_unit (write, fsync, rename, symlink) is made to fail in turn."""
     out = tmp_path / "run"
-    trainer = trainer_at(out)
+    trainer = trainer_with_saves(out)
     before = trainer.episodes
     real = {name: getattr(os, name) for name in ("rename", "replace", "symlink")}
     real_fsync, real_save, real_savez = checkpoint_io._fsync, torch.save, np.savez
@@ -101,10 +87,9 @@ def test_a_crash_at_every_step_of_a_save_leaves_the_previous_or_the_new_unit(tmp
 SAVER = textwrap.dedent("""
     import sys
     from pathlib import Path
-    sys.path[:0] = [{test_dir!r}]
-    from test_checkpoint_io import small_config
-    from ctr_policy.train import Trainer
-    trainer = Trainer(small_config(Path(sys.argv[1])))
+    from ctr_policy.testing.policy_factories import small_train_config
+    from ctr_policy.learning.train import Trainer
+    trainer = Trainer(small_train_config(Path(sys.argv[1])))
     trainer.out_dir.mkdir(parents=True, exist_ok=True)
     if trainer.load_checkpoint():
         print("resumed", trainer.episodes, flush=True)
@@ -120,11 +105,11 @@ def test_sigkill_during_saves_never_leaves_replay_ahead_of_the_checkpoint(tmp_pa
     a consistent unit (no ratchet) and the resumed count never goes back."""
     out = tmp_path / "run"
     script = tmp_path / "saver.py"
-    script.write_text(SAVER.format(test_dir=str(Path(__file__).parent)))
+    script.write_text(SAVER)
     last = 0
     rng = np.random.default_rng(0)
     for _ in range(2):
-        proc = subprocess.Popen([sys.executable, str(script), str(out)], stdout=subprocess.PIPE, text=True)
+        proc = subprocess.Popen([sys.executable, str(script), str(out)], env=python_env(), stdout=subprocess.PIPE, text=True)
         try:
             saves = 0
             wanted = 2 + int(rng.integers(0, 4))
@@ -150,7 +135,7 @@ def test_sigkill_during_saves_never_leaves_replay_ahead_of_the_checkpoint(tmp_pa
 
 def test_resume_refuses_a_manifest_mismatch_naming_the_file(tmp_path):
     out = tmp_path / "run"
-    trainer_at(out)
+    trainer_with_saves(out)
     replay = out / "checkpoints" / "current" / "replay.npz"
     data = bytearray(replay.read_bytes())
     data[len(data) // 2] ^= 0xFF
@@ -165,10 +150,26 @@ def test_resume_refuses_a_manifest_mismatch_naming_the_file(tmp_path):
         resumed(out)
 
 
+def test_resume_refuses_an_edited_manifest_naming_it(tmp_path):
+    """Found by test_file_fuzz: a manifest whose 'format' or 'info' was changed but stayed valid JSON was accepted."""
+    import json
+
+    out = tmp_path / "run"
+    trainer_with_saves(out)
+    manifest_path = out / "checkpoints" / "current" / "manifest.json"
+    original = json.loads(manifest_path.read_text())
+    for edit in ({"format": "ctr_policy.checkpoint/9"}, {"info": {**original["info"], "env_steps": 1}}):
+        manifest_path.write_text(json.dumps({**original, **edit}))
+        with pytest.raises(CheckpointError, match="manifest.json.*(format|manifest_sha256)"):
+            resumed(out)
+    manifest_path.write_text(json.dumps(original))
+    assert resumed(out).env_steps > 0
+
+
 def test_legacy_layout_with_replay_ahead_is_refused(tmp_path):
     """The files of two different saves in the earlier flat layout: refused, not silently resumed."""
     out = tmp_path / "run"
-    trainer = trainer_at(out)
+    trainer = trainer_with_saves(out)
     unit = out / "checkpoints" / "current"
     legacy = tmp_path / "legacy"
     legacy.mkdir()
@@ -182,13 +183,13 @@ def test_legacy_layout_with_replay_ahead_is_refused(tmp_path):
 
 def test_non_finite_tensors_are_never_saved(tmp_path):
     out = tmp_path / "run"
-    trainer = trainer_at(out)
+    trainer = trainer_with_saves(out)
     good = (out / "checkpoint.pt").resolve()
     trainer.agent.features.obs_norm.mean[0] = float("nan")
     with pytest.raises(NonFiniteError, match=r"features\.obs\.mean"):
         trainer.save_checkpoint()
     assert (out / "checkpoint.pt").resolve() == good  # the previous unit stays current
-    trainer = trainer_at(tmp_path / "run2")
+    trainer = trainer_with_saves(tmp_path / "run2")
     trainer.buffer.obs[0, 0, 0] = float("inf")
     with pytest.raises(NonFiniteError, match=r"replay\.obs"):
         trainer.save_checkpoint()

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ctr_policy.controller import (
+from ctr_policy.control.controller import (
     PathFollower,
     StateGate,
     action_to_joint_delta,
@@ -15,7 +15,7 @@ from ctr_policy.controller import (
     policy_step_sizes,
     policy_tube_problem,
 )
-from ctr_policy.workspace import Workspace
+from ctr_policy.control.workspace import Workspace
 from ctr_sim.kinematics import paper_tubes, project_extensions, sample_joints, tip_positions
 
 

@@ -5,8 +5,8 @@ import dataclasses
 import pytest
 import torch
 
-from ctr_policy.config import config_from_args
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.learning.config import config_from_args
+from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 
 
 def saturated_output_gradient(preactivation: bool) -> float:
@@ -42,7 +42,7 @@ def test_update_moves_the_actor_and_keeps_losses_finite():
 
 
 def test_learning_rate_schedule_is_constant_then_linear_to_the_final_scale():
-    from ctr_policy.config import TrainConfig
+    from ctr_policy.learning.config import TrainConfig
 
     config = TrainConfig(total_steps=500_000, lr_decay_start_steps=300_000, lr_final_scale=0.1)
     assert config.learning_rate_scale(0) == 1.0 and config.learning_rate_scale(300_000) == 1.0
@@ -146,9 +146,9 @@ def test_policy_average_is_an_exponential_moving_average_of_the_actor():
 
 
 def test_trainer_saves_and_evaluates_the_averaged_actor(tmp_path):
-    from ctr_policy.config import TrainConfig
-    from ctr_policy.policy_io import load_policy
-    from ctr_policy.train import Trainer
+    from ctr_policy.learning.config import TrainConfig
+    from ctr_policy.deploy.policy_io import load_policy
+    from ctr_policy.learning.train import Trainer
 
     config = TrainConfig(tubes="paper2", total_steps=600, num_envs=2, episode_steps=30, warmup_steps=120, batch_size=32,
                          hidden_sizes="16", eval_interval=600, eval_goals=10, policy_average_tau=0.01,

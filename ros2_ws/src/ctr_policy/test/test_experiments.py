@@ -4,7 +4,6 @@ workers that really train and resume, and the report's one-rollout tolerance swe
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -16,10 +15,10 @@ import pytest
 
 optuna = pytest.importorskip("optuna")
 
-from ctr_policy.config import TrainConfig, config_from_args  # noqa: E402
+from ctr_policy.learning.config import TrainConfig, config_from_args  # noqa: E402
 from ctr_policy.experiments import queue  # noqa: E402
 from ctr_policy.experiments.grid import GridError, load_grid  # noqa: E402
-from ctr_policy.processes import wait_until  # noqa: E402
+from ctr_sim.testing import python_env, wait_until  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[4]
 PAPER_STUDY = REPO / "experiments" / "paper_study.yaml"
@@ -44,11 +43,6 @@ def tiny_grid(tmp_path: Path, seeds=(1, 2)) -> Path:
           a:
             vary: {{seed: {list(seeds)}}}
         """)
-
-
-def child_env() -> dict:
-    src = REPO / "ros2_ws" / "src"
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(src / "ctr_policy"), str(src / "ctr_sim"), os.environ.get("PYTHONPATH", "")])}
 
 
 # ----------------------------------------------------------------------------- grid file
@@ -136,7 +130,8 @@ def test_a_stale_claim_is_failed_and_queued_again(tmp_path):
     assert first is not None and queue.claim_next(study, "alive") is None  # the only cell is held (and fresh)
     # the holder never beats again: after the grace period the next claimant fails it and takes its copy
     retry = []
-    assert wait_until(lambda: retry.append(queue.claim_next(study, "alive")) or retry[-1] is not None, timeout_s=30, poll_s=0.5)
+    wait_until(lambda: retry.append(queue.claim_next(study, "alive")) or retry[-1] is not None, 30,
+               "the stale claim to be failed and its cell claimed again", interval_s=0.5)
     assert retry[-1].cell_key == first.cell_key and retry[-1].trial_id != first.trial_id
     assert study._storage.get_trial(first.trial_id).state == optuna.trial.TrialState.FAIL
 
@@ -146,7 +141,7 @@ def test_a_stale_claim_is_failed_and_queued_again(tmp_path):
 def test_local_workers_train_every_cell_and_a_rerun_skips_them(tmp_path):
     path = tiny_grid(tmp_path)
     run = [sys.executable, "-m", "ctr_policy.experiments", "run", str(path), "--workers", "2", "--no-progress"]
-    done = subprocess.run(run, env=child_env(), capture_output=True, text=True, timeout=500)
+    done = subprocess.run(run, env=python_env(), capture_output=True, text=True, timeout=500)
     assert done.returncode == 0, done.stderr[-2000:]
     grid = load_grid(path)
     for cell in grid.cells():
@@ -157,7 +152,7 @@ def test_local_workers_train_every_cell_and_a_rerun_skips_them(tmp_path):
         assert json.loads((folder / "cell.json").read_text())["key"] == cell.key
     workers = {t.user_attrs.get("worker") for t in queue.open_study(grid).get_trials() if t.state == optuna.trial.TrialState.COMPLETE}
     assert len(workers) >= 1
-    again = subprocess.run(run, env=child_env(), capture_output=True, text=True, timeout=120)
+    again = subprocess.run(run, env=python_env(), capture_output=True, text=True, timeout=120)
     assert again.returncode == 0 and "0 newly queued" in again.stderr
 
 
@@ -173,17 +168,19 @@ def test_a_killed_worker_s_cell_resumes_from_its_checkpoint(tmp_path):
     (cell,) = grid.cells()
     study = queue.open_study(grid)
     queue.enqueue_cells(study, grid)
-    worker = subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--name", "doomed"], env=child_env(),
+    worker = subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--name", "doomed"], env=python_env(),
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     checkpoints = grid.cell_dir(cell) / "checkpoints"
     try:
-        assert wait_until(lambda: checkpoints.exists() and any(checkpoints.iterdir()), timeout_s=300, poll_s=0.2), "no checkpoint written"
+        wait_until(lambda: checkpoints.exists() and any(checkpoints.iterdir()), 300, "a checkpoint of the worker's cell", [worker],
+                   interval_s=0.2)
     finally:
         worker.send_signal(signal.SIGKILL)
         worker.wait()
     # the trainer got SIGINT from the kernel when its worker died, and stops after a checkpoint
     log = grid.cell_dir(cell) / "train.log"
-    assert wait_until(lambda: "interrupted: writing checkpoint" in log.read_text(), timeout_s=60, poll_s=0.2)
+    wait_until(lambda: "interrupted: writing checkpoint" in log.read_text(), 60, lambda: f"the trainer to stop at a checkpoint\n{log.read_text()}",
+               interval_s=0.2)
     assert not grid.is_done(cell)
     # a new worker fails the stale claim (short grace period), retries the cell and resumes it
     from ctr_policy.experiments.runner import work
@@ -197,7 +194,7 @@ def test_a_killed_worker_s_cell_resumes_from_its_checkpoint(tmp_path):
 
 # ----------------------------------------------------------------------------- report
 def test_one_rollout_tolerance_sweep_equals_stopping_rollouts():
-    from ctr_policy.evaluation import evaluate_actions
+    from ctr_policy.evaluation.rollout import evaluate_actions
     from ctr_policy.experiments.cell_eval import _load, tolerance_sweep
 
     policy, tubes = _load(REPO / "ros2_ws" / "src" / "ctr_policy" / "policies" / "paper2.pt")
@@ -223,7 +220,7 @@ def test_stop_errors_take_the_first_error_within_tolerance():
 @pytest.mark.parametrize("field, value, flag", [("noise_type", "type9", "--noise-type"), ("tolerance_schedule", "cosine", "--tolerance-schedule"),
                                                 ("policy_delay", 0, "--policy-delay"), ("total_steps", 0, "--total-steps")])
 def test_a_config_built_in_code_is_checked_like_the_command_line(field, value, flag):
-    from ctr_policy.train import Trainer
+    from ctr_policy.learning.train import Trainer
 
     with pytest.raises(ValueError, match=flag):
         Trainer(TrainConfig(**{field: value}))
@@ -251,7 +248,7 @@ def test_two_workers_share_one_grid_through_postgresql(postgres_url, tmp_path):
     study = queue.open_study(grid, postgres_url)
     assert queue.enqueue_cells(study, grid) == 2
     workers = [subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--storage", postgres_url,
-                                 "--name", f"machine{i}"], env=child_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                 "--name", f"machine{i}"], env=python_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
                for i in range(2)]
     for w in workers:
         _, err = w.communicate(timeout=500)

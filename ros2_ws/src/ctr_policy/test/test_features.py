@@ -6,9 +6,10 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings, GoalFeatures, extension_window_coordinates
-from ctr_policy.policy_io import load_policy, policy_payload, save_policy
-from ctr_sim.env import joint_observation
+from ctr_policy.deploy.actor import GoalFeatures, extension_window_coordinates
+from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.deploy.policy_io import load_policy, policy_payload, save_policy
+from ctr_sim.mdp import joint_observation
 from ctr_sim.kinematics import paper_tubes, project_extensions, sample_joints
 
 

@@ -15,13 +15,13 @@ import torch
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ctr_policy import train as train_module
-from ctr_policy.checkpoint_io import CheckpointError
-from ctr_policy.export_policy import main as export_main
-from ctr_policy.policy_io import PolicyFileError, load_policy
-from ctr_policy.train import Trainer
+from ctr_policy.learning import train as train_module
+from ctr_policy.learning.checkpoint_io import CheckpointError
+from ctr_policy.learning.export_policy import main as export_main
+from ctr_policy.deploy.policy_io import PolicyFileError, load_policy
+from ctr_policy.learning.train import Trainer
 
-from test_checkpoint_io import small_config, trainer_at
+from ctr_policy.testing.policy_factories import small_train_config, trainer_with_saves
 
 pytestmark = pytest.mark.timeout(180)
 MARKER = Path("/tmp/ctr_policy_fuzz_pwned")
@@ -37,7 +37,7 @@ class Booby:
 @pytest.fixture(scope="module")
 def saved_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("saved") / "run"
-    trainer_at(out, saves=2)
+    trainer_with_saves(out, saves=2)
     return out
 
 
@@ -76,7 +76,7 @@ def test_fuzz_resume_from_damaged_unit_files_is_refused(saved_run, tmp_path_fact
     if damaged == original:
         return
     target.write_bytes(damaged)
-    trainer = Trainer(small_config(run))
+    trainer = Trainer(small_train_config(run))
     with pytest.raises(CheckpointError) as info:
         trainer.load_checkpoint()
     assert str(run) in str(info.value)
@@ -118,21 +118,21 @@ def test_booby_trapped_files_run_nothing_and_are_refused_by_name(saved_run, tmp_
     unit = run / "checkpoints" / "current"
     torch.save({"agent": Booby()}, unit / "checkpoint.pt")
     with pytest.raises(CheckpointError, match="sha256|size"):  # the manifest catches a replaced file first
-        Trainer(small_config(run)).load_checkpoint()
+        Trainer(small_train_config(run)).load_checkpoint()
     # a run folder of the earlier layout has no manifest: the safe loader refuses the pickle itself
     legacy = tmp_path / "legacy"
     legacy.mkdir()
     shutil.copy(unit / "checkpoint.pt", legacy / "checkpoint.pt")
     shutil.copy(unit / "replay.npz", legacy / "replay.npz")
     with pytest.raises(CheckpointError, match=r"legacy/checkpoint\.pt.*not plain data") as info:
-        Trainer(small_config(legacy)).load_checkpoint()
+        Trainer(small_train_config(legacy)).load_checkpoint()
     no_torch_advice(str(info.value))
     # a replay.npz holding an object array (pickled) is refused without unpickling
     shutil.copy(saved_run / "checkpoints" / "current" / "checkpoint.pt", legacy / "checkpoint.pt")
     np.savez(legacy / "replay.npz", obs=np.array([Booby()], dtype=object), achieved=np.zeros(1), goal=np.zeros(1),
              action=np.zeros(1), meta=np.zeros(3, np.int64))
     with pytest.raises(CheckpointError, match=r"replay .*replay\.npz"):
-        Trainer(small_config(legacy)).load_checkpoint()
+        Trainer(small_train_config(legacy)).load_checkpoint()
     assert not MARKER.exists()
 
 
@@ -163,7 +163,7 @@ def test_replay_with_wrong_shapes_or_nan_is_refused_naming_the_field(saved_run, 
         change(arrays)
         np.savez(legacy / "replay.npz", **arrays)
         with pytest.raises(CheckpointError, match=field):
-            Trainer(small_config(legacy)).load_checkpoint()
+            Trainer(small_train_config(legacy)).load_checkpoint()
 
 
 def test_zip_container_without_data_is_refused(tmp_path):

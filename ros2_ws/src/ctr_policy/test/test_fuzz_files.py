@@ -7,7 +7,6 @@ within a bounded time: no other exception, no hang, no silent acceptance of non-
 from __future__ import annotations
 
 import math
-import threading
 
 import numpy as np
 import pytest
@@ -16,31 +15,14 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ctr_policy.policy_io import PolicyFileError, load_policy
+from ctr_policy.deploy.policy_io import PolicyFileError, load_policy
 from ctr_sim import kinematics
 from ctr_sim.tubes import TubeSetError, load_tubes_yaml
-from test_policy_validation import make_payload
+from ctr_policy.testing.policy_factories import small_policy_payload
+from ctr_sim.testing import run_bounded
 
 pytestmark = pytest.mark.timeout(120)
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-
-
-def bounded(fn, timeout_s: float = 10.0):
-    out = {}
-
-    def target():
-        try:
-            out["value"] = fn()
-        except BaseException as exc:  # noqa: BLE001 - re-raised in the test thread
-            out["error"] = exc
-
-    thread = threading.Thread(target=target, daemon=True)
-    thread.start()
-    thread.join(timeout_s)
-    assert not thread.is_alive(), f"hung for more than {timeout_s} s"
-    if "error" in out:
-        raise out["error"]
-    return out.get("value")
 
 
 numbers = st.one_of(
@@ -72,14 +54,14 @@ def test_tube_files_load_or_are_refused_and_never_hang(tmp_path, document, raw):
     else:
         path.write_text(yaml.safe_dump(document))
     try:
-        tubes = bounded(lambda: load_tubes_yaml(path))
+        tubes = run_bounded(lambda: load_tubes_yaml(path))
     except TubeSetError as exc:
         assert str(path) in str(exc) or "tube file" in str(exc)
         return
     # Accepted: finite, ordered, and the sampler the nodes use finishes with feasible joints.
     assert 1 <= tubes.n_tubes <= 10
     assert all(math.isfinite(v) for v in tubes.lengths_m + tubes.curvatures_per_m)
-    alpha, beta = bounded(lambda: kinematics.sample_joints(tubes, np.random.default_rng(0), 200))
+    alpha, beta = run_bounded(lambda: kinematics.sample_joints(tubes, np.random.default_rng(0), 200))
     assert kinematics.extensions_feasible(tubes, beta).all()
     assert np.isfinite(kinematics.tip_positions(tubes, alpha, beta)).all()
 
@@ -112,7 +94,7 @@ def _mutate(payload: dict, data) -> dict:
 @FUZZ
 @given(data=st.data())
 def test_policy_files_load_or_are_refused_naming_the_field(tmp_path, data):
-    payload = _mutate(make_payload(), data)
+    payload = _mutate(small_policy_payload(), data)
     path = tmp_path / "policy.pt"
     torch.save(payload, path)  # written as a hostile file would be: save_policy refuses non-finite tensors
     try:

@@ -26,11 +26,12 @@ from ctr_interfaces.msg import JointDelta  # noqa: E402
 from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints  # noqa: E402
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from test_policy_node_robustness import Graph, unique_domain_id  # noqa: E402
 
-from ctr_policy import policy_validation as pv  # noqa: E402
+from ctr_policy.deploy import policy_validation as pv  # noqa: E402
+from ctr_policy.testing.policy_graph import PolicyGraph  # noqa: E402
 from ctr_sim import kinematics  # noqa: E402
 from ctr_sim.ros_conversions import path_msg  # noqa: E402
+from ctr_sim.testing import open_ros_context  # noqa: E402
 
 pytestmark = pytest.mark.timeout(300)
 FUZZ = settings(max_examples=20, deadline=None, suppress_health_check=list(HealthCheck))
@@ -41,13 +42,11 @@ ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
 
 @pytest.fixture(scope="module")
 def graph():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=unique_domain_id())
-    g = Graph(ctx, goal_timeout_s=2.0)
-    g.sim_client = {}
-    yield g
-    g.close()
-    rclpy.try_shutdown(context=ctx)
+    with open_ros_context() as context:  # one context and domain id for the module
+        g = PolicyGraph(context, sim_seed=3, goal_timeout_s=2.0)
+        g.sim_client = {}
+        yield g
+        g.close()
 
 
 def call(graph, srv_type, name, request):
@@ -71,9 +70,9 @@ def stop_task(graph, release_joint_delta: bool = True):
 
     With ``release_joint_delta`` the test's own ``joint_delta`` publisher (made by the joint_delta
     fuzz) is removed first, and this waits until policy_node no longer sees it: while it exists,
-    policy_node refuses every goal (one controller at a time, :mod:`ctr_policy.command_arbiter`).
+    policy_node refuses every goal (one controller at a time, :mod:`ctr_policy.nodes.command_arbiter`).
     """
-    from ctr_policy.command_arbiter import other_publishers
+    from ctr_policy.nodes.command_arbiter import other_publishers
 
     if release_joint_delta and getattr(graph, "delta_pub", None) is not None:
         graph.client.node.destroy_publisher(graph.delta_pub)
@@ -81,7 +80,7 @@ def stop_task(graph, release_joint_delta: bool = True):
         assert graph.client.spin_until(lambda: not other_publishers(graph.policy), 10.0), other_publishers(graph.policy)
     if graph.policy.task is not None:
         graph.policy._finish(False, "fuzz: next example")
-    graph.client.spin_for(0.01)
+    graph.client.spin_for(0.01)  # a turn of the executor for what the finish sends (nothing is awaited)
 
 
 # --- joint_delta ------------------------------------------------------------------------------

@@ -11,9 +11,9 @@ import json
 
 import pytest
 
-from ctr_policy.config import TrainConfig
-from ctr_policy.evaluation import main as evaluate_main
-from ctr_policy.train import Trainer
+from ctr_policy.learning.config import TrainConfig
+from ctr_policy.evaluation.evaluate import main as evaluate_main
+from ctr_policy.learning.train import Trainer
 
 MUST_LEARN_SUCCESS = 0.5
 

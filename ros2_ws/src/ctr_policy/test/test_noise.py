@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from ctr_policy.networks import Actor
-from ctr_policy.noise import AdaptiveParameterNoise, NoiseSettings, OrnsteinUhlenbeckNoise, make_action_noise, perturbable_parameters
+from ctr_policy.deploy.actor import Actor
+from ctr_policy.learning.noise import AdaptiveParameterNoise, NoiseSettings, OrnsteinUhlenbeckNoise, make_action_noise, perturbable_parameters
 
 ROT = np.radians(5.0)
 EXT = 1e-3

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 import torch
 
-from ctr_policy.controller import policy_increments, policy_step_sizes
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings
-from ctr_policy.numpy_policy import NumpyPolicy, load_numpy_policy
-from ctr_policy.policy_io import Policy, load_policy, policy_payload
-from ctr_policy.policy_paths import default_policy_path
-from ctr_sim.env import joint_observation
+from ctr_policy.control.controller import policy_increments, policy_step_sizes
+from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.deploy.numpy_policy import NumpyPolicy, load_numpy_policy
+from ctr_policy.deploy.policy_io import Policy, load_policy, policy_payload
+from ctr_policy.deploy.policy_paths import default_policy_path
+from ctr_sim.mdp import joint_observation
 from ctr_sim.kinematics import paper_tubes
 
 SHIPPED = [2, 3, 4]
@@ -113,7 +113,7 @@ def test_wrong_sizes_and_dtype_are_refused():
 @pytest.mark.parametrize("n_tubes", SHIPPED)
 def test_onnx_export_matches(n_tubes):
     pytest.importorskip("onnxruntime")
-    from ctr_policy.onnx_policy import OnnxPolicy
+    from ctr_policy.deploy.onnx_policy import OnnxPolicy
 
     policy = load_policy(default_policy_path(n_tubes))
     obs, goal, *_ = random_inputs(n_tubes, 2000, seed=20 + n_tubes)
@@ -124,7 +124,7 @@ def test_onnx_export_matches(n_tubes):
 
 def test_onnx_export_refuses_layer_norm():
     pytest.importorskip("onnx")
-    from ctr_policy.onnx_policy import policy_to_onnx
+    from ctr_policy.deploy.onnx_policy import policy_to_onnx
 
     torch.manual_seed(0)
     settings = DdpgSettings(hidden_sizes=(8,), layer_norm=True)

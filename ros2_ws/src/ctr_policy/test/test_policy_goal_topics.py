@@ -1,7 +1,7 @@
 """RViz goal topics (goal_pose, clicked_point), the current goal / markers, and one controller per joint_delta.
 
 Real nodes in one process (sim_node, policy_node with the Jacobian stand-in policy, a client), as
-test_policy_node.py, whose Graph and fixtures these tests reuse.
+test_policy_node.py: the harness's PolicyGraph and stand-in policy (ctr_policy.testing).
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ from ctr_interfaces.msg import JointDelta  # noqa: E402
 from geometry_msgs.msg import PointStamped, PoseStamped  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile  # noqa: E402
-from test_policy_node import Graph, context  # noqa: E402,F401 - shared fixtures
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 pytestmark = pytest.mark.timeout(240)
@@ -24,11 +23,9 @@ LOADED = 60.0  # s: generous deadlines; the waits end on the event, so they cost
 
 
 @pytest.fixture
-def graph(context):
+def graph(stand_in_policy, policy_graph):
     # A wide state timeout: on a loaded machine the in-process sim can lag the policy by more than 0.5 s.
-    g = Graph(context, state_timeout_s=5.0, goal_timeout_s=LOADED, settle_s=0.2)
-    yield g
-    g.close()
+    return policy_graph(policy_path="stand-in", sim_seed=99, state_timeout_s=5.0, goal_timeout_s=LOADED, settle_s=0.2)
 
 
 def _pose(xyz, frame="ctr_base"):
@@ -46,18 +43,12 @@ def _point(xyz, frame="ctr_base"):
     return msg
 
 
-def _publisher(graph, msg_type, topic):
-    pub = graph.client.node.create_publisher(msg_type, topic, 10)
-    assert graph.client.spin_until(lambda: pub.get_subscription_count() > 0, 10.0)
-    return pub
-
-
 @pytest.mark.parametrize("topic", ["goal_pose", "clicked_point"])
 def test_rviz_goal_topics_are_reached(graph, topic):
     goal = graph.client.sample_goal().goal.point
     xyz = (goal.x, goal.y, goal.z)
     msg_type, make = (PoseStamped, _pose) if topic == "goal_pose" else (PointStamped, _point)
-    _publisher(graph, msg_type, topic).publish(make(xyz))
+    graph.publisher(msg_type, topic).publish(make(xyz))
     assert graph.client.spin_until(lambda: graph.policy.commands_sent > 0 and graph.policy.task is None, LOADED)
     assert graph.policy.last_outcome.startswith("reached"), graph.policy.last_outcome
     # Reached by the policy's own measure (1 mm); the sim may still apply a command or two that were in
@@ -66,16 +57,16 @@ def test_rviz_goal_topics_are_reached(graph, topic):
 
 
 def test_rviz_goals_are_refused_with_the_field_named(graph):
-    pose_pub = _publisher(graph, PoseStamped, "goal_pose")
+    pose_pub = graph.publisher(PoseStamped, "goal_pose")
     pose_pub.publish(_pose((0.0, 0.0, 0.1), frame="map"))
     assert graph.client.spin_until(lambda: "goal_pose.header.frame_id" in graph.policy.last_refusal, 10.0)
     pose_pub.publish(_pose((math.nan, 0.0, 0.1)))
     assert graph.client.spin_until(lambda: "goal_pose.pose.position.x" in graph.policy.last_refusal, 10.0)
-    point_pub = _publisher(graph, PointStamped, "clicked_point")
+    point_pub = graph.publisher(PointStamped, "clicked_point")
     point_pub.publish(_point((0.5, 0.5, 0.5)))
     assert graph.client.spin_until(lambda: "clicked_point.point" in graph.policy.last_refusal
                                    and "outside the workspace" in graph.policy.last_refusal, 10.0)
-    graph.client.spin_for(0.2)
+    graph.client.spin_for(0.2)  # a window under test: no command may be sent in it
     assert graph.policy.commands_sent == 0 and graph.policy.task is None  # the node kept running, idle
 
 
@@ -94,8 +85,8 @@ def test_current_goal_and_goal_markers_show_the_goal(graph):
     assert next(m for m in markers[-1].markers if m.ns == "path").action == Marker.DELETE
 
 
-def test_policy_refuses_to_drive_joint_delta_while_another_node_does(graph, context):
-    other = Node("other_controller", context=context)
+def test_policy_refuses_to_drive_joint_delta_while_another_node_does(graph, ros_context):
+    other = Node("other_controller", context=ros_context)
     pub = other.create_publisher(JointDelta, "joint_delta", 10)
     graph.client.executor.add_node(other)
     try:
@@ -120,7 +111,7 @@ def test_policy_refuses_to_drive_joint_delta_while_another_node_does(graph, cont
 def test_trainer_refuses_to_start_beside_a_policy_node(graph, tmp_path):
     from rclpy.parameter import Parameter
 
-    from ctr_policy.trainer_node import GraphError, TrainerNode
+    from ctr_policy.nodes.trainer_node import GraphError, TrainerNode
 
     trainer = TrainerNode(context=graph.client.context, parameter_overrides=[
         Parameter("tubes", value="paper3"), Parameter("output_dir", value=str(tmp_path)), Parameter("connect_timeout_s", value=10.0)])

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from ctr_policy.ddpg import DdpgAgent, DdpgSettings
-from ctr_policy.policy_io import PolicyFileError, load_policy, policy_payload, save_policy
+from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.deploy.policy_io import PolicyFileError, load_policy, policy_payload, save_policy
 from ctr_sim.kinematics import paper_tubes
 
 
@@ -52,7 +52,7 @@ def test_bad_files_raise_policy_file_error(tmp_path):
 
 def test_act_rejects_wrong_sizes():
     _, payload, obs, goal = make_payload()
-    from ctr_policy.policy_io import Policy
+    from ctr_policy.deploy.policy_io import Policy
 
     policy = Policy(payload)
     with pytest.raises(ValueError, match="obs"):

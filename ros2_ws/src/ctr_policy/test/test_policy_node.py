@@ -1,91 +1,32 @@
 """policy_node with sim_node in one process (fresh Context and domain id per test).
 
-The policy is a stand-in with the Policy interface (:class:`policy_fakes.JacobianPolicy`), so these
-tests check the node (goals, actions, gate, refusals, parameters) without a trained network; the
-shipped policy is exercised end to end by tests/test_policy_closed_loop.py.
+The policy is a stand-in with the Policy interface (:class:`ctr_policy.testing.policy_factories.JacobianPolicy`,
+the ``stand_in_policy`` fixture), so these tests check the node (goals, actions, gate, refusals,
+parameters) without a trained network; the shipped policy is exercised end to end by
+tests/test_policy_closed_loop.py. The graph is :class:`ctr_policy.testing.policy_graph.PolicyGraph`.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
-import os
+import time
 
 import numpy as np
 import pytest
 
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 rclpy = pytest.importorskip("rclpy")
 
-from ctr_interfaces.msg import JointDelta  # noqa: E402
-from geometry_msgs.msg import PointStamped  # noqa: E402
-from policy_fakes import JacobianPolicy  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-
-import ctr_policy.policy_io  # noqa: E402
-from ctr_policy.cli import GraphClient  # noqa: E402
-from ctr_policy.policy_node import PolicyNode  # noqa: E402
-from ctr_policy.trajectories import circle  # noqa: E402
-from ctr_sim.kinematics import paper_tubes  # noqa: E402
-from ctr_sim.sim_node import SimNode  # noqa: E402
+from ctr_policy.control.trajectories import circle  # noqa: E402
+from ctr_policy.nodes.policy_node import PolicyNode  # noqa: E402
+from ctr_policy.testing.policy_graph import params  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
-_COUNTER = itertools.count()
-
-
-def unique_domain_id() -> int:
-    return 1 + (os.getpid() * 13 + 50 + next(_COUNTER)) % 101
-
-
-def params(**values):
-    return [Parameter(k, value=v) for k, v in values.items()]
-
-
-class Graph:
-    def __init__(self, context, sim=True, tubes="paper3", **policy_parameters):
-        self.client = GraphClient("test_client", context=context)
-        self.sim = SimNode(context=context, parameter_overrides=params(tubes=tubes, seed=99)) if sim else None
-        self.policy = PolicyNode(context=context, parameter_overrides=params(tubes=tubes, policy_path="stand-in", **policy_parameters))
-        for node in (self.sim, self.policy):
-            if node is not None:
-                self.client.executor.add_node(node)
-        self.deltas: list[JointDelta] = []
-        self.client.node.create_subscription(JointDelta, "joint_delta", self.deltas.append, 100)
-        self.goal_pub = self.client.node.create_publisher(PointStamped, "goal", 10)
-        assert self.client.spin_until(lambda: self.goal_pub.get_subscription_count() > 0, 10.0)
-        if sim:
-            assert self.client.spin_until(lambda: self.policy.gate.state() is not None, 10.0)
-
-    def publish_goal(self, xyz, frame="ctr_base"):
-        msg = PointStamped()
-        msg.header.frame_id = frame
-        msg.point.x, msg.point.y, msg.point.z = (float(v) for v in xyz)
-        self.goal_pub.publish(msg)
-
-    def close(self):
-        for node in (self.sim, self.policy):
-            if node is not None:
-                self.client.executor.remove_node(node)
-                node.destroy_node()
-        self.client.close()
+STAND_IN = dict(policy_path="stand-in", sim_seed=99)  # the PolicyGraph of these tests
 
 
 @pytest.fixture
-def context(monkeypatch):
-    n = {"value": 3}
-    monkeypatch.setattr(ctr_policy.policy_io, "load_policy", lambda path: JacobianPolicy(paper_tubes(n["value"])))
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=unique_domain_id())
-    ctx.policy_tubes = n
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
-
-@pytest.fixture
-def graph(context):
-    g = Graph(context)
-    yield g
-    g.close()
+def graph(stand_in_policy, policy_graph):
+    return policy_graph(**STAND_IN)
 
 
 def test_reach_goal_action_reaches_a_sampled_goal(graph):
@@ -110,7 +51,7 @@ def test_goal_topic_is_reached_and_then_the_node_is_quiet(graph):
     assert graph.client.spin_until(lambda: graph.policy.commands_sent > 0 and graph.policy.task is None, 30.0)
     assert graph.policy.last_outcome.startswith("reached")
     sent = len(graph.deltas)
-    graph.client.spin_for(0.3)
+    graph.client.spin_for(0.3)  # a window under test: nothing may arrive in it
     assert len(graph.deltas) == sent  # goal done: no more commands
 
 
@@ -125,7 +66,7 @@ def test_invalid_goals_are_refused_and_nothing_is_applied(graph, xyz, frame, fie
     assert graph.client.spin_until(lambda: field in graph.policy.last_refusal, 5.0)
     status, result = graph.client.reach(xyz, frame_id=frame, timeout_s=5.0)
     assert status == "aborted" and not result.success and field in result.message
-    graph.client.spin_for(0.2)
+    graph.client.spin_for(0.2)  # a window under test: nothing may be applied in it
     assert graph.sim.commands_applied == 0 and not graph.deltas
     np.testing.assert_array_equal(graph.sim.rotation_rad, before[0])
     np.testing.assert_array_equal(graph.sim.extension_m, before[1])
@@ -145,15 +86,12 @@ def test_follow_path_action_reports_per_waypoint_errors(graph):
     assert {fb.waypoint_index for fb in feedback} >= set(range(40))
 
 
-def test_no_commands_without_fresh_state(context):
-    g = Graph(context, sim=False)
-    try:
-        g.publish_goal((0.02, 0.0, 0.125))
-        g.client.spin_for(0.5)
-        assert not g.deltas and g.policy.commands_sent == 0
-        assert g.policy.gate.ready(0.0)[1] == "no_state"
-    finally:
-        g.close()
+def test_no_commands_without_fresh_state(stand_in_policy, policy_graph):
+    g = policy_graph(sim=False, **STAND_IN)
+    g.publish_goal((0.02, 0.0, 0.125))
+    g.client.spin_for(0.5)  # a window under test: no command may be sent in it
+    assert not g.deltas and g.policy.commands_sent == 0
+    assert g.policy.gate.ready(0.0)[1] == "no_state"
 
 
 def test_stale_state_stops_the_commands(graph):
@@ -162,7 +100,8 @@ def test_stale_state_stops_the_commands(graph):
     graph.publish_goal((goal.x, goal.y, goal.z))
     assert graph.client.spin_until(lambda: len(graph.deltas) > 5, 10.0)
     graph.client.executor.remove_node(graph.sim)  # sim_node goes silent (its state stops)
-    graph.client.spin_for(0.4)
+    # wait for the event (the state older than state_timeout_s), then a window under test: no command in it
+    assert graph.client.spin_until(lambda: not graph.policy.gate.fresh(time.monotonic()), 5.0)
     sent = graph.policy.commands_sent
     graph.client.spin_for(0.5)
     assert graph.policy.commands_sent == sent
@@ -182,20 +121,15 @@ def test_goal_tolerance_changes_at_run_time_and_is_validated(graph):
     assert status == "succeeded" and result.success and result.final_error_m <= 4e-3  # the new default applies
 
 
-def test_a_policy_for_another_tube_set_is_refused(context):
-    context.policy_tubes["value"] = 2
+def test_a_policy_for_another_tube_set_is_refused(stand_in_policy, ros_context):
+    stand_in_policy.n_tubes = 2
     with pytest.raises(ValueError, match="trained on 2 tubes, the robot has 3"):
-        PolicyNode(context=context, parameter_overrides=params(tubes="paper3", policy_path="stand-in"))
+        PolicyNode(context=ros_context, parameter_overrides=params(tubes="paper3", policy_path="stand-in"))
 
 
-def test_the_shipped_policy_runs_as_a_numpy_mlp():
-    from ctr_policy.numpy_policy import NumpyPolicy
+def test_the_shipped_policy_runs_as_a_numpy_mlp(ros_context):
+    from ctr_policy.deploy.numpy_policy import NumpyPolicy
 
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=unique_domain_id())
-    try:
-        node = PolicyNode(context=ctx, parameter_overrides=params(tubes="paper3"))
-        assert isinstance(node.policy, NumpyPolicy) and node.policy.n_tubes == 3
-        node.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=ctx)
+    node = PolicyNode(context=ros_context, parameter_overrides=params(tubes="paper3"))
+    assert isinstance(node.policy, NumpyPolicy) and node.policy.n_tubes == 3
+    node.destroy_node()

@@ -7,102 +7,31 @@ kept for 15 minutes, many pending goals.
 
 from __future__ import annotations
 
-import itertools
 import math
-import os
 
 import numpy as np
 import pytest
 
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 rclpy = pytest.importorskip("rclpy")
 
+from builtin_interfaces.msg import Time  # noqa: E402
 from ctr_interfaces.action import FollowPath, ReachGoal  # noqa: E402
-from ctr_interfaces.msg import JointDelta  # noqa: E402
 from geometry_msgs.msg import PointStamped, PoseStamped  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from ctr_policy.cli import GraphClient  # noqa: E402
-from ctr_policy.policy_node import PolicyNode  # noqa: E402
-from ctr_policy.policy_validation import MAX_PATH_POSES  # noqa: E402
-from builtin_interfaces.msg import Time  # noqa: E402
-from rclpy.qos import QoSProfile  # noqa: E402
-
+from ctr_policy.deploy.policy_validation import MAX_PATH_POSES  # noqa: E402
+from ctr_policy.nodes.policy_node import PolicyNode  # noqa: E402
 from ctr_sim.ros_conversions import path_msg  # noqa: E402
-from ctr_sim.sim_node import SimNode  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
-_COUNTER = itertools.count()
-
-
-def unique_domain_id() -> int:
-    return 1 + (os.getpid() * 19 + 71 + next(_COUNTER)) % 101
-
-
-class Graph:
-    """sim_node + policy_node (shipped policy) + a client, all on one executor."""
-
-    def __init__(self, context, **policy_parameters):
-        self.client = GraphClient("robust_client", context=context)
-        overrides = [Parameter("tubes", value="paper3"), Parameter("seed", value=3)]
-        self.sim = SimNode(context=context, parameter_overrides=overrides)
-        self.policy = PolicyNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3")] +
-                                 [Parameter(k, value=v) for k, v in policy_parameters.items()])
-        for node in (self.sim, self.policy):
-            self.client.executor.add_node(node)
-        self.deltas: list[JointDelta] = []
-        node = self.client.node
-        node.create_subscription(JointDelta, "joint_delta", self.deltas.append, 100)
-        self.tip_pub = node.create_publisher(PoseStamped, "tip_pose", 10)
-        self.joint_pub = node.create_publisher(JointState, "joint_states", 10)
-        self.goal_pub = node.create_publisher(PointStamped, "goal", 10)
-        assert self.client.spin_until(lambda: self.goal_pub.get_subscription_count() > 0 and self.policy.gate.state() is not None, 20.0)
-
-    def send(self, action_type, name, goal):
-        client = self.client._action_client(action_type, name)
-        assert self.client.spin_until(client.server_is_ready, 10.0)
-        sent = client.send_goal_async(goal)
-        assert self.client.spin_until(sent.done, 10.0)
-        return sent.result()
-
-    def result(self, handle, timeout_s: float = 60.0):
-        future = handle.get_result_async()
-        assert self.client.spin_until(future.done, timeout_s), "the action never ended with a result"
-        return future.result()
-
-    def reach_goal(self, xyz, tolerance_m=0.0, timeout_s=0.0):
-        goal = ReachGoal.Goal()
-        goal.goal.header.frame_id = "ctr_base"
-        goal.goal.point.x, goal.goal.point.y, goal.goal.point.z = (float(v) for v in xyz)
-        goal.tolerance_m, goal.timeout_s = float(tolerance_m), float(timeout_s)
-        return goal
-
-    def sampled(self):
-        p = self.client.sample_goal().goal.point
-        return (p.x, p.y, p.z)
-
-    def close(self):
-        for node in (self.sim, self.policy):
-            self.client.executor.remove_node(node)
-            node.destroy_node()
-        self.client.close()
 
 
 @pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=unique_domain_id())
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
-
-
-@pytest.fixture
-def graph(context):
-    g = Graph(context)
-    yield g
-    g.close()
+def graph(policy_graph):
+    """sim_node + policy_node (shipped policy) + a client, all on one executor (ctr_policy.testing.policy_graph)."""
+    return policy_graph(sim_seed=3)
 
 
 def nan_tip() -> PoseStamped:
@@ -121,13 +50,14 @@ def nan_joints() -> JointState:
 
 
 def test_nan_state_during_a_goal_is_ignored_and_the_goal_ends_with_a_result(graph):
+    tip_pub, joint_pub = graph.publisher(PoseStamped, "tip_pose"), graph.publisher(JointState, "joint_states")
     handle = graph.send(ReachGoal, "reach_goal", graph.reach_goal(graph.sampled(), tolerance_m=1e-5, timeout_s=3.0))
     assert handle.accepted
     assert graph.client.spin_until(lambda: len(graph.deltas) > 3, 10.0)
     for _ in range(20):  # each used to reach the policy (NaN action: the node died)
-        graph.tip_pub.publish(nan_tip())
-        graph.joint_pub.publish(nan_joints())
-        graph.client.spin_for(0.02)
+        tip_pub.publish(nan_tip())
+        joint_pub.publish(nan_joints())
+        graph.client.spin_for(0.02)  # the flood's pace (part of the input), not a wait
     response = graph.result(handle)
     assert graph.policy.states_ignored >= 1  # best effort: some may be dropped under load
     assert response.result.steps > 0 and "timed out" in response.result.message
@@ -192,18 +122,15 @@ def test_refusals_are_throttled_and_do_not_echo_huge_frame_ids(graph, capfd):
     assert "10000 characters" in graph.policy.last_refusal
 
 
-def test_finished_goals_are_forgotten_after_the_result_keep_time(context, monkeypatch):
+def test_finished_goals_are_forgotten_after_the_result_keep_time(policy_graph, monkeypatch):
     monkeypatch.setattr(PolicyNode, "RESULT_KEEP_S", 1)
-    g = Graph(context)
-    try:
-        for _ in range(3):
-            status, _ = g.client.reach((0.0, 0.0, 0.4), timeout_s=5.0)  # refused at once: a finished goal
-            assert status == "aborted"
-        server = g.policy.action_servers["reach_goal"]
-        assert len(server._goal_handles) == 3
-        assert g.client.spin_until(lambda: not server._goal_handles, 10.0), "results kept (memory grows per goal)"
-    finally:
-        g.close()
+    g = policy_graph(sim_seed=3)
+    for _ in range(3):
+        status, _ = g.client.reach((0.0, 0.0, 0.4), timeout_s=5.0)  # refused at once: a finished goal
+        assert status == "aborted"
+    server = g.policy.action_servers["reach_goal"]
+    assert len(server._goal_handles) == 3
+    assert g.client.spin_until(lambda: not server._goal_handles, 10.0), "results kept (memory grows per goal)"
 
 
 def test_many_pending_goals_all_get_their_results(graph):

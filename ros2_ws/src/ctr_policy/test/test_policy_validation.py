@@ -12,26 +12,14 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctr_policy import policy_validation as pv
-from ctr_policy.ddpg import GoalFeatures
-from ctr_policy.networks import Actor
-from ctr_policy.policy_io import PolicyFileError, load_policy, policy_payload, save_policy
-from ctr_policy.workspace import workspace_for
-from ctr_sim.kinematics import paper_tubes
-
-
-def make_payload(n_tubes: int = 3) -> dict:
-    obs_dim, goal_dim = 3 * n_tubes + 3, 3
-    features = GoalFeatures(obs_dim, goal_dim, goal_delta_input=True)
-    rng = np.random.default_rng(0)
-    obs, goal = rng.normal(size=(64, obs_dim)), rng.normal(size=(64, goal_dim))
-    features.update(obs, goal, goal)
-    actor = Actor(features.dim, 2 * n_tubes, (16, 16), False)
-    return policy_payload(features, actor, paper_tubes(n_tubes).to_dict(), {"step_preset": "release"}, (16, 16), False)
+from ctr_policy.deploy import policy_validation as pv
+from ctr_policy.deploy.policy_io import PolicyFileError, load_policy, save_policy
+from ctr_policy.control.workspace import workspace_for
+from ctr_policy.testing.policy_factories import small_policy_payload
 
 
 def test_a_good_policy_file_loads(tmp_path):
-    save_policy(make_payload(), tmp_path / "ok.pt")
+    save_policy(small_policy_payload(), tmp_path / "ok.pt")
     policy = load_policy(tmp_path / "ok.pt")
     assert np.all(np.isfinite(policy.act(np.zeros((1, 12)), np.zeros((1, 3)))))
 
@@ -44,7 +32,7 @@ def test_a_good_policy_file_loads(tmp_path):
     (("features", "delta", "std"), -math.inf, "features['delta']['std']"),
 ])
 def test_policy_files_with_non_finite_weights_or_normaliser_are_refused(tmp_path, where, bad, expected):
-    payload = make_payload()
+    payload = small_policy_payload()
     tensor = payload
     for key in where:
         tensor = tensor[key]

@@ -9,11 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from ctr_policy.evaluation import Disturbance, StopRule, evaluate_actions, held_out_env, main as evaluate_main, rollout
-from ctr_policy.fine_approach import FineApproach, LocalJacobian, FineSettings, PolicyWithFineApproach
-from ctr_policy.goal_sampling import voxel_ids, workspace_uniform_goals
-from ctr_policy.jacobian_controller import JacobianController, extension_constraints, tip_jacobian
-from ctr_sim.env import BatchedCtrReach, StepLimits, goal_errors_m
+from ctr_policy.evaluation.evaluate import main as evaluate_main
+from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions, held_out_env, rollout
+from ctr_policy.control.fine_approach import FineApproach, LocalJacobian, FineSettings, PolicyWithFineApproach
+from ctr_policy.evaluation.goal_sampling import voxel_ids, workspace_uniform_goals
+from ctr_policy.control.jacobian_controller import JacobianController, extension_constraints, tip_jacobian
+from ctr_sim.env import BatchedCtrReach
+from ctr_sim.limits import StepLimits
+from ctr_sim.mdp import goal_errors_m
 from ctr_sim.kinematics import extensions_feasible, paper_tubes, sample_joints, tip_positions
 
 
@@ -68,7 +71,7 @@ def test_jacobian_commands_respect_the_extension_constraints():
     feasible = extensions_feasible(tubes, beta)
     tips = tip_positions(tubes, alpha, beta)
     goals = tip_positions(tubes, *sample_joints(tubes, rng, 300))
-    from ctr_sim.env import joint_observation
+    from ctr_sim.mdp import joint_observation
 
     controller = JacobianController(tubes)
     action = controller.act(joint_observation(alpha, beta, tips), goals)

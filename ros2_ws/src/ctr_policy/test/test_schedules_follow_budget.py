@@ -2,8 +2,8 @@
 
 import pytest
 
-from ctr_policy.config import TrainConfig, config_from_args
-from ctr_policy.train import Trainer
+from ctr_policy.learning.config import TrainConfig, config_from_args
+from ctr_policy.learning.train import Trainer
 
 
 @pytest.mark.parametrize("total_steps", [36_000, 100_000, 500_000])

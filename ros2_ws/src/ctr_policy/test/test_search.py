@@ -1,4 +1,4 @@
-"""``ctr_policy.search``: the search-space / objective / config plumbing, the CLI's errors, one tiny
+"""``ctr_policy.learning.search``: the search-space / objective / config plumbing, the CLI's errors, one tiny
 search on a journal file, and workers sharing one study in a real PostgreSQL server.
 
 The PostgreSQL test starts a throw-away server (``initdb`` + ``pg_ctl``, unix socket only, nothing
@@ -10,10 +10,11 @@ on the network) and runs two ``python -m ctr_policy.search`` worker processes on
   evaluation is ~4 mm worse than trial 0's (66 vs 62 mm, seeded runs), and worker B is started
   only once trial 0 is COMPLETE, so the median pruner (``--pruner-startup-trials 1``) always
   prunes trial 1 at its first report;
-* worker B is stopped (SIGSTOP, so that it cannot finish a trial while we look) once it has
-  finished a trial; if it is inside a trial it is then killed with SIGKILL (else resumed and
-  tried again); worker A's ``fail_stale_trials`` must mark that trial FAIL after the 3 s grace
-  period (heartbeat every 1 s);
+* once worker B has finished a trial and is inside the next one, it is stopped (SIGSTOP, so that
+  it cannot finish the trial while we look); when the server has executed what B had sent
+  (no query of B's connections, named by their ``application_name``, still active), B is killed
+  with SIGKILL if it is still inside the trial (else resumed and tried again); worker A's
+  ``fail_stale_trials`` must mark that trial FAIL after the 3 s grace period (heartbeat every 1 s);
 * accounting: ``--n-trials`` counts every trial that was started, the killed one included, so
   when A is done the study holds exactly ``--n-trials`` trials, all COMPLETE, PRUNED or FAIL.
 """
@@ -33,13 +34,13 @@ from pathlib import Path
 
 import optuna
 import pytest
+import sqlalchemy
 from optuna.distributions import IntDistribution
 from optuna.trial import TrialState
 
-from ctr_policy import search
-from ctr_policy.config import TrainConfig, config_from_args
-
-PACKAGE_ROOTS = [Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2] / "ctr_sim"]
+from ctr_policy.learning import search
+from ctr_policy.learning.config import TrainConfig, config_from_args
+from ctr_sim.testing import python_env, wait_until
 
 # a training run of ~1-3 s: 3 evaluations of 20 goals, 50-step episodes, small networks
 TINY = ["--total-steps", "1200", "--eval-interval", "400", "--warmup-steps", "400", "--eval-goals", "20", "--num-envs", "4",
@@ -50,30 +51,12 @@ HOPELESS = {**GOOD, "learning_rate": 1e-5}
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 
+# what reading the study raises while worker A has not created the tables and the study yet
+NOT_YET = (KeyError, optuna.exceptions.OptunaError, sqlalchemy.exc.SQLAlchemyError)
+
+
 def worker_env() -> dict:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([*map(str, PACKAGE_ROOTS), *filter(None, [env.get("PYTHONPATH", "")])])
-    env.update(OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", MPLBACKEND="Agg")
-    return env
-
-
-def wait_until(condition, timeout_s: float, what: str, procs=(), interval_s: float = 0.1):
-    """Poll ``condition()`` until it is truthy (returned); fail naming ``what`` at the deadline or
-    as soon as one of ``procs`` has exited."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        try:
-            result = condition()
-        except Exception:  # the database or study may not exist yet
-            result = None
-        if result:
-            return result
-        for proc in procs:
-            if proc.poll() is not None:
-                raise AssertionError(f"waiting for {what}: worker {proc.pid} exited with {proc.returncode}")
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
-        time.sleep(interval_s)
+    return python_env(OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", MPLBACKEND="Agg")
 
 
 # --------------------------------------------------------------------------- plumbing (unit)
@@ -134,7 +117,7 @@ def test_invalid_config_ends_the_trial_fail_not_the_search(tmp_path):
     objective = search.SearchObjective(TrainConfig(), {"batch_size": IntDistribution(0, 0)}, "reward", tmp_path)
     ran = search.run_worker(study, objective, 2, search.TrialSlot("memory", None, "s"))
     assert ran == 2 and [t.state for t in study.trials] == [TrialState.FAIL] * 2
-    assert "--batch-size: must be >= 1" in study.trials[0].user_attrs["fail_reason"]
+    assert "--batch-size: must be an integer >= 1" in study.trials[0].user_attrs["fail_reason"]
 
 
 def test_train_command_round_trips_through_train_cli():
@@ -142,7 +125,7 @@ def test_train_command_round_trips_through_train_cli():
                                             noise_type="type2", tubes="paper3"))
     command = search.train_command(config)
     args = shlex.split(command)
-    assert args[:3] == ["python", "-m", "ctr_policy.train"] and "--no-twin-critics" in args
+    assert args[:3] == ["python", "-m", "ctr_policy.learning.train"] and "--no-twin-critics" in args
     assert dataclasses.asdict(config_from_args(args[3:])) == config
 
 
@@ -192,7 +175,7 @@ def test_journal_search_writes_a_best_config_that_train_reads(tmp_path, capsys, 
     assert set(best.params) == {"sigma_rotation_rad", "sigma_extension_m"}
     assert best.value == pytest.approx(-best.user_attrs["evaluation"]["mean_return"])
     assert len(best.intermediate_values) == 3 and max(best.intermediate_values) == 1200
-    # best_config.json is a training config of the best trial, read by ctr_policy.train --config
+    # best_config.json is a training config of the best trial, read by ctr_policy.learning.train --config
     config = config_from_args(["--config", str(out / "best_config.json")])
     assert config.sigma_rotation_rad == best.params["sigma_rotation_rad"] and config.total_steps == 1200
     assert config.noise_type == "type2" and config.out_dir == "" and config.progress
@@ -213,7 +196,7 @@ def test_journal_search_writes_a_best_config_that_train_reads(tmp_path, capsys, 
 @pytest.mark.timeout(300)
 def test_workers_share_a_postgres_study_prune_and_survive_a_killed_worker(postgres_url, tmp_path):
     n_trials, name = 14, "shared"
-    common = [sys.executable, "-m", "ctr_policy.search", "--storage", postgres_url, "--study-name", name,
+    common = [sys.executable, "-m", "ctr_policy.learning.search", "--storage", postgres_url, "--study-name", name,
               "--n-trials", str(n_trials), "--space", "table2", "--objective", "error", "--sampler-seed", "7",
               "--pruner-startup-trials", "1", "--heartbeat-interval", "1", "--grace-period", "3",
               "--out-dir", str(tmp_path / "out"), *TINY]
@@ -231,36 +214,56 @@ def test_workers_share_a_postgres_study_prune_and_survive_a_killed_worker(postgr
 
     logs, procs = {}, []
 
-    def start(tag, extra=()):
+    def b_connections(state=None) -> int:
+        """Worker B's connections to the server (in ``state``: 'active' = a query of B's still being executed)."""
+        with storage["s"].engine.connect() as conn:
+            return conn.execute(sqlalchemy.text("SELECT count(*) FROM pg_stat_activity WHERE application_name = 'worker_b'"
+                                                + (" AND state = :state" if state else "")), {"state": state}).scalar()
+
+    def b_queries_landed():
+        return b_connections("active") == 0
+
+    def start(tag, extra=(), storage_url=postgres_url):
         logs[tag] = open(tmp_path / f"worker_{tag}.log", "w")
-        proc = subprocess.Popen([*common, *extra], env=worker_env(), cwd=tmp_path, stdout=logs[tag], stderr=subprocess.STDOUT)
+        argv = [*common, *extra]
+        argv[argv.index("--storage") + 1] = storage_url
+        proc = subprocess.Popen(argv, env=worker_env(), cwd=tmp_path, stdout=logs[tag], stderr=subprocess.STDOUT)
         procs.append(proc)
         return proc, f"{socket.gethostname()}:{proc.pid}"
 
     try:
         a, a_id = start("a", ["--enqueue", json.dumps(GOOD), "--enqueue", json.dumps(HOPELESS)])
-        wait_until(lambda: [t for t in trials() if t.number == 0 and t.state == TrialState.COMPLETE], 120, "trial 0 to complete", [a])
-        b, b_id = start("b")
-        wait_until(lambda: trials((TrialState.COMPLETE, TrialState.PRUNED), b_id), 120, "worker B to finish a trial", [a, b])
-        # catch B inside a trial: freeze it, let the server settle what it had sent, look, kill
+        wait_until(lambda: [t for t in trials() if t.number == 0 and t.state == TrialState.COMPLETE], 120, "trial 0 to complete", [a],
+                   interval_s=0.1, retry_on=NOT_YET)
+        b, b_id = start("b", storage_url=f"{postgres_url}&application_name=worker_b")  # B's connections, by name
+        wait_until(lambda: trials((TrialState.COMPLETE, TrialState.PRUNED), b_id), 120, "worker B to finish a trial", [a, b],
+                   interval_s=0.1)
+        assert b_connections() > 0, "worker B's connections do not carry application_name=worker_b"
+        # catch B inside a trial: wait until it is in one, freeze it, wait for the server to execute what
+        # it had sent (events, not time windows), look, kill
         killed, deadline = None, time.monotonic() + 120
         while killed is None:
             assert time.monotonic() < deadline, "worker B was never caught inside a trial"
-            assert b.poll() is None, f"worker B exited early ({b.returncode})"
+            wait_until(lambda: trials((TrialState.RUNNING,), b_id), max(1.0, deadline - time.monotonic()),
+                       "worker B to be inside a trial", [b], interval_s=0.02)
             os.kill(b.pid, signal.SIGSTOP)
-            time.sleep(0.3)
+            try:
+                wait_until(b_queries_landed, 10, "the server to execute what worker B sent", interval_s=0.02)
+            except AssertionError:  # a query of B waits on a lock that B itself (frozen) holds: another moment
+                os.kill(b.pid, signal.SIGCONT)
+                continue
             running = trials((TrialState.RUNNING,), b_id)
             if running:
                 os.kill(b.pid, signal.SIGKILL)
                 b.wait(timeout=30)
                 killed = running[0].number
             else:
-                os.kill(b.pid, signal.SIGCONT)
-                time.sleep(0.2)
+                os.kill(b.pid, signal.SIGCONT)  # it had just finished the trial: wait for its next one
         at_kill = len(trials())
         assert at_kill <= n_trials - 2, f"only {n_trials - at_kill} trials left after the kill: too few for the grace period"
         # the survivor marks the dead worker's trial FAIL (heartbeat older than the grace period)
-        wait_until(lambda: [t for t in trials((TrialState.FAIL,)) if t.number == killed], 120, f"killed trial {killed} to be FAIL", [a])
+        wait_until(lambda: [t for t in trials((TrialState.FAIL,)) if t.number == killed], 120, f"killed trial {killed} to be FAIL", [a],
+                   interval_s=0.1)
         assert a.wait(timeout=150) == 0
     finally:
         for proc in procs:

@@ -8,48 +8,27 @@ from __future__ import annotations
 
 import itertools
 import json
-import os
 import signal
 import subprocess
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 import torch
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from ctr_policy import bag_io
-from ctr_policy.policy_io import load_policy
+from ctr_policy.bags import reader as bag_io
+from ctr_policy.deploy.policy_io import load_policy
+from ctr_sim.testing import installed_executable, ros_env, stop_processes, wait_until
 
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 pytestmark = pytest.mark.timeout(90)
-_COUNTER = itertools.count()
 TOPICS = {"/joint_states", "/tip_pose", "/trainer/goal", "/joint_delta", "/training_step"}
 SMALL = dict(episode_steps=15, warmup_steps=15, batch_size=32, hidden_sizes="32,32", buffer_size=3000,
              checkpoint_interval_episodes=2, tubes="paper3", randomize_start=True)
-
-
-def unique_domain_id() -> int:
-    """A ROS domain id in 120..219 (away from ctr_sim's tests) that differs between tests and processes."""
-    return 120 + (os.getpid() * 13 + next(_COUNTER)) % 100
-
-
-@pytest.fixture
-def ros_context():
-    context = rclpy.Context()
-    domain_id = unique_domain_id()
-    rclpy.init(context=context, domain_id=domain_id)
-    context.test_domain_id = domain_id
-    try:
-        yield context
-    finally:
-        rclpy.try_shutdown(context=context)
 
 
 def run_in_process(context, out_dir: Path, prepare=None, **parameters) -> dict:
@@ -57,7 +36,7 @@ def run_in_process(context, out_dir: Path, prepare=None, **parameters) -> dict:
 
     ``prepare(graph_trainer)``, if given, runs just before ``run()`` (to inject events)."""
     from ctr_sim.sim_node import SimNode
-    from ctr_policy.trainer_node import GraphTrainer, TrainerNode
+    from ctr_policy.nodes.trainer_node import GraphTrainer, TrainerNode
 
     sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)])
     values = {**SMALL, "output_dir": str(out_dir), **parameters}
@@ -168,7 +147,7 @@ def test_prefill_from_an_unusable_bag_is_refused_with_the_field_and_nothing_pois
 
 
 def test_resume_from_a_damaged_checkpoint_is_refused_naming_the_file(ros_context, tmp_path):
-    from ctr_policy.checkpoint_io import CheckpointError
+    from ctr_policy.learning.checkpoint_io import CheckpointError
 
     run_in_process(ros_context, tmp_path / "run", episodes=2)
     replay = tmp_path / "run" / "checkpoints" / "current" / "replay.npz"
@@ -177,45 +156,32 @@ def test_resume_from_a_damaged_checkpoint_is_refused_naming_the_file(ros_context
         run_in_process(ros_context, tmp_path / "run", episodes=1, resume=True)
 
 
-def installed(package: str, executable: str) -> Path:
-    from ament_index_python.packages import get_package_prefix
-
-    return Path(get_package_prefix(package)) / "lib" / package / executable
-
-
-def _wait_for(predicate, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.1)
-    return bool(predicate())
-
-
-def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(unique_domain_id()), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
+def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path, domain_id):
+    env = ros_env(domain_id)
     out = tmp_path / "run"
     log = tmp_path / "trainer.log"
     params = [f"{k}:={str(v).lower() if isinstance(v, bool) else v}" for k, v in {**SMALL, "episodes": 0, "output_dir": out}.items()]
-    sim = subprocess.Popen([str(installed("ctr_sim", "sim_node")), "--ros-args", "-p", "tubes:=paper3"], env=env,
+    sim = subprocess.Popen([str(installed_executable("ctr_sim", "sim_node")), "--ros-args", "-p", "tubes:=paper3"], env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rec_log = tmp_path / "recorder.log"
     with open(rec_log, "w") as rec_log_file:
-        recorder = subprocess.Popen([str(installed("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={tmp_path / 'rec'}",
+        recorder = subprocess.Popen([str(installed_executable("ctr_policy", "recorder_node")), "--ros-args", "-p", f"output:={tmp_path / 'rec'}",
                                      "-p", "topics:=['/training_step', '/joint_states']"], env=dict(env, RCUTILS_LOGGING_BUFFERED_STREAM="0"),
                                     stdout=rec_log_file, stderr=subprocess.STDOUT, text=True)
     with open(log, "w") as log_file:
-        trainer = subprocess.Popen([str(installed("ctr_policy", "trainer_node")), "--ros-args",
+        trainer = subprocess.Popen([str(installed_executable("ctr_policy", "trainer_node")), "--ros-args",
                                     *itertools.chain.from_iterable(("-p", p) for p in params)],
                                    env=env, stdout=log_file, stderr=subprocess.STDOUT)
     try:
         # Mid-run: after the second episode, so at least one checkpoint and some flushed data exist.
-        assert _wait_for(lambda: "episode 2:" in log.read_text() or trainer.poll() is not None, 60), log.read_text()
+        wait_until(lambda: "episode 2:" in log.read_text(), 60, lambda: f"episode 2 of trainer_node\n{log.read_text()}",
+                   [trainer], interval_s=0.1)
         # the recorder subscribes to a topic once it has discovered its type: wait for that too
-        assert _wait_for(lambda: "recording /training_step" in rec_log.read_text(), 30), rec_log.read_text()
+        wait_until(lambda: "recording /training_step" in rec_log.read_text(), 30,
+                   lambda: f"recorder_node to record /training_step\n{rec_log.read_text()}", [recorder], interval_s=0.1)
         episodes_then = log.read_text().count("episode ")
-        assert _wait_for(lambda: log.read_text().count("episode ") > episodes_then or trainer.poll() is not None, 60), log.read_text()
+        wait_until(lambda: log.read_text().count("episode ") > episodes_then, 60,
+                   lambda: f"one more episode of trainer_node\n{log.read_text()}", [trainer], interval_s=0.1)
         assert trainer.poll() is None, log.read_text()
         trainer.send_signal(signal.SIGTERM)
         trainer.wait(timeout=30)
@@ -223,13 +189,7 @@ def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path):
         recorder.wait(timeout=20)
         recorder_out = rec_log.read_text()
     finally:
-        for proc in (trainer, recorder, sim):
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    proc.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
+        stop_processes(trainer, recorder, sim)
     text = log.read_text()
     assert trainer.returncode == 0, text
     summary = json.loads([line for line in text.splitlines() if line.startswith("{")][-1])
@@ -255,7 +215,7 @@ def test_sigterm_closes_the_bag_and_writes_the_checkpoint(tmp_path):
 
 
 def test_invalid_parameters_are_refused_with_the_reason(ros_context):
-    from ctr_policy.trainer_node import TrainerNode
+    from ctr_policy.nodes.trainer_node import TrainerNode
 
     for name, value, reason in (("noise_type", "type9", "noise_type"), ("episode_steps", -1, "episode_steps"),
                                 ("random_eps", 1.5, "random_eps"), ("tubes", "paper7", "tubes"),

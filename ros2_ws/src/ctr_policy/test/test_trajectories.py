@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import yaml
 
-from ctr_policy.trajectories import (
+from ctr_policy.control.trajectories import (
     SHAPES,
     circle,
     main,
@@ -16,7 +16,7 @@ from ctr_policy.trajectories import (
     tracking_stats_mm,
     triangle,
 )
-from ctr_policy.workspace import Workspace
+from ctr_policy.control.workspace import Workspace
 
 
 @pytest.fixture(scope="module")
@@ -74,9 +74,9 @@ def test_stats_and_plot(tmp_path):
 
 def test_offline_tracker_follows_with_a_jacobian_policy():
     """A stand-in policy stepping along the numerical Jacobian drives the schedule end to end."""
-    from policy_fakes import JacobianPolicy
+    from ctr_policy.testing.policy_factories import JacobianPolicy
 
-    from ctr_policy.track_shapes import track_offline
+    from ctr_policy.evaluation.track_shapes import track_offline
     from ctr_sim.kinematics import paper_tubes
 
     waypoints = circle((0.0, 0.0), 0.05, 0.1, 12)

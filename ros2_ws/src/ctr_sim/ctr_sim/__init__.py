@@ -14,7 +14,7 @@ num_envs=K)`` builds :class:`ctr_sim.vector_env.CtrReachVectorEnv`, the batched 
 behind Gymnasium's vector API.
 """
 
-EPISODE_STEPS = {"release": 150, "paper": 1100}  # = ctr_sim.env.DEFAULT_EPISODE_STEPS (checked in test_gym_registration)
+from ctr_sim.limits import DEFAULT_EPISODE_STEPS as EPISODE_STEPS  # noqa: E402 - the one home of the episode lengths
 
 
 def gym_ids() -> dict[str, dict]:

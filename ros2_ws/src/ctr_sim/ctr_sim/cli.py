@@ -1,4 +1,7 @@
-"""A minimal stand-in for the ``ros2`` command where ROS 2 comes from wheels (no ros2cli).
+"""The robot-side commands of the ``ros2`` stand-in where ROS 2 comes from wheels (no ros2cli).
+
+``ctr`` (ctr_policy, on PATH after ``source scripts/env.sh``) has all of these and the policy side;
+``python -m ctr_sim.cli`` is the same robot side for an install of ctr_sim alone:
 
     python -m ctr_sim.cli pub-delta --rotation 0.05,0,0 --extension 0.001,0,0 [--times N --rate-hz R]
     python -m ctr_sim.cli echo joint_states|tip_pose|backbone [--count N]
@@ -15,7 +18,6 @@ environment (``source scripts/env.sh`` sets one); discovery stays on this machin
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 
@@ -109,58 +111,94 @@ def _call(node: Node, srv_type, name: str, request, wait_s: float) -> int:
     return 0 if getattr(result, "success", True) else 1
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ctr_sim.cli", description=__doc__.splitlines()[0])
-    parser.add_argument("--wait-s", type=float, default=10.0, help="how long to wait for the graph (s)")
-    sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("pub-delta", help="publish JointDelta on joint_delta (ros2 topic pub)")
+def _reset(node: Node, args) -> int:
+    from ctr_interfaces.srv import ResetRobot
+
+    return _call(node, ResetRobot, "reset_robot", ResetRobot.Request(randomize=args.randomize), args.wait_s)
+
+
+def _set_joints(node: Node, args) -> int:
+    from ctr_interfaces.srv import SetJoints
+
+    request = SetJoints.Request(rotation_rad=_floats(args.rotation), extension_m=_floats(args.extension))
+    return _call(node, SetJoints, "set_joints", request, args.wait_s)
+
+
+def _sample_goal(node: Node, args) -> int:
+    from ctr_interfaces.srv import SampleGoal
+
+    return _call(node, SampleGoal, "sample_goal", SampleGoal.Request(), args.wait_s)
+
+
+def _param_set(node: Node, args) -> int:
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+
+    value = yaml.safe_load(args.value)
+    request = SetParameters.Request(parameters=[Parameter(args.name, value=value).to_parameter_msg()])
+    return _call(node, SetParameters, f"/{args.node.lstrip('/')}/set_parameters", request, args.wait_s)
+
+
+def _run(handler):
+    """``handler(node, args)`` on a node of its own (rclpy set up and shut down around it)."""
+    def run(args) -> int:
+        from ctr_sim.dds_defaults import apply_local_discovery_default
+
+        apply_local_discovery_default()
+        rclpy.init()
+        node = Node("ctr_cli")
+        try:
+            return handler(node, args)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return 130
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+    return run
+
+
+def add_sim_commands(sub, skip: tuple[str, ...] = ()) -> None:
+    """Register the robot-side commands on an argparse ``sub``-parsers object (``ctr`` registers them
+    too, so each command has one implementation). Each sets ``func(args)``; ``--wait-s`` is theirs."""
+    def parser(name: str, help_text: str):
+        p = sub.add_parser(name, help=help_text)
+        p.add_argument("--wait-s", type=float, default=10.0, help="how long to wait for the graph (s)")
+        return p
+
+    p = parser("pub-delta", "publish JointDelta on joint_delta (ros2 topic pub)")
     p.add_argument("--rotation", default="", help="rotation increments (rad), comma-separated; empty = none")
     p.add_argument("--extension", default="", help="extension increments (m), comma-separated; empty = none")
     p.add_argument("--times", type=int, default=1, help="publish this many times")
     p.add_argument("--rate-hz", type=float, default=10.0, help="publication rate with --times (Hz)")
-    p = sub.add_parser("echo", help="print messages of a sim_node topic (ros2 topic echo)")
+    p.set_defaults(func=_run(_pub_delta))
+    p = parser("echo", "print messages of a sim_node topic (ros2 topic echo; best effort, so it hears either state_qos)")
     p.add_argument("topic", choices=["joint_states", "tip_pose", "backbone"])
-    p.add_argument("--count", type=int, default=1, help="stop after this many messages")
-    p = sub.add_parser("reset", help="call reset_robot (ros2 service call)")
+    p.add_argument("-n", "--count", type=int, default=1, help="stop after this many messages")
+    p.set_defaults(func=_run(_echo))
+    p = parser("reset", "call reset_robot (ros2 service call)")
     p.add_argument("--randomize", action="store_true", help="random feasible joints instead of the initial ones")
-    p = sub.add_parser("set-joints", help="call set_joints (ros2 service call)")
+    p.set_defaults(func=_run(_reset))
+    p = parser("set-joints", "call set_joints (ros2 service call)")
     p.add_argument("--rotation", required=True, help="rotations (rad), comma-separated")
     p.add_argument("--extension", required=True, help="extensions (m), comma-separated")
-    sub.add_parser("sample-goal", help="call sample_goal (ros2 service call)")
-    p = sub.add_parser("param-set", help="set a parameter of a node (ros2 param set)")
+    p.set_defaults(func=_run(_set_joints))
+    if "sample-goal" not in skip:
+        parser("sample-goal", "call sample_goal (ros2 service call)").set_defaults(func=_run(_sample_goal))
+    p = parser("param-set", "set a parameter of a node (ros2 param set)")
     p.add_argument("node")
     p.add_argument("name")
     p.add_argument("value", help="YAML value: 1000, 0.5, clip, [0.1, 0.2]")
+    p.set_defaults(func=_run(_param_set))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m ctr_sim.cli", description=__doc__.splitlines()[0])
+    parser.add_argument("--wait-s", type=float, default=None, dest="global_wait_s", help="how long to wait for the graph (s)")
+    add_sim_commands(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)
-
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    rclpy.init()
-    node = Node("ctr_cli")
-    try:
-        if args.command == "pub-delta":
-            return _pub_delta(node, args)
-        if args.command == "echo":
-            return _echo(node, args)
-        from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
-
-        if args.command == "reset":
-            return _call(node, ResetRobot, "reset_robot", ResetRobot.Request(randomize=args.randomize), args.wait_s)
-        if args.command == "set-joints":
-            request = SetJoints.Request(rotation_rad=_floats(args.rotation), extension_m=_floats(args.extension))
-            return _call(node, SetJoints, "set_joints", request, args.wait_s)
-        if args.command == "sample-goal":
-            return _call(node, SampleGoal, "sample_goal", SampleGoal.Request(), args.wait_s)
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        value = yaml.safe_load(args.value)
-        request = SetParameters.Request(parameters=[Parameter(args.name, value=value).to_parameter_msg()])
-        return _call(node, SetParameters, f"/{args.node.lstrip('/')}/set_parameters", request, args.wait_s)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    if args.global_wait_s is not None:  # `python -m ctr_sim.cli --wait-s 60 echo ...` as before
+        args.wait_s = args.global_wait_s
+    return args.func(args)
 
 
 if __name__ == "__main__":

@@ -10,8 +10,8 @@ A joint-delta command is one increment per tube: ``rotation_delta_rad`` (rad) an
   default) or reject the whole command (``policy='reject'``).
 
 Per-step limits: the paper's text gives 5 degrees and 0.1 mm per step; the authors' released
-environments use 5 degrees and 1 mm. :data:`DEFAULT_LIMITS` uses 5 degrees and 1 mm; set
-``max_extension_step_m = 1e-4`` for the paper's text.
+environments use 5 degrees and 1 mm. The limits are :class:`ctr_sim.limits.StepLimits` (default 5 degrees
+and 1 mm; ``StepLimits.preset("paper")`` for the paper's text).
 
 Every message names the offending field so that a warning can be acted on.
 """
@@ -25,19 +25,12 @@ from typing import Sequence
 import numpy as np
 
 from ctr_sim.kinematics import TubeSet, extensions_feasible, project_extensions, wrap_angle_rad
+from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
+from ctr_sim.node_parameters import NodeParameter, problem
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
 
 
-@dataclass(frozen=True)
-class StepLimits:
-    """Per-step command limits: rotation in rad, extension in m (both > 0)."""
-
-    max_rotation_step_rad: float = math.radians(5.0)
-    max_extension_step_m: float = 1e-3
-
-
-DEFAULT_LIMITS = StepLimits()
 
 
 @dataclass
@@ -99,8 +92,8 @@ def validate_joint_delta(
         return CommandCheck(False, problems=problems)
     clipped = False
     for name, arr, limit, unit in (
-        ("rotation_delta_rad", rot, limits.max_rotation_step_rad, "rad"),
-        ("extension_delta_m", ext, limits.max_extension_step_m, "m"),
+        ("rotation_delta_rad", rot, limits.rotation_rad, "rad"),
+        ("extension_delta_m", ext, limits.extension_m, "m"),
     ):
         over = np.flatnonzero(np.abs(arr) > limit * (1.0 + 1e-12))
         if over.size:
@@ -156,40 +149,31 @@ def default_initial_joints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros(tubes.n_tubes), project_extensions(tubes, -0.5 * lengths)
 
 
+SIM_NODE_PARAMETERS = {
+    "tubes": NodeParameter("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", "str", read_only=True),
+    "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.0, high=10000.0, low_open=True),
+    "backbone_rate_hz": NodeParameter(10.0, "publication rate of the backbone Path (Hz); 0 disables it", unit="Hz", low=0.0, high=1000.0,
+                                      note="(0 disables the backbone)"),
+    "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "per-command rotation limit per tube (rad); paper: 5 deg",
+                                           unit="rad", low=0.0, high=math.pi, low_open=True),
+    "max_extension_step_m": NodeParameter(DEFAULT_LIMITS.extension_m, "per-command extension limit per tube (m); paper text 0.1 mm, "
+                                          "released envs 1 mm", unit="m", low=0.0, high=0.1, low_open=True),
+    "command_timeout_s": NodeParameter(0.5, "commands stamped earlier than this are stale (s); 0 = no check", unit="s", low=0.0,
+                                       note="(0 = no stale check)"),
+    "over_limit_policy": NodeParameter("clip", "'clip' (clip to the limits, warn) or 'reject' (drop the command, warn)", "str",
+                                       choices=OVER_LIMIT_POLICIES),
+    "seed": NodeParameter(0, "seed of the RNG used by sample_goal and reset_robot(randomize)", "int", low=0),
+    "state_qos": NodeParameter("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", "str",
+                               choices=("reliable", "sensor_data"), read_only=True),
+}
+
+
 def parameter_problem(name: str, value) -> str | None:
     """Why ``value`` is not acceptable for the sim_node parameter ``name``, or None when it is.
 
     Array parameters of joints (``initial_*``) are checked against the tube set elsewhere.
     """
-
-    def number(v) -> bool:  # bool is an int in Python; False must not pass as 0 Hz
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-    def positive_finite(v) -> bool:
-        return number(v) and v > 0.0
-
-    if name == "rate_hz":
-        if not positive_finite(value) or value > 10000.0:
-            return f"rate_hz: must be a finite number in (0, 10000] Hz, got {value!r}"
-    elif name == "backbone_rate_hz":
-        if not number(value) or value < 0.0 or value > 1000.0:
-            return f"backbone_rate_hz: must be in [0, 1000] Hz (0 disables the backbone), got {value!r}"
-    elif name == "max_rotation_step_rad":
-        if not positive_finite(value) or value > math.pi:
-            return f"max_rotation_step_rad: must be in (0, pi] rad, got {value!r}"
-    elif name == "max_extension_step_m":
-        if not positive_finite(value) or value > 0.1:
-            return f"max_extension_step_m: must be in (0, 0.1] m, got {value!r}"
-    elif name == "command_timeout_s":
-        if not number(value) or value < 0.0:
-            return f"command_timeout_s: must be a finite number >= 0 s (0 = no stale check), got {value!r}"
-    elif name == "over_limit_policy":
-        if value not in OVER_LIMIT_POLICIES:
-            return f"over_limit_policy: must be one of {list(OVER_LIMIT_POLICIES)}, got {value!r}"
-    elif name == "seed":
-        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-            return f"seed: must be an integer >= 0, got {value!r}"
-    return None
+    return problem(SIM_NODE_PARAMETERS, name, value)
 
 
 def command_stamp_problem(stamp_sec: int, stamp_nanosec: int, now_s: float, timeout_s: float) -> str | None:

@@ -36,62 +36,21 @@ counters the joint-to-Cartesian sampling bias); ``full_reset=True`` also redraws
 ## Episode End
 No termination on success by default (the policy learns to stay at the goal; set
 ``terminate_on_success=True`` for the paper's early stop). Truncation after
-``max_episode_steps`` (default 150 with the release preset; see docs/environment.md for the
-measured distribution of steps needed).
+``max_episode_steps`` (default 150 with the release preset, 1100 with the paper's;
+``benchmarks/env_steps_needed.py`` measures the distribution of steps needed).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
 from ctr_sim.kinematics import project_extensions, sample_joints, tip_positions, wrap_angle_rad
+from ctr_sim.limits import DEFAULT_EPISODE_STEPS, StepLimits
+from ctr_sim.mdp import goal_errors_m, joint_observation, sparse_reward
 from ctr_sim.tubes import TubeSet, resolve_tubes
-
-ROTATION_STEP_RAD = math.radians(5.0)
-STEP_PRESETS_M = {"release": 1.0e-3, "paper": 1.0e-4}
-DEFAULT_EPISODE_STEPS = {"release": 150, "paper": 1100}
-
-
-def sparse_reward(achieved_goal: np.ndarray, desired_goal: np.ndarray, tolerance_m: float | np.ndarray) -> np.ndarray:
-    """Eq. 9 for a batch: 0 where ||achieved - desired|| <= tolerance (m), else -1 (float32)."""
-    error = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
-    return -(error > tolerance_m).astype(np.float32)
-
-
-def goal_errors_m(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
-    """Eq. 8: Euclidean tip error in metres."""
-    return np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
-
-
-def joint_observation(alpha_rad: np.ndarray, beta_m: np.ndarray, tip_m: np.ndarray) -> np.ndarray:
-    """Eq. 2 per tube, (cos a_i, sin a_i, beta_i) interleaved, followed by the tip: (..., 3n + 3)."""
-    trig = np.stack([np.cos(alpha_rad), np.sin(alpha_rad), beta_m], axis=-1)  # (..., n, 3)
-    flat = trig.reshape(trig.shape[:-2] + (-1,))
-    return np.concatenate([flat, tip_m], axis=-1).astype(np.float32)
-
-
-@dataclass(frozen=True)
-class StepLimits:
-    """Per-step joint increments that an action of magnitude 1 commands."""
-
-    rotation_rad: float = ROTATION_STEP_RAD
-    extension_m: float = STEP_PRESETS_M["release"]
-
-    @classmethod
-    def preset(cls, name: str) -> "StepLimits":
-        """``"release"`` (5 deg, 1 mm; default) or ``"paper"`` (5 deg, 0.1 mm)."""
-        if name not in STEP_PRESETS_M:
-            raise ValueError(f"step_preset: must be one of {sorted(STEP_PRESETS_M)}, got {name!r}")
-        return cls(ROTATION_STEP_RAD, STEP_PRESETS_M[name])
-
-    def scale(self, n_tubes: int) -> np.ndarray:
-        """Per-action-index scale of Eq. 7's ordering: (rot, ext) repeated n times."""
-        return np.tile(np.array([self.rotation_rad, self.extension_m]), n_tubes)
-
 
 class BatchedCtrReach:
     """``num_envs`` independent reaching MDPs stepped together in NumPy.
@@ -194,7 +153,7 @@ class BatchedCtrReach:
         self.elapsed_steps += 1
         error = goal_errors_m(self.tip_m, self.goal_m)
         success = error <= self.goal_tolerance_m
-        reward = np.where(success, 0.0, -1.0).astype(np.float32)
+        reward = sparse_reward(self.tip_m, self.goal_m, self.goal_tolerance_m)
         terminated = success & self.terminate_on_success
         truncated = self.elapsed_steps >= self.max_episode_steps
         info = {"is_success": success, "error_m": error}

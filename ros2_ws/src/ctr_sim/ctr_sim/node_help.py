@@ -30,3 +30,38 @@ def exit_if_help(executable: str, doc: str, parameters: Iterable[tuple[str, obje
         sys.stdout.write(help_text(executable, doc, parameters))
         sys.stdout.flush()
         raise SystemExit(0)
+
+
+def run_node(executable: str, make_node, args=None, spin=None) -> None:
+    """The ``main`` of a node executable: local discovery by default, ``rclpy.init``, build, spin, shut down.
+
+    ``make_node()`` builds the node; a ``ValueError`` from it (a bad parameter, policy or tube file) or
+    rclpy's ``ParameterException`` (a value outside a declared range)
+    prints ``<executable>: invalid configuration: ...`` and exits 2. ``spin(node)`` defaults to
+    ``rclpy.spin``. Ctrl-C and an external shutdown end it quietly.
+    """
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException
+
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    discovery = apply_local_discovery_default()
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = make_node()
+        node.get_logger().info(f"DDS discovery range: {discovery}")
+        (spin or rclpy.spin)(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ParameterException) as exc:  # ours, or rclpy's range check of a declared parameter
+        print(f"{executable}: invalid configuration: {exc}", flush=True)
+        raise SystemExit(2)
+    except Exception:  # noqa: BLE001 - rclpy may raise RCLError from the wait set after a SIGINT shutdown
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

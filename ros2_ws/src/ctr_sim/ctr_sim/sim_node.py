@@ -34,17 +34,14 @@ makes them best effort.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
-import rclpy
 from ctr_interfaces.msg import JointDelta
 from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
 from nav_msgs.msg import Path
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
@@ -52,15 +49,16 @@ from sensor_msgs.msg import JointState
 
 from ctr_sim import kinematics
 from ctr_sim.command_validation import (
+    SIM_NODE_PARAMETERS,
     CommandCheck,
-    StepLimits,
     command_stamp_problem,
     default_initial_joints,
     parameter_problem,
     validate_joint_delta,
     validate_joints,
 )
-from ctr_sim.dds_defaults import apply_local_discovery_default
+from ctr_sim.limits import StepLimits
+from ctr_sim.node_parameters import declare, help_rows
 from ctr_sim.ros_conversions import (
     BASE_FRAME,
     joint_names,
@@ -71,20 +69,7 @@ from ctr_sim.ros_conversions import (
 )
 
 BACKBONE_POINTS_PER_SECTION = 10
-_NUMBER = dict(dynamic_typing=True)  # accept both 100 and 100.0 from the command line; checked below
-
-PARAMETERS = {
-    # name: (default, description, extra descriptor fields)
-    "tubes": ("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", {"read_only": True}),
-    "rate_hz": (100.0, "publication rate of joint_states and tip_pose (Hz)", _NUMBER),
-    "backbone_rate_hz": (10.0, "publication rate of the backbone Path (Hz); 0 disables it", _NUMBER),
-    "max_rotation_step_rad": (math.radians(5.0), "per-command rotation limit per tube (rad); paper: 5 deg", _NUMBER),
-    "max_extension_step_m": (1e-3, "per-command extension limit per tube (m); paper text 0.1 mm, released envs 1 mm", _NUMBER),
-    "command_timeout_s": (0.5, "commands stamped earlier than this are stale (s); 0 = no check", _NUMBER),
-    "over_limit_policy": ("clip", "'clip' (clip to the limits, warn) or 'reject' (drop the command, warn)", {}),
-    "seed": (0, "seed of the RNG used by sample_goal and reset_robot(randomize)", {}),
-    "state_qos": ("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", {"read_only": True}),
-}
+PARAMETERS = SIM_NODE_PARAMETERS  # the table of ctr_sim.command_validation (ROS-free, so its rules are testable alone)
 JOINT_PARAMETERS = {
     "initial_rotation_rad": "initial rotation per tube (rad), innermost first; empty = all 0",
     "initial_extension_m": "initial extension per tube (m), innermost first; empty = every tube half extended",
@@ -96,8 +81,7 @@ class SimNode(Node):
 
     def __init__(self, **node_kwargs):
         super().__init__("sim_node", **node_kwargs)
-        for name, (default, text, extra) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(description=text, **extra))
+        declare(self, PARAMETERS)
         for name, text in JOINT_PARAMETERS.items():
             # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump`
             # return it; an uninitialised DOUBLE_ARRAY declaration answers nothing.
@@ -108,8 +92,6 @@ class SimNode(Node):
             raise ValueError(f"tubes: {exc}") from exc
         self.n_tubes = self.tubes.n_tubes
         problems = [p for p in (self._problem(n, self._param(n)) for n in list(PARAMETERS) + list(JOINT_PARAMETERS)) if p]
-        if self._param("state_qos") not in ("reliable", "sensor_data"):
-            problems.append(f"state_qos: must be 'reliable' or 'sensor_data', got {self._param('state_qos')!r}")
         if problems:
             raise ValueError("; ".join(problems))
         self._apply_settings()
@@ -145,7 +127,7 @@ class SimNode(Node):
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
             f"{self.n_tubes} tubes ({self._param('tubes')}), state at {self._param('rate_hz')} Hz, "
-            f"limits {self.limits.max_rotation_step_rad:.4g} rad / {self.limits.max_extension_step_m:.4g} m per step"
+            f"limits {self.limits.rotation_rad:.4g} rad / {self.limits.extension_m:.4g} m per step"
         )
 
     # --- parameters -------------------------------------------------------------------------
@@ -325,32 +307,13 @@ class SimNode(Node):
 
 
 def main(args=None) -> None:
-    from ctr_sim.node_help import exit_if_help
+    from ctr_sim.node_help import exit_if_help, run_node
     from ctr_sim.visualization import VIS_PARAMETERS
 
-    exit_if_help("sim_node", __doc__, [(n, d, t) for n, (d, t, _) in PARAMETERS.items()]
+    exit_if_help("sim_node", __doc__, help_rows(PARAMETERS)
                  + [(n, [], t) for n, t in JOINT_PARAMETERS.items()]
                  + [(n, d, t) for n, (d, t) in VIS_PARAMETERS.items()], args)
-    discovery = apply_local_discovery_default()
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        node.get_logger().info(f"DDS discovery range: {discovery}")
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:
-        print(f"sim_node: invalid configuration: {exc}", flush=True)
-        raise SystemExit(2)
-    except Exception:  # noqa: BLE001 - rclpy may raise RCLError from the wait set after a SIGINT shutdown
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
+    run_node("sim_node", SimNode, args)
 
 if __name__ == "__main__":
     main()

@@ -41,7 +41,7 @@ class CtrReachVectorEnv(VectorEnv):
 
     def compute_reward(self, achieved_goal, desired_goal, info=None) -> np.ndarray:
         """Vectorised Eq. 9, equal to the step reward."""
-        from ctr_sim.env import sparse_reward
+        from ctr_sim.mdp import sparse_reward
 
         return sparse_reward(achieved_goal, desired_goal, self.batch.goal_tolerance_m)
 

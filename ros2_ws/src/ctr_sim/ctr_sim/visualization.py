@@ -28,9 +28,9 @@ import math
 import numpy as np
 
 from ctr_sim import kinematics
+from ctr_sim.frames import BASE_FRAME, TIP_FRAME  # noqa: F401 - TIP_FRAME re-exported for the nodes
 from ctr_sim.tubes import TubeSet
 
-TIP_FRAME = "ctr_tip"
 TUBE_COLOURS_RGBA = (  # innermost first (matplotlib's tab10: blue, orange, green, red, purple)
     (0.122, 0.467, 0.706, 1.0), (1.0, 0.498, 0.055, 1.0), (0.173, 0.627, 0.173, 1.0),
     (0.839, 0.153, 0.157, 1.0), (0.580, 0.404, 0.741, 1.0),
@@ -134,7 +134,7 @@ def _point(xyz):
     return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
 
 
-def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str = "ctr_base"):
+def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str = BASE_FRAME):
     """visualization_msgs/MarkerArray: a LINE_STRIP per tube (own colour and diameter) and a tip sphere."""
     from visualization_msgs.msg import Marker, MarkerArray
 
@@ -165,7 +165,7 @@ def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str
     return array
 
 
-def goal_markers(stamp, goal_m=None, path_m=None, frame_id: str = "ctr_base", goal_diameter_m: float = 0.003):
+def goal_markers(stamp, goal_m=None, path_m=None, frame_id: str = BASE_FRAME, goal_diameter_m: float = 0.003):
     """MarkerArray of the current goal (sphere, ns ``goal``) and path (LINE_STRIP, ns ``path``); absent ones are deleted."""
     from visualization_msgs.msg import Marker, MarkerArray
 
@@ -218,7 +218,7 @@ class SimVisualization:
     # which a closed loop at 100 Hz cannot spare (a display needs no more than a few Hz).
     MARKER_PERIOD_S = 0.5
 
-    def __init__(self, node, tubes: TubeSet, base_frame: str = "ctr_base"):
+    def __init__(self, node, tubes: TubeSet, base_frame: str = BASE_FRAME):
         from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from visualization_msgs.msg import MarkerArray

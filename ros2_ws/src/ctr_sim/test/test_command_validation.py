@@ -14,7 +14,7 @@ from ctr_sim.command_validation import (
     validate_joints,
 )
 
-LIMITS = StepLimits(max_rotation_step_rad=math.radians(5.0), max_extension_step_m=1e-3)
+LIMITS = StepLimits(rotation_rad=math.radians(5.0), extension_m=1e-3)
 
 
 def test_a_delta_within_the_limits_passes_unchanged():
@@ -47,7 +47,7 @@ def test_wrong_number_of_tubes_is_rejected():
 def test_over_limit_is_clipped_or_rejected_by_policy():
     clip = validate_joint_delta([1.0, -1.0], [0.01, -0.0005], 2, LIMITS, policy="clip")
     assert clip.accepted and clip.clipped
-    np.testing.assert_allclose(clip.rotation_rad, [LIMITS.max_rotation_step_rad, -LIMITS.max_rotation_step_rad])
+    np.testing.assert_allclose(clip.rotation_rad, [LIMITS.rotation_rad, -LIMITS.rotation_rad])
     np.testing.assert_allclose(clip.extension_m, [1e-3, -0.0005])
     assert "rotation_delta_rad[0]" in clip.message and "extension_delta_m[0]" in clip.message
     reject = validate_joint_delta([0.0, 0.0], [0.01, 0.0], 2, LIMITS, policy="reject")

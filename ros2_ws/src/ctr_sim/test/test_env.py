@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from ctr_sim.env import BatchedCtrReach, CtrReachEnv, StepLimits, sparse_reward
+from ctr_sim.env import BatchedCtrReach, CtrReachEnv
+
+from ctr_sim.limits import StepLimits
+
+from ctr_sim.mdp import sparse_reward
 from ctr_sim.goal_tolerance import GoalToleranceSchedule
 from ctr_sim.kinematics import extensions_feasible, tip_positions
 

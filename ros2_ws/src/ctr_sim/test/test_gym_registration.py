@@ -22,7 +22,7 @@ def test_make_works_after_a_plain_import_of_the_package():
 
 def test_episode_steps_of_the_spec_match_the_environment():
     import ctr_sim
-    from ctr_sim.env import DEFAULT_EPISODE_STEPS
+    from ctr_sim.limits import DEFAULT_EPISODE_STEPS
 
     assert ctr_sim.EPISODE_STEPS == DEFAULT_EPISODE_STEPS
     for env_id, kwargs in ctr_sim.gym_ids().items():

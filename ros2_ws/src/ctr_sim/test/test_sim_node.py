@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,10 +21,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 
-from conftest import spin_until
 from ctr_sim import kinematics
 from ctr_sim.ros_conversions import joints_from_joint_state
 from ctr_sim.sim_node import SimNode
+from ctr_sim.testing import installed_executable, ros_env, spin_for, spin_until
 
 pytestmark = pytest.mark.timeout(60)
 TUBES = kinematics.paper_tubes(3)
@@ -223,9 +221,10 @@ def test_bad_parameter_changes_are_rejected_with_the_field_named(harness):
 
 def test_rate_parameter_change_takes_effect(harness):
     assert harness.sim.set_parameters([Parameter("rate_hz", value=200)])[0].successful  # an int is accepted
-    spin_until(harness.executor, lambda: False, timeout_s=0.3)
+    # The rate is what is measured: time windows (0.3 s for the new timer to run, then a 1 s count), not waits.
+    spin_for(harness.executor, 0.3)
     harness.tips.clear()
-    spin_until(harness.executor, lambda: False, timeout_s=1.0)
+    spin_for(harness.executor, 1.0)
     assert len(harness.tips) > 100, len(harness.tips)
 
 
@@ -254,18 +253,10 @@ def test_backbone_ends_at_the_tip(harness):
     assert len(paths[-1].poses) == 1 + 3 * 10 and paths[-1].header.frame_id == "ctr_base"
 
 
-# --- the installed executable as its own process -------------------------------------------------
-def installed_sim_node() -> Path:
-    """ros2_ws/install/ctr_sim/lib/ctr_sim/sim_node: where `ros2 run ctr_sim sim_node` looks."""
-    from ament_index_python.packages import get_package_prefix
-
-    return Path(get_package_prefix("ctr_sim")) / "lib" / "ctr_sim" / "sim_node"
-
-
+# --- the installed executable as its own process (where `ros2 run ctr_sim sim_node` looks) ----------
 def test_installed_executable_over_dds(ros_context):
-    exe = installed_sim_node()
-    assert exe.is_file() and os.access(exe, os.X_OK), exe
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.test_domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    exe = installed_executable("ctr_sim", "sim_node")
+    env = ros_env(ros_context.test_domain_id)
     proc = subprocess.Popen([str(exe), "--ros-args", "-p", "rate_hz:=1000", "-p", "tubes:=paper2"],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     node = Node("test_remote_client", context=ros_context)
@@ -280,7 +271,7 @@ def test_installed_executable_over_dds(ros_context):
 
         states.clear()
         t0 = time.monotonic()
-        spin_until(executor, lambda: time.monotonic() - t0 > 1.0, timeout_s=2.0)
+        spin_for(executor, 1.0)  # a measurement window: the rate is what is tested
         rate_hz = len(states) / (time.monotonic() - t0)
         # Lenient: 2 shared cores; benchmarks/bench_sim_node_rate.py measures the real figure.
         assert rate_hz > 200, f"sim_node at rate_hz=1000 delivered only {rate_hz:.0f} Hz"
@@ -308,10 +299,9 @@ def test_installed_executable_over_dds(ros_context):
     assert "2 tubes" in out, out
 
 
-def test_installed_executable_refuses_a_bad_configuration(ros_context):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.test_domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    result = subprocess.run([str(installed_sim_node()), "--ros-args", "-p", "over_limit_policy:=sometimes"],
-                            env=env, capture_output=True, text=True, timeout=30)
+def test_installed_executable_refuses_a_bad_configuration(domain_id):
+    result = subprocess.run([str(installed_executable("ctr_sim", "sim_node")), "--ros-args", "-p", "over_limit_policy:=sometimes"],
+                            env=ros_env(domain_id), capture_output=True, text=True, timeout=30)
     assert result.returncode == 2
     assert "over_limit_policy" in result.stdout + result.stderr
 

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -13,7 +11,6 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 tf2_msgs = pytest.importorskip("tf2_msgs.msg")
 
-from conftest import spin_until  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rcl_interfaces.msg import ParameterType  # noqa: E402
 from rcl_interfaces.srv import GetParameters, ListParameters  # noqa: E402
@@ -24,6 +21,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data  # n
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
 from ctr_sim.sim_node import SimNode  # noqa: E402
+from ctr_sim.testing import ros_env, spin_until  # noqa: E402
 from ctr_sim.visualization import quaternion_xyzw, tip_transform  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
@@ -105,13 +103,10 @@ def test_bad_base_pose_is_refused_with_the_field_named(ros_context):
 def test_cli_echo_hears_a_best_effort_sim_node(ros_context):
     """`python -m ctr_sim.cli echo tip_pose` matches sim_node's state_qos:=sensor_data (best effort)."""
     sim, client, executor = _graph(ros_context, state_qos="sensor_data")
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.test_domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     proc = subprocess.Popen([sys.executable, "-m", "ctr_sim.cli", "--wait-s", "60", "echo", "tip_pose", "--count", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ros_env(ros_context.test_domain_id))
     try:
-        deadline = time.monotonic() + 90.0
-        while proc.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
+        spin_until(executor, lambda: proc.poll() is not None, 90.0)  # sim_node serves until the echo has its messages
         assert proc.poll() == 0, proc.stderr.read()
         out = proc.stdout.read()
         assert out.count("---") == 2 and "ctr_base" in out and "orientation" in out

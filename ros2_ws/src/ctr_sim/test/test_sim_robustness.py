@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +13,7 @@ import pytest
 from ctr_sim import kinematics
 from ctr_sim.command_validation import command_stamp_problem
 from ctr_sim.dds_defaults import apply_local_discovery_default
+from ctr_sim.testing import installed_executable, run_bounded, spin_until
 from ctr_sim.tubes import MAX_TUBE_FILE_BYTES, MAX_TUBES, Tube, TubeSet, TubeSetError, load_tubes_yaml
 
 pytestmark = pytest.mark.timeout(60)
@@ -22,25 +21,6 @@ pytestmark = pytest.mark.timeout(60)
 
 def tube_yaml(lengths_m, curvature_per_m=5.0) -> str:
     return "tubes:\n" + "".join(f"  - {{length_m: {length}, curvature_per_m: {curvature_per_m}}}\n" for length in lengths_m)
-
-
-def run_bounded(fn, timeout_s: float = 10.0):
-    """Run ``fn`` in a thread; fail (instead of hanging the suite) when it does not return."""
-    out = {}
-
-    def target():
-        try:
-            out["value"] = fn()
-        except BaseException as exc:  # noqa: BLE001 - re-raised below
-            out["error"] = exc
-
-    thread = threading.Thread(target=target, daemon=True)
-    thread.start()
-    thread.join(timeout_s)
-    assert not thread.is_alive(), f"did not return within {timeout_s} s"
-    if "error" in out:
-        raise out["error"]
-    return out["value"]
 
 
 @pytest.mark.parametrize("lengths", [
@@ -138,7 +118,6 @@ rclpy = pytest.importorskip("rclpy")
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from conftest import spin_until  # noqa: E402
 from ctr_sim.sim_node import SimNode  # noqa: E402
 
 
@@ -218,12 +197,10 @@ def test_use_sim_time_without_clock_is_reported(ros_context):
         sim.destroy_node()
 
 
-def test_installed_nodes_log_localhost_discovery_by_default(tmp_path):
-    from ament_index_python.packages import get_package_prefix
-
-    exe = Path(get_package_prefix("ctr_sim")) / "lib" / "ctr_sim" / "sim_node"
+def test_installed_nodes_log_localhost_discovery_by_default(domain_id):
+    exe = installed_executable("ctr_sim", "sim_node")
     env = {k: v for k, v in os.environ.items() if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_LOCALHOST_ONLY")}
-    env["ROS_DOMAIN_ID"] = str(90 + os.getpid() % 10)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
     env["PYTHONUNBUFFERED"] = "1"
     proc = subprocess.Popen([str(exe)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)

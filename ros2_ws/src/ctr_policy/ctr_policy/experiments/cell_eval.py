@@ -18,8 +18,8 @@ CACHE_VERSION = 1
 
 
 def _load(policy_path: Path):
-    from ctr_policy.numpy_policy import NumpyPolicy
-    from ctr_policy.policy_io import load_policy
+    from ctr_policy.deploy.numpy_policy import NumpyPolicy
+    from ctr_policy.deploy.policy_io import load_policy
     from ctr_sim.tubes import tubes_from_dict
 
     policy = load_policy(policy_path)
@@ -33,7 +33,7 @@ def stop_errors_mm(errors_mm: np.ndarray, tolerance_mm: float) -> np.ndarray:
     deterministic controller takes the same path with or without the stop until the stop, so the
     stopped error is the first error within the tolerance, else the last error; this gives every
     tolerance of Fig. 6 from one rollout (``test_experiments`` checks it against
-    :func:`ctr_policy.evaluation.rollout` with ``stop_on_success=True``).
+    :func:`ctr_policy.evaluation.rollout.rollout` with ``stop_on_success=True``).
     """
     within = errors_mm <= tolerance_mm
     first = np.where(within.any(axis=0), within.argmax(axis=0), errors_mm.shape[0] - 1)
@@ -42,7 +42,7 @@ def stop_errors_mm(errors_mm: np.ndarray, tolerance_mm: float) -> np.ndarray:
 
 def tolerance_sweep(act, tubes, tolerances_mm, goals: int, seed: int, step_preset: str, goal_sampler: str = "joint") -> dict:
     """Stop-at-first-success success rate and final-error mean/std (mm) per tolerance, and the settled error."""
-    from ctr_policy.evaluation import held_out_env, rollout
+    from ctr_policy.evaluation.rollout import held_out_env, rollout
 
     env = held_out_env(tubes, goals, seed, step_preset, None, goal_sampler)
     tips: list = []
@@ -60,11 +60,11 @@ def tolerance_sweep(act, tubes, tolerances_mm, goals: int, seed: int, step_prese
 
 
 def track_shapes(tubes, policy=None, controller=None) -> list[dict]:
-    """Table 3's circle, square and triangle from sim_node's default joints (as ``ctr_policy.track_shapes``),
+    """Table 3's circle, square and triangle from sim_node's default joints (as ``ctr_policy.evaluation.track_shapes``),
     followed by ``controller`` (or ``policy`` when it is None), 1 mm waypoint tolerance, 50
     settling commands on the last waypoint."""
-    from ctr_policy.track_shapes import path_metrics_mm, track_offline
-    from ctr_policy.trajectories import SHAPES, shape_waypoints, tracking_stats_mm
+    from ctr_policy.evaluation.track_shapes import path_metrics_mm, track_offline
+    from ctr_policy.control.trajectories import SHAPES, shape_waypoints, tracking_stats_mm
 
     rows = []
     for shape in SHAPES:
@@ -115,10 +115,10 @@ def evaluate_cell(cell_dir: Path, tolerances_mm, goals: int, seed: int) -> dict:
 def evaluate_baselines(out_cache: Path, tube_sets, tolerances_mm, goals: int, seed: int) -> dict:
     """The same evaluation for the baselines beside the grid: the shipped policy of each tube set
     (type 4, 500k steps, ``ctr_policy/policies``) and the model-based Jacobian controller
-    (:mod:`ctr_policy.jacobian_controller`, which knows the kinematics). Cached in ``out_cache``."""
-    from ctr_policy.jacobian_controller import JacobianController
-    from ctr_policy.policy_paths import default_policy_for
-    from ctr_sim.env import StepLimits
+    (:mod:`ctr_policy.control.jacobian_controller`, which knows the kinematics). Cached in ``out_cache``."""
+    from ctr_policy.control.jacobian_controller import JacobianController
+    from ctr_policy.deploy.policy_paths import default_policy_for
+    from ctr_sim.limits import StepLimits
     from ctr_sim.tubes import resolve_tubes
 
     settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),

@@ -1,6 +1,6 @@
-"""An experiment grid: a YAML file of training-run cells, each cell one ``ctr_policy.train`` run.
+"""An experiment grid: a YAML file of training-run cells, each cell one ``ctr_policy.learning.train`` run.
 
-A grid file has a ``name``, a ``base`` of :class:`ctr_policy.config.TrainConfig` fields shared by
+A grid file has a ``name``, a ``base`` of :class:`ctr_policy.learning.config.TrainConfig` fields shared by
 every cell, and ``blocks``: each block ``set``s some fields and ``vary``s others over lists; the
 block's cells are the Cartesian product of its ``vary`` lists. Cells of different blocks with the
 same resolved configuration are one cell (so a curriculum block can share the exploration block's
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import yaml
 
-from ctr_policy.config import TrainConfig
+from ctr_policy.learning.config import TrainConfig
 
 # Fields that belong to the runner, not to a cell's identity.
 RUNNER_FIELDS = ("out_dir", "resume", "progress", "threads")
@@ -107,7 +107,7 @@ class Grid:
         return self.root / "cells" / cell.key
 
     def summary(self, cell: Cell) -> dict:
-        """The cell's ``summary.json`` (what ``ctr_policy.train`` writes at the end), or {} while there is none."""
+        """The cell's ``summary.json`` (what ``ctr_policy.learning.train`` writes at the end), or {} while there is none."""
         try:
             data = json.loads((self.cell_dir(cell) / "summary.json").read_text())
         except (OSError, ValueError):
@@ -141,7 +141,7 @@ def _check_fields(mapping, where: str) -> dict:
     fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
     for name, value in mapping.items():
         if name not in fields or name in RUNNER_FIELDS:
-            raise GridError(f"{where}.{name}: not a training option of ctr_policy.train (see python -m ctr_policy.train --help)")
+            raise GridError(f"{where}.{name}: not a training option of ctr_policy.learning.train (see python -m ctr_policy.train --help)")
         default = fields[name].default
         values = value if where.endswith(".vary") else [value]
         if where.endswith(".vary") and (not isinstance(value, list) or not value):
@@ -194,8 +194,8 @@ def load_grid(path: str | Path, runs_dir: str | Path | None = None) -> Grid:
 
 
 def _validate_config(config: TrainConfig) -> None:
-    """The checks of ``ctr_policy.train``'s parser, on a config built in code."""
-    from ctr_policy.config import config_problems
+    """The checks of ``ctr_policy.learning.train``'s parser, on a config built in code."""
+    from ctr_policy.learning.config import config_problems
 
     problems = config_problems(config)
     if problems:

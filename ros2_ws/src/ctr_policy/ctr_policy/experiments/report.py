@@ -92,7 +92,7 @@ def _progress(grid: Grid, cell: Cell) -> list[dict]:
 
 # ----------------------------------------------------------------------------- Fig. 3 and 4
 def fig3_goal_sampling(out: Path, tube_sets=("paper2", "paper3", "paper4"), count: int = 10_000, seed: int = 3) -> list[Path]:
-    from ctr_policy.goal_sampling import sample_goals
+    from ctr_policy.evaluation.goal_sampling import sample_goals
 
     plt = _plt()
     fig, axes = plt.subplots(len(tube_sets), 3, figsize=(13, 4 * len(tube_sets)), squeeze=False)
@@ -340,7 +340,7 @@ def fig8_q_values(grid: Grid, cells: list[Cell], out: Path, types=("type1", "typ
     """Q(s, mu(s), g) of each type's first-seed critic at achieved goals of its own replay buffer."""
     import torch
 
-    from ctr_policy.train import Trainer
+    from ctr_policy.learning.train import Trainer
 
     plt = _plt()
     chosen = []
@@ -358,7 +358,7 @@ def fig8_q_values(grid: Grid, cells: list[Cell], out: Path, types=("type1", "typ
         trainer = Trainer(type(cell.config)(**{**stored, "out_dir": str(grid.cell_dir(cell)), "resume": True, "progress": False}))
         if not trainer.load_checkpoint():
             continue
-        batch = trainer.buffer.sample(points)
+        batch = trainer.buffer.sample(points, trainer.tolerance_m)
         with torch.no_grad():
             x = trainer.agent.features(torch.from_numpy(batch.obs), torch.from_numpy(batch.goal))
             q = trainer.agent.critic(x, trainer.agent.actor(x)).numpy().reshape(-1)
@@ -461,7 +461,7 @@ def report(grid: Grid, out_dir: str, goals: int = 500, only=None) -> int:
         md = [f"# {grid.name}: held-out evaluation of every finished cell", "",
               f"Held-out set: seed {seed}, {goals} goals; success at 1 mm with the paper's stop-at-first-success rule, "
               "settled = the policy acts for the whole episode and the error after the last step counts; workspace goals: uniform over "
-              "the reachable volume (ctr_policy.goal_sampling).", "", "## Exploration types", ""]
+              "the reachable volume (ctr_policy.evaluation.goal_sampling).", "", "## Exploration types", ""]
         md += summary_table(rows, "noise_type", [r for r in rows if r["cell"] in keys])
         md += ["", f"Paper (Fig. 5 text): {PAPER_FIG5_TEXT}.", "", "## Baselines on the same goals", ""]
         md += baseline_summary(baselines) if baselines else ["(not evaluated)"]

@@ -42,7 +42,7 @@ def train_cell(grid: Grid, cell) -> int:
             "command": "python -m ctr_policy.train " + " ".join(grid.train_argv(cell))}
     (folder / "cell.json").write_text(json.dumps(info, indent=2) + "\n")
     with open(folder / "train.log", "ab") as log:
-        child = subprocess.Popen([sys.executable, "-m", "ctr_policy.train", *grid.train_argv(cell)], stdout=log, stderr=subprocess.STDOUT,
+        child = subprocess.Popen([sys.executable, "-m", "ctr_policy.learning.train", *grid.train_argv(cell)], stdout=log, stderr=subprocess.STDOUT,
                                  preexec_fn=_die_with_parent, env={**os.environ, "OMP_NUM_THREADS": "1"})
         try:
             return child.wait()

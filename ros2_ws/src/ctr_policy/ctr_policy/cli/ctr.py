@@ -1,0 +1,270 @@
+"""``ctr``: what the missing ``ros2`` command would do for this system, from Python wheels.
+
+Subcommands (``ctr <subcommand> --help`` for options)::
+
+    ctr goal X Y Z            reach_goal action: send a goal (m, frame ctr_base), print feedback and result
+    ctr follow circle         follow_path action with a paper trajectory (circle|square|triangle)
+    ctr sample-goal           sim_node's sample_goal service: a reachable goal (optionally reach it)
+    ctr echo joint_states     print N messages of joint_states, tip_pose or backbone (-n N)
+    ctr pub-delta / reset / set-joints / param-set   robot side (ctr_sim.cli): a JointDelta, sim_node's services, a parameter
+    ctr goal-pose X Y Z       publish a PoseStamped on goal_pose (RViz's 2D Goal Pose) and wait until the tip is there
+    ctr tf ctr_base ctr_tip   print the transform between two frames from /tf and /tf_static (tf2_echo)
+    ctr bag-info PATH         summary of an MCAP bag (what ``ros2 bag info`` prints)
+    ctr bag reindex PATH      repair a bag cut off by kill -9 (what ``ros2 bag reindex`` does)
+
+Full-ROS equivalents are listed in docs/ros_graph.md. Every subcommand keeps DDS discovery on
+this machine (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless set) and uses ``ROS_DOMAIN_ID``.
+The client side of every subcommand is :class:`ctr_policy.nodes.graph_client.GraphClient` (also the demo's,
+the benchmarks' and the tests').
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from ctr_policy.nodes.graph_client import GraphClient
+from ctr_sim.frames import BASE_FRAME
+
+
+# --- subcommands -------------------------------------------------------------------------------
+def _print_reach_feedback(fb) -> None:
+    print(f"  feedback: error {fb.error_m * 1e3:8.3f} mm  tip ({fb.tip.x * 1e3:7.2f}, {fb.tip.y * 1e3:7.2f}, "
+          f"{fb.tip.z * 1e3:7.2f}) mm  steps {fb.steps}", flush=True)
+
+
+def cmd_goal(args) -> int:
+    xyz = np.asarray([args.x, args.y, args.z], dtype=float) * (1e-3 if args.mm else 1.0)
+    client = GraphClient()
+    try:
+        last = [0.0]
+
+        def feedback(fb):
+            now = time.monotonic()
+            if args.verbose or now - last[0] >= 0.25:
+                last[0] = now
+                _print_reach_feedback(fb)
+
+        status, result = client.reach(xyz, args.frame, args.tolerance_mm * 1e-3, args.timeout_s, feedback)
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+    if result is None:
+        print(f"goal {status}")
+        return 1
+    print(f"result: {status}, success {result.success}, final error {result.final_error_m * 1e3:.3f} mm, "
+          f"{result.steps} commands: {result.message}")
+    return 0 if result.success else 1
+
+
+def cmd_follow(args) -> int:
+    from ctr_policy.control.trajectories import plot_tracking, waypoints_from_args
+
+    try:
+        points = waypoints_from_args(args)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    client = GraphClient()
+    try:
+        def feedback(fb):
+            if args.verbose:
+                print(f"  waypoint {fb.waypoint_index:4d}: error {fb.error_m * 1e3:7.3f} mm", flush=True)
+
+        status, result = client.follow(points, args.tolerance_mm * 1e-3, args.timeout_s, feedback)
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+    if result is None:
+        print(f"path {status}")
+        return 1
+    print(f"result: {status}: {result.message}")
+    print(f"{args.shape}: mean {result.mean_error_m * 1e3:.3f} mm, std {result.std_error_m * 1e3:.3f} mm, "
+          f"max {result.max_error_m * 1e3:.3f} mm over {len(result.followed_tips)} waypoints")
+    if args.plot:
+        followed = np.array([[p.x, p.y, p.z] for p in result.followed_tips]).reshape(-1, 3)
+        print(f"plot: {plot_tracking(points, followed, args.plot, f'{args.shape} ({args.tubes})')}")
+    return 0 if status == "succeeded" or len(result.followed_tips) == len(points) else 1
+
+
+def cmd_sample_goal(args) -> int:
+    client = GraphClient()
+    try:
+        response = client.sample_goal()
+        p = response.goal.point
+        print(f"sampled goal: ({p.x:.6f}, {p.y:.6f}, {p.z:.6f}) m  [{response.message}]")
+        if not args.reach:
+            return 0
+        status, result = client.reach((p.x, p.y, p.z), BASE_FRAME, args.tolerance_mm * 1e-3, 0.0, _print_reach_feedback)
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    finally:
+        client.close()
+    print(f"result: {status}, final error {result.final_error_m * 1e3:.3f} mm: {result.message}")
+    return 0 if result.success else 1
+
+
+def cmd_goal_pose(args) -> int:
+    """Publish one goal_pose (what ``ros2 topic pub --once /goal_pose ...`` does), then watch tip_pose."""
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+    xyz = np.asarray([args.x, args.y, args.z], dtype=float)
+    client = GraphClient("ctr_goal_pose")
+    try:
+        pub = client.node.create_publisher(PoseStamped, "goal_pose", QoSProfile(depth=10))
+        if not client.spin_until(lambda: pub.get_subscription_count() > 0, args.timeout_s):
+            print("error: nobody subscribes to 'goal_pose' (is policy_node running?)", file=sys.stderr)
+            return 1
+        tips: list = []
+        client.node.create_subscription(PoseStamped, "tip_pose", tips.append, qos_profile_sensor_data)
+        msg = PoseStamped()
+        msg.header.frame_id = args.frame
+        msg.header.stamp = client.node.get_clock().now().to_msg()
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in xyz)
+        msg.pose.orientation.w = 1.0
+        pub.publish(msg)
+        print(f"published goal_pose ({xyz[0]:.4f}, {xyz[1]:.4f}, {xyz[2]:.4f}) m in {args.frame}", flush=True)
+
+        def error_m() -> float:
+            if not tips:
+                return math.inf
+            p = tips[-1].pose.position
+            return float(np.linalg.norm(np.array([p.x, p.y, p.z]) - xyz))
+
+        reached = client.spin_until(lambda: error_m() <= args.tolerance_mm * 1e-3, args.timeout_s)
+    finally:
+        client.close()
+    print(f"tip error {error_m() * 1e3:.3f} mm: " + ("reached" if reached else f"not within {args.tolerance_mm} mm after {args.timeout_s} s"))
+    return 0 if reached else 1
+
+
+def cmd_tf(args) -> int:
+    """The transform parent -> child from /tf and /tf_static (one level or a chain through their frames)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from tf2_msgs.msg import TFMessage
+
+    edges: dict = {}
+
+    def on_tf(msg):
+        for tr in msg.transforms:
+            edges[(tr.header.frame_id, tr.child_frame_id)] = tr
+
+    client = GraphClient("ctr_tf")
+    try:
+        client.node.create_subscription(TFMessage, "/tf", on_tf, QoSProfile(depth=100))
+        client.node.create_subscription(TFMessage, "/tf_static", on_tf, QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        found = client.spin_until(lambda: (args.parent, args.child) in edges, args.timeout_s)
+    finally:
+        client.close()
+    if not found:
+        known = ", ".join(f"{p} -> {c}" for p, c in sorted(edges)) or "none"
+        print(f"error: no transform {args.parent} -> {args.child} within {args.timeout_s} s (heard: {known})", file=sys.stderr)
+        return 1
+    tr = edges[(args.parent, args.child)]
+    t, q = tr.transform.translation, tr.transform.rotation
+    print(f"{args.parent} -> {args.child}: translation ({t.x:.6f}, {t.y:.6f}, {t.z:.6f}) m, "
+          f"rotation xyzw ({q.x:.6f}, {q.y:.6f}, {q.z:.6f}, {q.w:.6f})")
+    return 0
+
+
+def cmd_bag_info(args) -> int:
+    from ctr_policy import bags
+
+    try:
+        summary = bags.bag_summary(args.path)
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(bags.format_summary(summary))
+    return 0
+
+
+def cmd_bag_reindex(args) -> int:
+    from ctr_policy.bags.reindex import main as reindex_main
+
+    return reindex_main([args.path] + (["--discard-original"] if args.discard_original else []))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from ctr_policy.control.trajectories import add_shape_arguments
+
+    parser = argparse.ArgumentParser(prog="ctr", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("goal", help="send a goal through the reach_goal action")
+    for axis in "xyz":
+        p.add_argument(axis, type=float, help=f"goal {axis} in metres (mm with --mm)")
+    p.add_argument("--mm", action="store_true", help="X Y Z are in millimetres")
+    p.add_argument("--frame", default=BASE_FRAME, help="frame_id of the goal (policy_node accepts ctr_base or empty)")
+    p.add_argument("--tolerance-mm", type=float, default=0.0, help="goal tolerance in mm (0: the node's goal_tolerance_m)")
+    p.add_argument("--timeout-s", type=float, default=0.0, help="time limit in s (0: the node's goal_timeout_s)")
+    p.add_argument("-v", "--verbose", action="store_true", help="print every feedback message")
+    p.set_defaults(func=cmd_goal)
+
+    p = sub.add_parser("follow", help="follow a paper trajectory through the follow_path action")
+    add_shape_arguments(p)
+    p.add_argument("--tolerance-mm", type=float, default=0.0, help="waypoint tolerance in mm (0: the node's goal_tolerance_m)")
+    p.add_argument("--timeout-s", type=float, default=0.0, help="time limit of the whole path in s (0: the node's)")
+    p.add_argument("--plot", default="", help="write a PNG of target vs followed path here")
+    p.add_argument("-v", "--verbose", action="store_true", help="print the feedback of every waypoint")
+    p.set_defaults(func=cmd_follow)
+
+    p = sub.add_parser("sample-goal", help="ask sim_node for a reachable goal (sample_goal service)")
+    p.add_argument("--reach", action="store_true", help="then send it through reach_goal")
+    p.add_argument("--tolerance-mm", type=float, default=0.0, help="goal tolerance in mm (0: the node's)")
+    p.set_defaults(func=cmd_sample_goal)
+
+    from ctr_sim.cli import add_sim_commands
+
+    add_sim_commands(sub, skip=("sample-goal",))  # robot side: pub-delta, echo, reset, set-joints, param-set
+
+    p = sub.add_parser("goal-pose", help="publish a goal on goal_pose (RViz's 2D Goal Pose) and wait for the tip")
+    for axis in "xyz":
+        p.add_argument(axis, type=float, help=f"goal {axis} in metres")
+    p.add_argument("--frame", default=BASE_FRAME, help="frame_id (policy_node accepts ctr_base or empty)")
+    p.add_argument("--tolerance-mm", type=float, default=1.0, help="success when the tip is this close (mm)")
+    p.add_argument("--timeout-s", type=float, default=30.0, help="give up after this long (s)")
+    p.set_defaults(func=cmd_goal_pose)
+
+    p = sub.add_parser("tf", help="print a transform from /tf and /tf_static (tf2_echo)")
+    p.add_argument("parent", help="parent frame (world, ctr_base)")
+    p.add_argument("child", help="child frame (ctr_base, ctr_tip)")
+    p.add_argument("--timeout-s", type=float, default=10.0, help="give up after this long (s)")
+    p.set_defaults(func=cmd_tf)
+
+    p = sub.add_parser("bag-info", help="summary of an MCAP bag (ros2 bag info)")
+    p.add_argument("path", help="bag folder or .mcap file")
+    p.set_defaults(func=cmd_bag_info)
+
+    p = sub.add_parser("bag", help="bag tools: 'bag reindex PATH' repairs a bag cut off by kill -9 (ros2 bag reindex)")
+    bag_sub = p.add_subparsers(dest="bag_command", required=True)
+    p = bag_sub.add_parser("reindex", help="rebuild the summary/index and metadata.yaml of a bag whose writer was killed")
+    p.add_argument("path", help="bag folder or .mcap file")
+    p.add_argument("--discard-original", action="store_true", help="do not keep a rewritten file as <file>.mcap.orig")
+    p.set_defaults(func=cmd_bag_reindex)
+    return parser
+
+
+def main(argv=None) -> int:
+    from ctr_sim.dds_defaults import apply_local_discovery_default
+
+    apply_local_discovery_default()
+    args = build_parser().parse_args(argv)
+    if getattr(args, "tolerance_mm", 0.0) and not (math.isfinite(args.tolerance_mm) and args.tolerance_mm > 0):
+        print("error: --tolerance-mm must be a finite number > 0", file=sys.stderr)
+        return 2
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,318 @@
+"""Closed-loop control logic of policy_node, ROS-free so that it is tested in plain pytest.
+
+Pieces, one per concern:
+
+* :func:`check_goal`: a Cartesian goal is accepted only in frame ``ctr_base`` (or an empty frame),
+  with finite coordinates, inside the workspace; the refusal names the field.
+* :func:`action_to_joint_delta`: a policy action in [-1, 1]^(2n), ordered as Eq. 7
+  (d_alpha_1, d_beta_1, ..., d_alpha_n, d_beta_n), to per-tube increments in rad and m.
+* :class:`StateGate`: which robot state may be acted on. The state is fresh while the last
+  ``joint_states`` arrived within ``state_timeout_s``; a new command is computed only from a
+  state *newer than the last command*: joints and tip received after that command was sent, the
+  tip not older than the joints, and the joints changed since the state the command was computed
+  from (or ``settle_s`` passed, for a command that moved nothing, e.g. at a joint limit). The
+  last rule matters because sim_node also publishes on a timer: a timer message can arrive after
+  a command was sent but before it was applied, and acting on it would apply an increment twice.
+  A command known to move the joints (``on_command(..., moves_joints=True)``, predicted with
+  :func:`command_moves_joints`) waits for changed joints up to ``state_timeout_s`` instead of
+  ``settle_s``: on a loaded machine sim_node can take longer than ``settle_s`` to apply a
+  command, and the settle rule then re-acted on the pre-command state
+  (benchmarks/bench_control_loop.py counted 35 of 218 such commands at load 19).
+* :class:`PathFollower`: the waypoint schedule used to follow a path (see its docstring).
+
+Times are seconds on one monotonic clock chosen by the caller; positions are metres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ctr_policy.deploy.policy_validation import format_xyz_m, short_repr
+from ctr_sim.frames import BASE_FRAME  # noqa: F401 - the goal frame policy_node accepts
+from ctr_sim.limits import StepLimits
+from ctr_sim.mdp import joint_observation
+from ctr_sim.tubes import TubeSet, TubeSetError, tubes_from_dict
+
+ACCEPTED_FRAMES = (BASE_FRAME, "")
+
+
+@dataclass
+class GoalCheck:
+    """Outcome of :func:`check_goal`: ``goal_m`` (3,) when accepted, else a ``message`` naming the field."""
+
+    accepted: bool
+    goal_m: np.ndarray | None = None
+    message: str = ""
+
+
+def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None, field_prefix: str = "goal") -> GoalCheck:
+    """Validate one goal point (m) given in ``frame_id``.
+
+    Args:
+        xyz: three coordinates in metres.
+        frame_id: the header frame; ``ctr_base`` or empty (taken as ``ctr_base``).
+        workspace: a :class:`ctr_policy.control.workspace.Workspace`, or None to skip the workspace check.
+        margin_m: largest distance (m) to the nearest reachable tip sample; None: the workspace's.
+        field_prefix: how the message names the message field (``goal``, ``path.poses[3]``, ...).
+    """
+    if frame_id not in ACCEPTED_FRAMES:
+        return GoalCheck(False, message=f"{field_prefix}.header.frame_id: must be '{BASE_FRAME}' (or empty), got {short_repr(frame_id)}")
+    values = [float(v) for v in xyz]
+    for axis, value in zip("xyz", values):
+        if not math.isfinite(value):
+            return GoalCheck(False, message=f"{field_prefix}.point.{axis}: must be finite, got {value!r}")
+    goal = np.asarray(values, dtype=float)
+    if workspace is not None:
+        distance = float(workspace.nearest_distance_m(goal[None])[0])
+        margin = workspace.margin_m if margin_m is None else float(margin_m)
+        if not distance <= margin:
+            where = "more than one margin" if not distance < 1.0 else f"{distance * 1e3:.2f} mm"
+            return GoalCheck(
+                False,
+                message=(
+                    f"{field_prefix}.point: {format_xyz_m(goal)} m is outside the workspace: "
+                    f"{where} from the nearest reachable tip (workspace_margin_m = {margin * 1e3:.2f} mm)"
+                ),
+            )
+    return GoalCheck(True, goal_m=goal)
+
+
+def action_to_joint_delta(action: np.ndarray, rotation_step_rad: float, extension_step_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 7: an action (2n,) in [-1, 1] ordered (d_alpha_1, d_beta_1, ...) to increments.
+
+    Returns ``(rotation_delta_rad, extension_delta_m)``, each (n,), innermost tube first. The
+    action is clipped to [-1, 1] first; a non-finite action raises ValueError.
+    """
+    action = np.asarray(action, dtype=float).reshape(-1)
+    if action.size % 2:
+        raise ValueError(f"action: expected 2n entries (rotation, extension per tube), got {action.size}")
+    if not np.all(np.isfinite(action)):
+        raise ValueError("action: must be finite (the policy produced NaN or inf)")
+    action = np.clip(action, -1.0, 1.0)
+    return action[0::2] * rotation_step_rad, action[1::2] * extension_step_m
+
+
+def policy_tube_problem(policy, tubes: TubeSet) -> str | None:
+    """Why ``policy`` cannot drive a robot with ``tubes`` (None when it can): the tube set stored in
+    the policy file must equal the robot's, field by field."""
+    try:
+        stored = tubes_from_dict(policy.tubes, source=f"policy {policy.source} field 'tubes'")
+    except TubeSetError as exc:
+        return str(exc)
+    if stored.n_tubes != tubes.n_tubes:
+        return f"policy {policy.source} was trained on {stored.n_tubes} tubes, the robot has {tubes.n_tubes} (parameter 'tubes')"
+    if policy.n_tubes != tubes.n_tubes:
+        return f"policy {policy.source} outputs actions for {policy.n_tubes} tubes, the robot has {tubes.n_tubes}"
+    if stored.kinematic_dict() != tubes.kinematic_dict():  # diameters are display-only
+        return (
+            f"policy {policy.source} was trained on tubes {stored.to_dict()['tubes']}, "
+            f"the robot (parameter 'tubes') has {tubes.to_dict()['tubes']}"
+        )
+    return None
+
+
+def policy_step_sizes(policy) -> tuple[float, float]:
+    """The increments (rad, m) that an action of magnitude 1 meant in training."""
+    env = dict(policy.env or {})
+    limits = StepLimits.preset(env.get("step_preset", "release"))
+    return float(env.get("rotation_step_rad", limits.rotation_rad)), float(env.get("extension_step_m", limits.extension_m))
+
+
+def command_moves_joints(tubes: TubeSet, rotation_rad, extension_m, rotation_delta_rad, extension_delta_m) -> bool:
+    """Whether applying the increments to the joints changes them, as sim_node applies them
+    (rotations wrapped to (-pi, pi], extensions projected onto Eqs. 4 and 5)."""
+    from ctr_sim import kinematics
+
+    rotation = np.asarray(rotation_rad, dtype=float)
+    extension = np.asarray(extension_m, dtype=float)
+    new_rotation = kinematics.wrap_angle_rad(rotation + np.asarray(rotation_delta_rad, dtype=float))
+    new_extension = kinematics.project_extensions(tubes, extension + np.asarray(extension_delta_m, dtype=float))
+    return not (np.array_equal(new_rotation, rotation) and np.array_equal(new_extension, extension))
+
+
+def policy_increments(policy, rotation_rad, extension_m, tip_m, goal_m, step_sizes: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """One control step: the policy's increments (rad, m) for the state and goal (m)."""
+    if hasattr(policy, "act_state"):  # ctr_policy.deploy.numpy_policy.NumpyPolicy: one sample, preallocated
+        action = policy.act_state(rotation_rad, extension_m, tip_m, goal_m)
+    else:
+        obs = joint_observation(np.asarray(rotation_rad)[None], np.asarray(extension_m)[None], np.asarray(tip_m, dtype=float)[None])
+        action = policy.act(obs, np.asarray(goal_m, dtype=np.float32)[None])[0]
+    return action_to_joint_delta(action, *step_sizes)
+
+
+@dataclass
+class RobotState:
+    """One robot state: joints (rad, m), tip (m) and when each part arrived (caller's clock, s)."""
+
+    rotation_rad: np.ndarray
+    extension_m: np.ndarray
+    tip_m: np.ndarray
+
+
+class StateGate:
+    """Decides when a state may be acted on (see the module docstring).
+
+    Feed it with :meth:`on_joints` and :meth:`on_tip`, tell it about every command with
+    :meth:`on_command`, and ask :meth:`ready` before computing a command.
+    """
+
+    def __init__(self, state_timeout_s: float = 0.5, settle_s: float = 0.02):
+        self.state_timeout_s = float(state_timeout_s)
+        self.settle_s = float(settle_s)
+        self._joints: tuple[np.ndarray, np.ndarray] | None = None
+        self._joints_stamp_s = 0.0
+        self._joints_seq = 0
+        self._joints_received_s: float | None = None
+        self._tip: np.ndarray | None = None
+        self._tip_stamp_s = 0.0
+        self._tip_seq = 0
+        self._seq = 0  # receipt counter shared by both topics
+        self._command_seq: int | None = None
+        self._command_s: float | None = None
+        self._command_joints: tuple[np.ndarray, np.ndarray] | None = None
+        self._command_moves: bool | None = None
+
+    # --- inputs ---------------------------------------------------------------------------
+    def on_joints(self, rotation_rad, extension_m, stamp_s: float, now_s: float) -> None:
+        """A joint_states message: joints and its header stamp (s; 0 when unstamped)."""
+        self._seq += 1
+        self._joints = (np.asarray(rotation_rad, dtype=float), np.asarray(extension_m, dtype=float))
+        self._joints_stamp_s = float(stamp_s)
+        self._joints_seq = self._seq
+        self._joints_received_s = float(now_s)
+
+    def on_tip(self, tip_m, stamp_s: float, now_s: float) -> None:
+        """A tip_pose message: position (m) and its header stamp (s; 0 when unstamped)."""
+        self._seq += 1
+        self._tip = np.asarray(tip_m, dtype=float)
+        self._tip_stamp_s = float(stamp_s)
+        self._tip_seq = self._seq
+
+    def on_command(self, now_s: float, moves_joints: bool | None = None) -> None:
+        """A command was just sent, computed from :meth:`state`. ``moves_joints``: whether it changes
+        the joints (:func:`command_moves_joints`); True: unchanged joints are waited on up to
+        ``state_timeout_s`` instead of ``settle_s``; None (unknown) or False: ``settle_s``."""
+        self._command_seq = self._seq
+        self._command_s = float(now_s)
+        self._command_joints = self._joints
+        self._command_moves = moves_joints
+
+    def reset_commands(self) -> None:
+        """Forget the last command (a new goal may start from the current state at once)."""
+        self._command_seq = self._command_s = self._command_joints = self._command_moves = None
+
+    # --- queries --------------------------------------------------------------------------
+    def fresh(self, now_s: float) -> bool:
+        """True while the last joint_states arrived within ``state_timeout_s``."""
+        return self._joints_received_s is not None and now_s - self._joints_received_s <= self.state_timeout_s
+
+    def state_age_s(self, now_s: float) -> float:
+        """Seconds since the last joint_states (inf before the first)."""
+        return math.inf if self._joints_received_s is None else now_s - self._joints_received_s
+
+    def paired(self) -> bool:
+        """Joints and tip belong together: the tip is not older than the joints."""
+        if self._joints is None or self._tip is None:
+            return False
+        if self._joints_stamp_s > 0.0 and self._tip_stamp_s > 0.0:
+            return self._tip_stamp_s >= self._joints_stamp_s
+        return self._tip_seq > self._joints_seq
+
+    def ready(self, now_s: float) -> tuple[bool, str]:
+        """Whether a command may be computed now, and why not (a short reason) when it may not."""
+        if not self.fresh(now_s):
+            return False, "stale" if self._joints is not None else "no_state"
+        if not self.paired():
+            return False, "unpaired"
+        if self._command_seq is None:
+            return True, ""
+        if self._joints_seq <= self._command_seq or self._tip_seq <= self._command_seq:
+            return False, "waiting"
+        settle_s = self.state_timeout_s if self._command_moves else self.settle_s
+        if self._command_joints is not None and now_s - self._command_s < settle_s:
+            old_rot, old_ext = self._command_joints
+            rot, ext = self._joints
+            if np.array_equal(old_rot, rot) and np.array_equal(old_ext, ext):
+                return False, "waiting"
+        return True, ""
+
+    def state(self) -> RobotState | None:
+        """The latest joints and tip (None before both arrived)."""
+        if self._joints is None or self._tip is None:
+            return None
+        return RobotState(self._joints[0], self._joints[1], self._tip)
+
+
+@dataclass
+class PathFollower:
+    """Follow waypoints in order by moving the policy's goal along them.
+
+    As in the paper ("appending the goal ... and running continuously"), the policy's goal is the
+    current waypoint. The follower advances to the next waypoint when the tip is within
+    ``tolerance_m`` of the current one, or after ``steps_per_waypoint`` commands on it
+    (``approach_steps`` for the first waypoint, which the robot may start far from). The tracking
+    error of a waypoint is the tip's distance to it at the moment the follower leaves it.
+
+    Call :meth:`update` with every new tip before computing a command and :meth:`count_step`
+    after sending one.
+    """
+
+    waypoints_m: np.ndarray
+    tolerance_m: float
+    steps_per_waypoint: int = 10
+    approach_steps: int = 300
+    index: int = 0
+    steps_on_waypoint: int = 0
+    errors_m: list = field(default_factory=list)
+    followed_m: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.waypoints_m = np.asarray(self.waypoints_m, dtype=float).reshape(-1, 3)
+        if len(self.waypoints_m) == 0:
+            raise ValueError("path.poses: the path has no waypoints")
+        if self.steps_per_waypoint < 1 or self.approach_steps < 1:
+            raise ValueError("steps_per_waypoint and approach_steps must be >= 1")
+
+    @property
+    def done(self) -> bool:
+        return self.index >= len(self.waypoints_m)
+
+    @property
+    def goal_m(self) -> np.ndarray:
+        """The waypoint being tracked (the last one once done)."""
+        return self.waypoints_m[min(self.index, len(self.waypoints_m) - 1)]
+
+    def error_m(self, tip_m) -> float:
+        return float(np.linalg.norm(np.asarray(tip_m, dtype=float) - self.goal_m))
+
+    def update(self, tip_m) -> bool:
+        """Record the waypoint and advance when reached or out of steps; returns True on advancing."""
+        if self.done:
+            return False
+        error = self.error_m(tip_m)
+        budget = self.approach_steps if self.index == 0 else self.steps_per_waypoint
+        if error <= self.tolerance_m or self.steps_on_waypoint >= budget:
+            self.errors_m.append(error)
+            self.followed_m.append(np.asarray(tip_m, dtype=float).copy())
+            self.index += 1
+            self.steps_on_waypoint = 0
+            return True
+        return False
+
+    def count_step(self) -> None:
+        self.steps_on_waypoint += 1
+
+    def reached_all(self) -> bool:
+        """True when every waypoint was left within tolerance."""
+        return self.done and all(e <= self.tolerance_m for e in self.errors_m)
+
+
+def error_stats_m(errors_m) -> dict[str, float]:
+    """Mean, standard deviation and maximum (m) of tracking errors (zeros for none)."""
+    errors = np.asarray(errors_m, dtype=float)
+    if errors.size == 0:
+        return {"mean_m": 0.0, "std_m": 0.0, "max_m": 0.0}
+    return {"mean_m": float(errors.mean()), "std_m": float(errors.std()), "max_m": float(errors.max())}

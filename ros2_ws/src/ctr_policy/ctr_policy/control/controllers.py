@@ -1,0 +1,49 @@
+"""The controllers one can pick by name (``--controller``, policy_node's ``controller``), ROS-free.
+
+* ``policy``: the learned DDPG + HER policy (needs a policy file).
+* ``jacobian``: damped least squares on the nominal kinematics (:mod:`ctr_policy.control.jacobian_controller`).
+* ``fine``: the model-free local-Jacobian controller on its own, from a cold start
+  (:mod:`ctr_policy.control.fine_approach`).
+* ``policy+fine``: the policy far from the goal, the model-free fine stage near it.
+
+Every controller has ``act(obs, goal) -> actions in [-1, 1]`` on batches and ``reset(num_envs)``.
+"""
+
+from __future__ import annotations
+
+from ctr_policy.control.fine_approach import FineApproach, FineSettings, PolicyWithFineApproach
+from ctr_policy.control.jacobian_controller import JacobianController, JacobianSettings
+from ctr_sim.limits import StepLimits
+
+CONTROLLERS = ("policy", "jacobian", "fine", "policy+fine")
+NEEDS_POLICY = ("policy", "policy+fine")
+
+
+def as_controller(act):
+    """A controller object (``act(obs, goal)`` and optional ``reset(num_envs)``) from a callable or controller."""
+    return act if hasattr(act, "act") else _CallableController(act)
+
+
+class _CallableController:
+    def __init__(self, act):
+        self._act = act
+
+    def act(self, obs, goal):
+        return self._act(obs, goal)
+
+
+def make_controller(name: str, tubes, limits: StepLimits, policy=None, jacobian_settings: JacobianSettings | None = None,
+                    fine_settings: FineSettings | None = None):
+    """The controller ``name`` for the (nominal) tube set ``tubes`` and step limits ``limits``."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller: must be one of {list(CONTROLLERS)}, got {name!r}")
+    if name in NEEDS_POLICY and policy is None:
+        raise ValueError(f"controller: {name!r} needs a policy file (--policy)")
+    if name == "policy":
+        return as_controller(policy.act)
+    if name == "jacobian":
+        return JacobianController(tubes, limits, jacobian_settings)
+    n_tubes = tubes.n_tubes
+    if name == "fine":
+        return FineApproach(n_tubes, limits, fine_settings)
+    return PolicyWithFineApproach(policy.act, n_tubes, limits, fine_settings)

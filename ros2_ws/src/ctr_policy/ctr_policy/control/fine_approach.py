@@ -1,0 +1,228 @@
+"""A model-free fine-approach stage: a local Jacobian estimated from the robot's own recent motions.
+
+No kinematic model is used: the controller knows only the number of tubes and the per-step limits
+(what an action of magnitude 1 means), and observes the joints (encoders, Eq. 2) and the measured
+tip. Batched over many robots.
+
+Estimate (:class:`LocalJacobian`): after every step it stores the pair (dq, dp) of the joint motion
+that actually happened, in action units (wrapped rotation / rotation step, extension / extension
+step; a joint held by a constraint of Eqs. 4-5 shows no motion), and the measured tip motion (m).
+Over the last ``window`` pairs it solves the ridge-regularised least squares
+
+    J = argmin sum_k ||dp_k - J dq_k||^2 + ridge ||J - J_prev||^2
+      = (sum_k dp_k dq_k^T + ridge J_prev) (sum_k dq_k dq_k^T + ridge I)^-1,
+
+so directions the recent motions did not excite keep the previous estimate (the prior starts at
+zero, so such directions are simply not used).
+
+Control (:class:`FineApproach`): damped least squares on the estimate, ``a = J^T (J J^T +
+lambda^2 I)^-1 gain e`` with ``e`` the measured error shortened to ``max_error_step_m``, scaled
+down uniformly to ``max_action``. Before the window holds ``2n`` pairs (a cold start) it probes:
+one joint at a time, ``probe_action`` in alternating directions.
+
+Combined (:class:`PolicyWithFineApproach`): the learned policy drives the robot until the measured
+error falls within ``switch_radius_m``, then the fine stage takes over (the window is already
+filled by the policy's own approach motions, so no probing); back to the policy beyond
+``exit_radius_m`` or when the fine stage stalls (no 10 % cut of its best error in
+``patience_steps``), for ``cooldown_steps``. The success rule noise cannot end early is the evaluation's
+:class:`ctr_policy.evaluation.rollout.StopRule` (a filtered tip and a dwell), which applies to any
+controller. Tuning and figures: docs/precision.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ctr_policy.control.jacobian_controller import damped_least_squares, joints_from_observation
+from ctr_sim.limits import StepLimits
+from ctr_sim.kinematics import wrap_angle_rad
+
+
+@dataclass
+class FineSettings:
+    """Settings of the model-free fine stage (tuned on seeds 101 and 102, see docs/precision.md)."""
+
+    window: int = 12
+    """(dq, dp) pairs in the least-squares window."""
+    ridge: float = 1e-2
+    """Ridge weight (action units squared) pulling the estimate to the previous one."""
+    min_motion: float = 1e-3
+    """Pairs whose joint motion (action units, Euclidean) is smaller are not stored."""
+    gain: float = 0.6
+    """Fraction of the (shortened) error to remove per step."""
+    damping_m: float = 1e-4
+    """lambda of the damped least squares (m per unit action)."""
+    max_error_step_m: float = 0.002
+    """Longest error vector (m) one step aims to remove."""
+    max_action: float = 0.5
+    """Largest action entry of the fine stage (a fraction of the per-step limits)."""
+    probe_action: float = 0.2
+    """Action of the probing moves of a cold start."""
+    switch_radius_m: float = 0.003
+    """Combined controller: the fine stage takes over within this measured error (m)."""
+    exit_radius_m: float = 0.006
+    """Combined controller: back to the policy beyond this measured error (m)."""
+    patience_steps: int = 15
+    """Combined controller: back to the policy when the fine stage has not cut its best error by
+    10 % for this many steps (while the error exceeds ``settled_m``)."""
+    settled_m: float = 5e-5
+    """Combined controller: below this measured error (m) a stall is convergence, not a failure."""
+    cooldown_steps: int = 10
+    """Combined controller: steps the policy keeps control after a stall before the fine stage may
+    take over again (its motions also refresh the estimate)."""
+    probe_on_entry: bool = True
+    """Combined controller: on taking over, forget the pairs of the policy's (large, far) motions
+    and probe the 2n joints one at a time around the current pose first."""
+
+    def __post_init__(self) -> None:
+        if self.window < 1:
+            raise ValueError(f"window: must be >= 1, got {self.window!r}")
+        for name in ("ridge", "gain", "damping_m", "max_error_step_m", "max_action", "probe_action", "switch_radius_m"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if self.patience_steps < 1 or self.cooldown_steps < 0:
+            raise ValueError(f"patience_steps must be >= 1 and cooldown_steps >= 0, got {self.patience_steps!r}, {self.cooldown_steps!r}")
+        if not self.exit_radius_m >= self.switch_radius_m:
+            raise ValueError(f"exit_radius_m: must be >= switch_radius_m ({self.switch_radius_m}), got {self.exit_radius_m!r}")
+
+
+class LocalJacobian:
+    """Per-robot tip Jacobian (N, 3, 2n) in metres per unit action, from recent (dq, dp) pairs."""
+
+    def __init__(self, num_envs: int, n_tubes: int, limits: StepLimits, settings: FineSettings):
+        self.num_envs, self.n_tubes, self.limits, self.settings = int(num_envs), int(n_tubes), limits, settings
+        m = 2 * self.n_tubes
+        self.dq = np.zeros((self.num_envs, settings.window, m))
+        self.dp = np.zeros((self.num_envs, settings.window, 3))
+        self.filled = np.zeros(self.num_envs, dtype=np.int64)  # valid pairs (at most window)
+        self.slot = np.zeros(self.num_envs, dtype=np.int64)  # next ring-buffer slot
+        self.jacobian = np.zeros((self.num_envs, 3, m))
+        self._last: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def observe(self, alpha_rad: np.ndarray, beta_m: np.ndarray, tip_m: np.ndarray) -> None:
+        """Record the motion since the last call and refresh the estimate."""
+        if self._last is not None:
+            alpha0, beta0, tip0 = self._last
+            dq = np.empty((self.num_envs, 2 * self.n_tubes))
+            dq[:, 0::2] = wrap_angle_rad(alpha_rad - alpha0) / self.limits.rotation_rad
+            dq[:, 1::2] = (beta_m - beta0) / self.limits.extension_m
+            moved = np.linalg.norm(dq, axis=1) >= self.settings.min_motion
+            rows = np.flatnonzero(moved)
+            self.dq[rows, self.slot[rows]] = dq[rows]
+            self.dp[rows, self.slot[rows]] = (tip_m - tip0)[rows]
+            self.slot[rows] = (self.slot[rows] + 1) % self.settings.window
+            self.filled[rows] = np.minimum(self.filled[rows] + 1, self.settings.window)
+            if rows.size:
+                self._refresh(rows)
+        self._last = (alpha_rad.copy(), beta_m.copy(), np.array(tip_m, dtype=float, copy=True))
+
+    def _refresh(self, rows: np.ndarray) -> None:
+        ridge = self.settings.ridge
+        dq, dp = self.dq[rows], self.dp[rows]
+        gram = np.swapaxes(dq, 1, 2) @ dq + ridge * np.eye(dq.shape[2])[None]  # (r, m, m)
+        cross = np.swapaxes(dp, 1, 2) @ dq + ridge * self.jacobian[rows]  # (r, 3, m)
+        # J gram = cross  ->  gram^T J^T = cross^T (gram is symmetric)
+        self.jacobian[rows] = np.swapaxes(np.linalg.solve(gram, np.swapaxes(cross, 1, 2)), 1, 2)
+
+    def forget(self, rows: np.ndarray) -> None:
+        """Drop the pairs and the estimate of the robots ``rows`` (a boolean mask or indices)."""
+        self.filled[rows] = 0
+        self.slot[rows] = 0
+        self.jacobian[rows] = 0.0
+
+    def ready(self) -> np.ndarray:
+        """Robots whose window holds at least 2n pairs."""
+        return self.filled >= 2 * self.n_tubes
+
+
+class FineApproach:
+    """Model-free damped-least-squares control on :class:`LocalJacobian` (see the module docstring)."""
+
+    def __init__(self, n_tubes: int, limits: StepLimits | None = None, settings: FineSettings | None = None):
+        self.n_tubes = int(n_tubes)
+        self.limits = limits or StepLimits()
+        self.settings = settings or FineSettings()
+        self.estimate: LocalJacobian | None = None
+        self._probe_step = None
+
+    def reset(self, num_envs: int) -> None:
+        """Forget every estimate (new episodes)."""
+        self.estimate = LocalJacobian(num_envs, self.n_tubes, self.limits, self.settings)
+        self._probe_step = np.zeros(num_envs, dtype=np.int64)
+
+    def observe(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        alpha, beta, tip = joints_from_observation(obs, self.n_tubes)
+        if self.estimate is None or self.estimate.num_envs != len(alpha):
+            self.reset(len(alpha))
+        self.estimate.observe(alpha, beta, tip)
+        return alpha, beta, tip
+
+    def command(self, tip_m: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
+        """Fine-stage actions (N, 2n) from the current estimate (probing where it is not ready)."""
+        s = self.settings
+        error = np.asarray(goal_m, dtype=float) - tip_m
+        norm = np.linalg.norm(error, axis=1, keepdims=True)
+        error = error * np.minimum(1.0, s.max_error_step_m / np.maximum(norm, 1e-300))
+        action, _ = damped_least_squares(self.estimate.jacobian, s.gain * error, s.damping_m)
+        peak = np.max(np.abs(action), axis=1, keepdims=True)
+        action = action * np.minimum(1.0, s.max_action / np.maximum(peak, 1e-300))
+        cold = ~self.estimate.ready()
+        if cold.any():
+            m = 2 * self.n_tubes
+            k = self._probe_step[cold]
+            probe = np.zeros((int(cold.sum()), m))
+            probe[np.arange(len(k)), k % m] = s.probe_action * np.where((k // m) % 2 == 0, 1.0, -1.0)
+            action[cold] = probe
+            self._probe_step[cold] += 1
+        return action
+
+    def act(self, obs: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
+        """Actions (N, 2n) in [-1, 1] for observations (N, 3n + 3) and goals (N, 3) in metres."""
+        _, _, tip = self.observe(obs)
+        return self.command(tip, goal_m).astype(np.float32)
+
+
+class PolicyWithFineApproach:
+    """The learned policy far from the goal, :class:`FineApproach` near it (see the module docstring)."""
+
+    def __init__(self, policy_act, n_tubes: int, limits: StepLimits | None = None, settings: FineSettings | None = None):
+        self.policy_act = policy_act
+        self.fine = FineApproach(n_tubes, limits, settings)
+        self.settings = self.fine.settings
+        self.fine_mode: np.ndarray | None = None
+
+    def reset(self, num_envs: int) -> None:
+        self.fine.reset(num_envs)
+        self.fine_mode = np.zeros(num_envs, dtype=bool)
+        self._best_m = np.full(num_envs, np.inf)
+        self._since_best = np.zeros(num_envs, dtype=np.int64)
+        self._cooldown = np.zeros(num_envs, dtype=np.int64)
+
+    def act(self, obs: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
+        s = self.settings
+        _, _, tip = self.fine.observe(obs)
+        if self.fine_mode is None or len(self.fine_mode) != len(tip):
+            self.reset(len(tip))
+            self.fine.observe(obs)
+        error = np.linalg.norm(np.asarray(goal_m, dtype=float) - tip, axis=1)
+        improved = error < 0.9 * self._best_m
+        self._best_m = np.where(self.fine_mode & improved, error, self._best_m)
+        self._since_best = np.where(self.fine_mode & ~improved, self._since_best + 1, 0)
+        stalled = self.fine_mode & (self._since_best >= s.patience_steps) & (error > s.settled_m)
+        leave = self.fine_mode & ((error > s.exit_radius_m) | stalled)
+        self._cooldown = np.where(leave, s.cooldown_steps, np.maximum(self._cooldown - 1, 0))
+        enter = ~self.fine_mode & (self._cooldown == 0) & (error <= s.switch_radius_m)
+        self._best_m = np.where(enter, error, self._best_m)
+        self._since_best = np.where(enter, 0, self._since_best)
+        self.fine_mode = (self.fine_mode & ~leave) | enter
+        if s.probe_on_entry and enter.any():
+            self.fine.estimate.forget(enter)
+            self.fine._probe_step[enter] = 0
+        action = np.asarray(self.policy_act(obs, goal_m), dtype=float).copy()
+        if self.fine_mode.any():
+            fine = self.fine.command(tip, goal_m)
+            action[self.fine_mode] = fine[self.fine_mode]
+        return action.astype(np.float32)

@@ -1,0 +1,237 @@
+"""Training hyperparameters in one dataclass; each field's help text doubles as the CLI help.
+
+Defaults follow Table 2 of the paper except where a field says "override", with the reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from dataclasses import dataclass, field
+
+
+def _f(default, help_text: str):
+    return field(default=default, metadata={"help": help_text})
+
+
+@dataclass
+class TrainConfig:
+    """Hyperparameters of one DDPG + HER training run."""
+
+    tubes: str = _f("paper2", "tube set: paper2 / paper3 / paper4 (Table 1) or a YAML file")
+    step_preset: str = _f("release", "per-step limits: 'release' (5 deg, 1 mm; authors' released envs) or 'paper' (5 deg, 0.1 mm)")
+    episode_steps: int = _f(0, "steps per episode (0 = the preset's default: 150 release, 1100 paper)")
+    noise_type: str = _f("type4", "exploration: type1 (one-sigma Gaussian), type2 (per-joint Gaussian), type3 (adaptive parameter noise), type4 (Ornstein-Uhlenbeck)")
+    total_steps: int = _f(500_000, "environment steps to train for")
+    num_envs: int = _f(8, "robots stepped together in one NumPy call")
+    seed: int = _f(1, "seed of the environment, the networks and the replay sampling")
+    buffer_size: int = _f(1_000_000, "replay capacity in transitions (override of Table 2's 10000, which holds only 67 episodes)")
+    batch_size: int = _f(256, "minibatch size (Table 2)")
+    gamma: float = _f(0.99, "discount (override of Table 2's 0.95, whose return is flat for goals 40+ steps away; the pilot figures are in docs/learning.md)")
+    tau: float = _f(0.01, "Polyak rate of the target networks (override of Table 2's 0.001; why: docs/learning.md)")
+    learning_rate: float = _f(1e-3, "actor and critic Adam learning rate (Table 2)")
+    lr_decay_start_steps: int = _f(0, "from this many env steps on, decay the learning rates linearly to lr_final_scale x at total_steps (0 = constant rates; addition to the paper)")
+    lr_final_scale: float = _f(0.1, "learning-rate factor reached at total_steps when lr_decay_start_steps > 0")
+    hidden_sizes: str = _f("128,128,128", "hidden layer widths of actor and critic (Table 2)")
+    future_k: int = _f(4, "HER future goals per real goal, k (Table 2)")
+    random_eps: float = _f(0.294, "probability of a uniformly random action (Table 2: 29.4 %)")
+    action_l2: float = _f(1.0, "weight of the action L2 penalty in the actor loss (baselines HER; not in Table 2)")
+    action_l2_preactivation: bool = _f(False, "apply the action L2 penalty to the actor's pre-tanh output (keeps a gradient on saturated actions; addition to the paper)")
+    twin_critics: bool = _f(True, "two critics, Bellman target from their minimum (TD3's clipped double Q; addition to the paper: a single critic over-valued states stuck at a joint constraint, see docs/learning.md)")
+    target_policy_noise: float = _f(0.0, "TD3 target-policy smoothing: std of the Gaussian noise on the target actor's action, normalised units (0 = off; TD3 uses 0.2; addition to the paper)")
+    target_noise_clip: float = _f(0.5, "clip of the target-policy noise (normalised units; TD3: 0.5)")
+    policy_delay: int = _f(1, "critic updates per actor and target update (1 = DDPG; TD3 uses 2; addition to the paper)")
+    policy_average_tau: float = _f(0.0, "keep an exponential moving average of the actor's weights at this rate per actor update, and evaluate and save it instead of the actor (0 = off; weight averaging, addition to the paper)")
+    goal_delta_input: bool = _f(True, "also feed the goal-minus-tip vector to the networks (addition to the paper)")
+    fine_delta_scale_m: float = _f(0.002, "also feed tanh((goal - tip) / scale): millimetre resolution near the goal (0 = off; addition to the paper)")
+    extension_window_input: bool = _f(False, "also feed each extension's place in its feasible window of Eqs. 4-5, in [-1, 1] (addition to the paper; off by default, see docs/learning.md)")
+    updates_per_step: float = _f(0.5, "gradient updates per environment step, done after every batch of episodes")
+    warmup_steps: int = _f(2_400, "environment steps collected before the first update")
+    sigma_single: float = _f(0.35, "type 1 sigma (normalised action units)")
+    sigma_rotation_rad: float = _f(0.025, "type 2/4 rotation sigma (rad per step)")
+    sigma_extension_m: float = _f(0.00065, "type 2 extension sigma (m per step)")
+    ou_sigma_extension_m: float = _f(0.00021, "type 4 extension sigma (m per step)")
+    ou_theta: float = _f(0.3, "type 4 mean-reversion rate")
+    param_sigma: float = _f(0.24, "type 3 initial weight std and target action distance (normalised units)")
+    param_adapt_interval: int = _f(10, "type 3: adapt sigma every this many episode batches")
+    tolerance_schedule: str = _f("exponential", "goal tolerance schedule: constant, linear or exponential (the paper trains at a constant 1 mm and proposes a decay)")
+    tolerance_initial_mm: float = _f(10.0, "training goal tolerance at step 0 (mm; paper: constant 1 mm)")
+    tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
+    tolerance_decay_steps: int = _f(0, "environment steps over which the tolerance decays (0 = tolerance_decay_fraction x total_steps, so the curriculum follows the run's budget; the shipped policies used 300000 of 500000)")
+    tolerance_decay_fraction: float = _f(0.6, "with tolerance_decay_steps 0: the fraction of total_steps over which the tolerance decays")
+    eval_interval: int = _f(25_000, "environment steps between evaluations")
+    eval_goals: int = _f(500, "held-out evaluation goals")
+    eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
+    eval_tolerance_mm: float = _f(1.0, "success tolerance of the evaluation (mm)")
+    checkpoint_interval: int = _f(100_000, "environment steps between checkpoints")
+    out_dir: str = _f("", "run folder (default runs/<tubes>-<noise>-seed<seed>)")
+    resume: bool = _f(False, "resume from <out_dir>/checkpoint.pt if it exists")
+    threads: int = _f(1, "torch intra-op threads")
+    progress: bool = _f(True, "show a progress bar")
+
+    @property
+    def hidden(self) -> tuple[int, ...]:
+        return tuple(int(x) for x in self.hidden_sizes.split(",") if x.strip())
+
+    def tolerance_decay_steps_for_run(self) -> int:
+        """Steps over which the goal tolerance decays: the explicit value, else a fraction of the budget."""
+        if self.tolerance_decay_steps > 0:
+            return self.tolerance_decay_steps
+        return max(1, int(round(self.tolerance_decay_fraction * self.total_steps)))
+
+    def learning_rate_scale(self, env_steps: int) -> float:
+        """Factor on the learning rates after ``env_steps`` steps: 1, then linear to lr_final_scale."""
+        start, end = self.lr_decay_start_steps, self.total_steps
+        if start <= 0 or env_steps <= start or end <= start:
+            return 1.0
+        progress = min(1.0, (env_steps - start) / (end - start))
+        return 1.0 + progress * (self.lr_final_scale - 1.0)
+
+    def run_name(self) -> str:
+        tubes = self.tubes.replace("/", "_").replace(".yaml", "")
+        return f"{tubes}-{self.noise_type}-{self.step_preset}-seed{self.seed}"
+
+
+def add_dataclass_arguments(parser: argparse.ArgumentParser, cls) -> None:
+    """Add ``--field-name`` options for every field of dataclass ``cls``."""
+    for f in dataclasses.fields(cls):
+        flag = "--" + f.name.replace("_", "-")
+        # argparse %-formats help strings: a literal % (as in "29.4 %") must be doubled.
+        help_text = (f.metadata.get("help", "") + f" (default: {f.default})").replace("%", "%%")
+        if f.type in (bool, "bool"):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=help_text)
+        else:
+            kind = {"int": int, "float": float, "str": str}.get(f.type if isinstance(f.type, str) else f.type.__name__, str)
+            parser.add_argument(flag, type=kind, default=f.default, help=help_text)
+
+
+# The one home of the rules on TrainConfig's values (the command line, configs built in code,
+# trainer_node's parameters, grid files and searches all use them).
+_INT_MINIMUM = {
+    "total_steps": 1, "num_envs": 1, "batch_size": 1, "eval_interval": 1, "eval_goals": 1, "checkpoint_interval": 1,
+    "buffer_size": 1, "param_adapt_interval": 1, "threads": 1, "policy_delay": 1,
+    "episode_steps": 0, "future_k": 0, "warmup_steps": 0, "seed": 0, "eval_seed": 0, "lr_decay_start_steps": 0,
+    "tolerance_decay_steps": 0,
+}
+_POSITIVE = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m", "ou_theta",
+             "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "lr_final_scale", "target_noise_clip", "eval_tolerance_mm")
+_NON_NEGATIVE = ("action_l2", "updates_per_step", "target_policy_noise", "fine_delta_scale_m")
+_INTERVALS = {  # name: (low, high, low inclusive, high inclusive)
+    "random_eps": (0.0, 1.0, True, True), "gamma": (0.0, 1.0, False, True), "tau": (0.0, 1.0, False, True),
+    "tolerance_decay_fraction": (0.0, 1.0, False, True), "policy_average_tau": (0.0, 1.0, True, False),
+}
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_finite(value) -> bool:
+    import math
+
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def field_range(name: str) -> tuple[float | None, float | None, bool, bool] | None:
+    """``(low, high, low_open, high_open)`` of a numeric field by the rules below (None: no numeric rule).
+
+    For a node's range descriptor (trainer_node declares every field as a parameter)."""
+    if name in _INT_MINIMUM:
+        return (_INT_MINIMUM[name], None, False, False)
+    if name in _POSITIVE:
+        return (0.0, None, True, False)
+    if name in _NON_NEGATIVE:
+        return (0.0, None, False, False)
+    if name in _INTERVALS:
+        low, high, low_in, high_in = _INTERVALS[name]
+        return (low, high, not low_in, not high_in)
+    return None
+
+
+def field_problems(config: TrainConfig) -> dict[str, str]:
+    """Every invalid field of ``config``: ``{field name: "must be ..., got ..."}`` (empty when it is valid)."""
+    from ctr_policy.learning.noise import NOISE_TYPES
+    from ctr_sim.goal_tolerance import SCHEDULE_KINDS
+    from ctr_sim.limits import STEP_PRESETS_M
+
+    c, problems = config, {}
+    for name, choices in (("noise_type", NOISE_TYPES), ("tolerance_schedule", SCHEDULE_KINDS), ("step_preset", tuple(STEP_PRESETS_M))):
+        if getattr(c, name) not in choices:
+            problems[name] = f"must be one of {', '.join(choices)}, got {getattr(c, name)!r}"
+    for name, minimum in _INT_MINIMUM.items():
+        value = getattr(c, name)
+        if not (_is_int(value) and value >= minimum):
+            problems[name] = f"must be an integer >= {minimum}, got {value!r}"
+    for name in _POSITIVE:
+        if not (_is_finite(getattr(c, name)) and getattr(c, name) > 0.0):
+            problems[name] = f"must be a finite value > 0, got {getattr(c, name)!r}"
+    for name in _NON_NEGATIVE:
+        if not (_is_finite(getattr(c, name)) and getattr(c, name) >= 0.0):
+            problems[name] = f"must be a finite value >= 0, got {getattr(c, name)!r}"
+    for name, (low, high, low_in, high_in) in _INTERVALS.items():
+        v = getattr(c, name)
+        if not (_is_finite(v) and (v >= low if low_in else v > low) and (v <= high if high_in else v < high)):
+            problems[name] = f"must be in {'[' if low_in else '('}{low:g}, {high:g}{']' if high_in else ')'}, got {v!r}"
+    try:
+        widths = [int(x) for x in str(c.hidden_sizes).split(",") if x.strip()]
+    except ValueError:
+        widths = []
+    if not widths or min(widths) < 1:
+        problems["hidden_sizes"] = f"must be comma-separated positive widths like '128,128,128', got {c.hidden_sizes!r}"
+    if isinstance(c.tubes, str) and c.tubes:
+        from ctr_sim.tubes import resolve_tubes
+
+        try:
+            resolve_tubes(c.tubes)
+        except Exception as exc:  # noqa: BLE001 - any failure to resolve is a bad value
+            problems["tubes"] = str(exc)
+    else:
+        problems["tubes"] = f"must be a preset name or a YAML path, got {c.tubes!r}"
+    return problems
+
+
+def config_problems(config: TrainConfig) -> list[str]:
+    """Every problem of ``config`` as ``"--flag: ..."`` messages, named as on the command line (empty when valid)."""
+    return [f"--{name.replace('_', '-')}: {text}" for name, text in field_problems(config).items()]
+
+
+def config_file_defaults(path: str) -> dict:
+    """Training options from a JSON or YAML file (``--config``): a mapping of TrainConfig fields."""
+    import json
+
+    import yaml
+
+    try:
+        text = open(path, encoding="utf-8").read()
+        data = json.loads(text) if path.endswith(".json") else yaml.safe_load(text)
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise ValueError(f"--config {path!r}: cannot be read ({exc})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"--config {path!r}: must be a mapping of training options")
+    fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    unknown = sorted(set(data) - fields)
+    if unknown:
+        raise ValueError(f"--config {path!r}: unknown training options {unknown}")
+    return data
+
+
+def config_from_args(argv=None) -> TrainConfig:
+    """Parse the ``ctr_policy.learning.train`` command line; ``--config FILE`` gives defaults that flags override."""
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--config", default="")
+    known, _ = pre.parse_known_args(argv)
+    parser = argparse.ArgumentParser(description="Train a DDPG + HER policy for a concentric tube robot.")
+    parser.add_argument("--config", default="", help="JSON or YAML file of training options (e.g. a search's best_config.json); flags override it")
+    add_dataclass_arguments(parser, TrainConfig)
+    if known.config:
+        try:
+            parser.set_defaults(**config_file_defaults(known.config))
+        except ValueError as exc:
+            parser.error(str(exc))
+    args = vars(parser.parse_args(argv))
+    args.pop("config")
+    config = TrainConfig(**args)
+    problems = config_problems(config)
+    if problems:
+        parser.error(problems[0])
+    return config

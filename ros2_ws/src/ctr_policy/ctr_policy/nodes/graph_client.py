@@ -1,0 +1,190 @@
+"""GraphClient: a client node with helpers that spin until an answer arrives or a deadline passes.
+
+The client side of the ``ctr`` command, the demo, the benchmarks and the tests (reach_goal and
+follow_path actions, sample_goal, topic collection, a Path publisher).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+from ctr_sim.frames import BASE_FRAME
+
+
+class GraphClient:
+    """A client node with helpers that spin until an answer arrives or a deadline passes."""
+
+    def __init__(self, name: str = "ctr_cli", context=None, domain_id: int | None = None):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self._owns_context = context is None
+        if context is None:
+            context = rclpy.Context()
+            kwargs = {"domain_id": domain_id} if domain_id is not None else {}
+            rclpy.init(context=context, **kwargs)
+        self.context = context
+        self.node = Node(name, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._action_clients = {}
+        self._service_clients = {}
+
+    def spin_until(self, predicate, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.02)
+        return bool(predicate())
+
+    def spin_for(self, duration_s: float) -> None:
+        self.spin_until(lambda: False, duration_s)
+
+    def _action_client(self, action_type, name: str):
+        from rclpy.action import ActionClient
+
+        if name not in self._action_clients:
+            self._action_clients[name] = ActionClient(self.node, action_type, name)
+        return self._action_clients[name]
+
+    def wait_for_server(self, name: str, timeout_s: float = 30.0) -> bool:
+        from ctr_interfaces.action import FollowPath, ReachGoal
+
+        client = self._action_client({"reach_goal": ReachGoal, "follow_path": FollowPath}[name], name)
+        return self.spin_until(client.server_is_ready, timeout_s)
+
+    def _run_action(self, action_type, name: str, goal, timeout_s: float, on_feedback=None):
+        """Send ``goal``; returns ``(status_name, result)``; raises TimeoutError."""
+        from action_msgs.msg import GoalStatus
+
+        client = self._action_client(action_type, name)
+        if not self.spin_until(client.server_is_ready, min(timeout_s, 30.0)):
+            raise TimeoutError(f"action server '{name}' not available (is policy_node running on ROS_DOMAIN_ID "
+                               f"{os.environ.get('ROS_DOMAIN_ID', '0')}?)")
+        callback = (lambda fb: on_feedback(fb.feedback)) if on_feedback else None
+        sent = client.send_goal_async(goal, feedback_callback=callback)
+        if not self.spin_until(sent.done, 10.0):
+            raise TimeoutError(f"'{name}': no answer to the goal request")
+        handle = sent.result()
+        if not handle.accepted:
+            return "rejected", None
+        result_future = handle.get_result_async()
+        if not self.spin_until(result_future.done, timeout_s):
+            handle.cancel_goal_async()
+            self.spin_for(0.5)
+            raise TimeoutError(f"'{name}': no result within {timeout_s:.0f} s (goal cancelled)")
+        response = result_future.result()
+        names = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_ABORTED: "aborted", GoalStatus.STATUS_CANCELED: "canceled"}
+        return names.get(response.status, f"status {response.status}"), response.result
+
+    def reach(self, xyz_m, frame_id: str = BASE_FRAME, tolerance_m: float = 0.0, timeout_s: float = 0.0, on_feedback=None, wait_s: float = 60.0):
+        """reach_goal action; ``tolerance_m`` / ``timeout_s`` 0 = the server's defaults."""
+        from ctr_interfaces.action import ReachGoal
+
+        goal = ReachGoal.Goal()
+        goal.goal.header.frame_id = frame_id
+        goal.goal.header.stamp = self.node.get_clock().now().to_msg()
+        goal.goal.point.x, goal.goal.point.y, goal.goal.point.z = (float(v) for v in xyz_m)
+        goal.tolerance_m = float(tolerance_m)
+        goal.timeout_s = float(timeout_s)
+        return self._run_action(ReachGoal, "reach_goal", goal, (timeout_s or wait_s) + 10.0, on_feedback)
+
+    def follow(self, points_m, tolerance_m: float = 0.0, timeout_s: float = 0.0, on_feedback=None, wait_s: float = 180.0):
+        """follow_path action through ``points_m`` (k, 3) in frame ctr_base."""
+        from ctr_interfaces.action import FollowPath
+        from ctr_sim.ros_conversions import path_msg
+
+        goal = FollowPath.Goal()
+        goal.path = path_msg(self.node.get_clock().now().to_msg(), np.asarray(points_m, dtype=float))
+        goal.tolerance_m = float(tolerance_m)
+        goal.timeout_s = float(timeout_s)
+        return self._run_action(FollowPath, "follow_path", goal, (timeout_s or wait_s) + 10.0, on_feedback)
+
+    def sample_goal(self, timeout_s: float = 10.0):
+        """sim_node's sample_goal service response."""
+        from ctr_interfaces.srv import SampleGoal
+
+        # One client for the node's lifetime: a new one per call adds DDS endpoints that every
+        # participant of the domain keeps (sim_node and policy_node grew about 13 and 6 kB a call).
+        client = self._service_clients.get("sample_goal")
+        if client is None:
+            client = self._service_clients["sample_goal"] = self.node.create_client(SampleGoal, "sample_goal")
+        if not self.spin_until(client.service_is_ready, timeout_s):
+            raise TimeoutError("service 'sample_goal' not available (is sim_node running?)")
+        future = client.call_async(SampleGoal.Request())
+        if not self.spin_until(future.done, timeout_s):
+            raise TimeoutError("sample_goal: no response")
+        return future.result()
+
+    def set_parameters(self, node_name: str, values: dict, timeout_s: float = 10.0) -> list:
+        """Set parameters of another node (what ``ros2 param set`` does); returns the results
+        (``successful``, ``reason``) in the order of ``values``."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.node.create_client(SetParameters, f"/{node_name.lstrip('/')}/set_parameters")
+        try:
+            if not self.spin_until(client.service_is_ready, timeout_s):
+                raise TimeoutError(f"node '{node_name}' offers no set_parameters service")
+            request = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg() for k, v in values.items()])
+            future = client.call_async(request)
+            if not self.spin_until(future.done, timeout_s):
+                raise TimeoutError(f"{node_name}/set_parameters: no response")
+            return list(future.result().results)
+        finally:
+            self.node.destroy_client(client)
+
+    def collect(self, topic: str, count: int, timeout_s: float = 10.0) -> list:
+        """The next ``count`` messages of ``joint_states`` or ``tip_pose``."""
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.qos import qos_profile_sensor_data
+        from sensor_msgs.msg import JointState
+
+        types = {"joint_states": JointState, "tip_pose": PoseStamped}
+        if topic.lstrip("/") not in types:
+            raise ValueError(f"topic: one of {sorted(types)}, got {topic!r}")
+        received: list = []
+        sub = self.node.create_subscription(types[topic.lstrip("/")], topic, received.append, qos_profile_sensor_data)
+        self.spin_until(lambda: len(received) >= count, timeout_s)
+        self.node.destroy_subscription(sub)
+        return received[:count]
+
+    def close(self) -> None:
+        import rclpy
+
+        for client in self._action_clients.values():
+            client.destroy()
+        for client in self._service_clients.values():
+            self.node.destroy_client(client)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        if self._owns_context:
+            rclpy.try_shutdown(context=self.context)
+
+
+def publish_path(points_m) -> int:
+    """Publish a nav_msgs/Path once on ``path`` (after a subscriber appears) and return 0."""
+    from nav_msgs.msg import Path
+    from rclpy.qos import QoSProfile
+
+    from ctr_sim.ros_conversions import path_msg
+
+    client = GraphClient("ctr_path_publisher")
+    try:
+        pub = client.node.create_publisher(Path, "path", QoSProfile(depth=1))
+        if not client.spin_until(lambda: pub.get_subscription_count() > 0, 10.0):
+            print("error: nobody subscribes to 'path' (is policy_node running?)", file=sys.stderr)
+            return 1
+        pub.publish(path_msg(client.node.get_clock().now().to_msg(), np.asarray(points_m)))
+        client.spin_for(0.3)
+        print(f"published a Path of {len(points_m)} waypoints on 'path'")
+        return 0
+    finally:
+        client.close()

@@ -1,0 +1,513 @@
+"""policy_node: a trained policy driving a concentric tube robot on the ROS graph (thin adapter).
+
+The control logic (goal checks, the stale-state gate, action scaling, the path schedule) lives in
+:mod:`ctr_policy.control.controller`; this node only translates between topics/actions and it.
+
+Subscribes
+    ``joint_states`` (sensor_msgs/JointState, names ``tube_<i>_rotation`` / ``tube_<i>_extension``)
+        and ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``): the robot state, best
+        effort (matches reliable and best-effort publishers).
+    ``goal`` (geometry_msgs/PointStamped, frame ``ctr_base`` or empty, metres): reach this point.
+    ``goal_pose`` (geometry_msgs/PoseStamped, RViz's "2D Goal Pose") and ``clicked_point``
+        (geometry_msgs/PointStamped, RViz's "Publish Point"): the same, with the same checks; of a
+        pose only the position is used (the tip's orientation is not controlled: the policy reaches
+        positions, Eq. 8). Set RViz's fixed frame to ``ctr_base`` so its goals carry that frame.
+    ``path`` (nav_msgs/Path, frame ``ctr_base`` or empty): follow its positions in order.
+Publishes
+    ``joint_delta`` (ctr_interfaces/JointDelta, reliable, stamped with the node clock): one policy
+        step per message, at most ``control_rate_hz``, only while a goal or path is active and the
+        state is fresh, and each computed from a state newer than the previous command.
+    ``current_goal`` (geometry_msgs/PointStamped, transient local): the point the policy drives to
+        now (the goal, or the current waypoint of a path); ``current_path`` (nav_msgs/Path,
+        transient local): the active path; ``goal_markers`` (visualization_msgs/MarkerArray): both
+        as markers for RViz / Foxglove.
+Actions
+    ``reach_goal`` (ctr_interfaces/ReachGoal) and ``follow_path`` (ctr_interfaces/FollowPath).
+    Invalid requests are accepted and aborted at once with ``message`` naming the field, so the
+    caller learns why (rules and limits: :mod:`ctr_policy.deploy.policy_validation`, e.g. a request's
+    ``tolerance_m`` and at most 10 000 poses). A new goal or path (topic or action) preempts the
+    active one. A goal or path is refused while another node publishes on ``joint_delta``
+    (trainer_node, a second policy_node: :mod:`ctr_policy.nodes.command_arbiter`), so two controllers
+    never drive the robot at once. A non-finite state is ignored; a non-finite policy output
+    sends no command and aborts the goal.
+
+A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
+after that no commands are sent and the robot holds still. Paths follow
+:class:`ctr_policy.control.controller.PathFollower`: the policy's goal is the current waypoint; the node
+advances when the tip is within tolerance of it or after ``path_steps_per_waypoint`` commands
+(``approach_steps`` for the first waypoint).
+
+Executor: the action callbacks are coroutines that await a future completed by the control
+timer, so one SingleThreadedExecutor serves subscriptions, timer and actions without blocking
+and without locks (a MultiThreadedExecutor would add thread hand-offs to every control step).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from ctr_interfaces.action import FollowPath, ReachGoal
+from ctr_interfaces.msg import JointDelta
+from geometry_msgs.msg import PointStamped, PoseStamped
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+
+from ctr_policy.deploy import policy_validation
+from ctr_policy.nodes.command_arbiter import joint_delta_conflict
+from ctr_policy.control.controllers import CONTROLLERS
+from ctr_policy.control.controller import (
+    PathFollower,
+    StateGate,
+    check_goal,
+    command_moves_joints,
+    error_stats_m,
+    policy_increments,
+    policy_step_sizes,
+    policy_tube_problem,
+)
+from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
+from ctr_sim.node_parameters import NodeParameter, declare, help_rows
+from ctr_sim.node_parameters import problem as parameter_problem
+from ctr_sim.ros_conversions import joints_from_joint_state, point_msg, stamp_to_s
+from ctr_sim.tubes import TubeSetError, resolve_tubes
+
+PARAMETERS = {
+    "policy_path": NodeParameter("", "policy file (.pt); empty = the shipped policy for 'tubes' (read-only)", "str", read_only=True),
+    "tubes": NodeParameter("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)",
+                           "str", read_only=True),
+    "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.0, high=2000.0, low_open=True),
+    "goal_tolerance_m": NodeParameter(0.001, "default goal / waypoint tolerance (m); may change at run time", unit="m",
+                                      low=0.0, high=0.1, low_open=True),
+    "state_timeout_s": NodeParameter(0.5, "no joint_states within this long (s): the state is stale and no command is sent", unit="s",
+                                     low=0.0, high=60.0, low_open=True),
+    "workspace_margin_m": NodeParameter(0.005, "goals farther than this from every sampled reachable tip are refused (m)", unit="m",
+                                        low=0.0, high=0.05, low_open=True),
+    "goal_timeout_s": NodeParameter(30.0, "default time limit of a goal (s)", unit="s", low=0.0, high=3600.0, low_open=True),
+    "path_timeout_s": NodeParameter(120.0, "default time limit of a whole path (s)", unit="s", low=0.0, high=36000.0, low_open=True),
+    "path_steps_per_waypoint": NodeParameter(10, "commands on one waypoint before moving on to the next", "int", low=1),
+    "approach_steps": NodeParameter(300, "commands allowed to reach the first waypoint of a path", "int", low=1),
+    "settle_s": NodeParameter(0.02, "a command that changed no joint counts as applied after this long (s)", unit="s",
+                              low=0.0, high=1.0, low_open=True),
+    "controller": NodeParameter("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
+                                "kinematics), fine or policy+fine (ctr_policy.control.controllers; read-only)", "str",
+                                choices=CONTROLLERS, read_only=True),
+    # The robot driver's per-step limits (sim_node's parameters of the same names and defaults): a policy
+    # trained with other step sizes would command other increments than it learned, so it is refused.
+    "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "the robot's per-command rotation limit (rad), as set on the "
+                                           "driver; the policy's step size must equal it (read-only)", unit="rad",
+                                           low=0.0, high=math.pi, low_open=True, read_only=True),
+    "max_extension_step_m": NodeParameter(DEFAULT_LIMITS.extension_m, "the robot's per-command extension limit (m), as set on the "
+                                          "driver; the policy's step size must equal it (read-only)", unit="m",
+                                          low=0.0, high=0.1, low_open=True, read_only=True),
+}
+
+
+@dataclass
+class Task:
+    """The active goal or path: what the control timer works on."""
+
+    kind: str  # "reach" or "path"
+    goal_m: np.ndarray | None
+    tolerance_m: float
+    deadline_s: float
+    follower: PathFollower | None = None
+    goal_handle: object = None
+    done: Future | None = None
+    steps: int = 0
+    started_s: float = field(default_factory=time.monotonic)
+    last_feedback_s: float = 0.0
+
+
+class PolicyNode(Node):
+    """See the module docstring."""
+
+    FEEDBACK_PERIOD_S = 0.05
+    PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
+    HOUSEKEEPING_PERIOD_S = 0.01  # timer period when the slack makes pacing a no-op (see _make_timer)
+    RESULT_KEEP_S = 60
+    REQUEST_QUEUE_DEPTH = 1000
+    REFUSAL_LOG_PERIOD_S = 1.0
+
+    def __init__(self, **node_kwargs):
+        super().__init__("policy_node", **node_kwargs)
+        declare(self, PARAMETERS)
+        problems = [p for p in (parameter_problem(PARAMETERS, n, self._param(n)) for n in PARAMETERS) if p]
+        if problems:
+            raise ValueError("; ".join(problems))
+        from ctr_policy.deploy.numpy_policy import NumpyPolicy
+        from ctr_policy.deploy.policy_io import Policy, PolicyFileError, load_policy
+        from ctr_policy.deploy.policy_paths import default_policy_path
+        from ctr_policy.control.workspace import Workspace
+
+        try:
+            self.tubes = resolve_tubes(self._param("tubes"))
+        except TubeSetError as exc:
+            raise ValueError(f"tubes: {exc}") from exc
+        self.n_tubes = self.tubes.n_tubes
+        path = self._param("policy_path") or str(default_policy_path(self.n_tubes))
+        try:
+            import torch
+
+            torch.set_num_threads(1)  # torch only loads the file; inference runs in NumPy
+            self.policy = load_policy(path)
+            if isinstance(self.policy, Policy):  # the torch actor's actions without torch overhead (other
+                self.policy = NumpyPolicy(self.policy)  # objects with Policy's interface are used as they are)
+        except PolicyFileError as exc:
+            raise ValueError(f"policy_path: {exc}") from exc
+        problem = policy_tube_problem(self.policy, self.tubes)
+        if problem:
+            raise ValueError(f"policy_path / tubes: {problem}")
+        self.step_sizes = policy_step_sizes(self.policy)
+        robot_limits = StepLimits(float(self._param("max_rotation_step_rad")), float(self._param("max_extension_step_m")))
+        mismatch = StepLimits(*self.step_sizes).mismatch(robot_limits, "policy", "robot: parameters max_rotation_step_rad / max_extension_step_m")
+        if mismatch:
+            raise ValueError(f"policy_path: {path!r} was trained with other step sizes than the robot's limits: {mismatch}")
+        from ctr_policy.control.controllers import make_controller
+
+        # the controller gets the policy's step limits: its actions are scaled by them below
+        name = self._param("controller")
+        # the plain policy is used as it is: NumpyPolicy's one-sample act_state is the fast path of policy_increments
+        self.controller = self.policy if name == "policy" else make_controller(name, self.tubes, StepLimits(*self.step_sizes), self.policy)
+        self.workspace = Workspace(self.tubes, margin_m=float(self._param("workspace_margin_m")))
+        self.gate = StateGate(float(self._param("state_timeout_s")), float(self._param("settle_s")))
+        self.task: Task | None = None
+        self.commands_sent = 0
+        self.last_refusal = ""
+        self.last_outcome = ""
+        self.states_ignored = 0
+        self.refusals = 0
+        self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
+
+        self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
+        self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
+        self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
+        self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
+        # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
+        self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header.frame_id, "goal_pose"), QoSProfile(depth=10))
+        self.create_subscription(PointStamped, "clicked_point", lambda m: self._on_goal_point(m.point, m.header.frame_id, "clicked_point"), QoSProfile(depth=10))
+        from ctr_policy.nodes.goal_display import GoalDisplay
+
+        self._display = GoalDisplay(self)
+        self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
+        self.action_servers = {}
+        for name, action_type, execute in (
+            ("reach_goal", ReachGoal, self._execute_reach),
+            ("follow_path", FollowPath, self._execute_path),
+        ):
+            self.action_servers[name] = ActionServer(
+                self, action_type, name, execute_callback=execute,
+                goal_callback=lambda _request: GoalResponse.ACCEPT,
+                cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+                # rclpy keeps every finished goal's result for result_timeout (default 900 s: about
+                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Deep
+                # request queues (default 10) so that many goals sent at once (each preempting the
+                # one before) are all answered and all get their results.
+                result_timeout=self.RESULT_KEEP_S,
+                goal_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
+                result_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
+                cancel_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
+            )
+        self._timer = None
+        self._next_due_s = -math.inf  # earliest time of the next command (the rate schedule)
+        self._make_timer()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+        self.get_logger().info(
+            f"policy {path} ({self.n_tubes} tubes, {self._param('tubes')}), control at <= {self._param('control_rate_hz')} Hz, "
+            f"tolerance {self._param('goal_tolerance_m') * 1e3:.3g} mm"
+        )
+
+    # --- parameters ---------------------------------------------------------------------------
+    def _param(self, name: str):
+        return self.get_parameter(name).value
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        for p in params:
+            reason = parameter_problem(PARAMETERS, p.name, p.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    def _after_set_parameters(self, params) -> None:
+        names = {p.name for p in params}
+        self.gate.state_timeout_s = float(self._param("state_timeout_s"))
+        self.gate.settle_s = float(self._param("settle_s"))
+        if "workspace_margin_m" in names:
+            self.workspace.set_margin(float(self._param("workspace_margin_m")))
+        if "control_rate_hz" in names:
+            self._make_timer()
+
+    def _make_timer(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._period_s = 1.0 / float(self._param("control_rate_hz"))
+        # At >= 1 kHz (period <= the pacing slack) no command ever waits for its slot: commands go
+        # out on state arrival (_on_tip_pose), and a timer at the control rate would only add one
+        # executor wake-up per period (the executor's wait-set rebuild is what limits the loop;
+        # docs/benchmarks.md). The timer then only retries waiting states and ends timed-out goals.
+        period = self._period_s if self._period_s > self.PACING_SLACK_S else self.HOUSEKEEPING_PERIOD_S
+        self._timer = self.create_timer(period, self._control_step)
+
+    # --- state --------------------------------------------------------------------------------
+    def _on_joint_states(self, msg: JointState) -> None:
+        try:
+            rotation, extension = joints_from_joint_state(msg, self.n_tubes)
+        except ValueError as exc:
+            self.get_logger().warning(f"joint_states ignored: {exc}", throttle_duration_sec=2.0)
+            return
+        problem = (policy_validation.finite_state_problem("joint_states.position (rotation)", rotation)
+                   or policy_validation.finite_state_problem("joint_states.position (extension)", extension))
+        if problem:
+            self.states_ignored += 1
+            self.get_logger().warning(f"joint_states ignored: {problem}", throttle_duration_sec=2.0)
+            return
+        self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), time.monotonic())
+
+    def _on_tip_pose(self, msg: PoseStamped) -> None:
+        p = msg.pose.position
+        problem = policy_validation.finite_state_problem("tip_pose.pose.position", (p.x, p.y, p.z))
+        if problem:
+            self.states_ignored += 1
+            self.get_logger().warning(f"tip_pose ignored: {problem}", throttle_duration_sec=2.0)
+            return
+        now = time.monotonic()
+        self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
+        # A state that arrives after the command was due is acted on at once instead of at the
+        # next timer tick, so the loop keeps control_rate_hz under scheduling jitter.
+        if self.task is not None and now >= self._next_due_s - self.PACING_SLACK_S:
+            self._control_step()
+
+    # --- goals --------------------------------------------------------------------------------
+    def _refuse(self, text: str) -> None:
+        self.last_refusal = text
+        self.refusals += 1
+        # Throttled per refused field (the text up to its first ':'): a flood of one bad input does
+        # not flood the log, and a refusal of another field is still logged at once. The text is
+        # already short; the table of fields is bounded.
+        field = text.split(":", 1)[0][:80]
+        now_s = time.monotonic()
+        if now_s - self._refusal_logged_s.get(field, -math.inf) >= self.REFUSAL_LOG_PERIOD_S:
+            if len(self._refusal_logged_s) >= 256:
+                self._refusal_logged_s.clear()
+            self._refusal_logged_s[field] = now_s
+            self.get_logger().warning(f"refused: {text}")
+
+    def _check_point(self, point, frame_id: str, field_prefix: str):
+        return check_goal((point.x, point.y, point.z), frame_id, self.workspace, field_prefix=field_prefix)
+
+    def _check_path(self, path: Path, field_prefix: str = "path"):
+        """Waypoints (m, 3) of ``path``, or a refusal message naming the field (one batched check)."""
+        return policy_validation.path_points(path, self.workspace, field_prefix)
+
+    def _tolerance(self, requested: float) -> float:
+        return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param("goal_tolerance_m"))
+
+    def _timeout(self, requested: float, name: str) -> float:
+        return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param(name))
+
+    def _start(self, task: Task) -> None:
+        if self.task is not None:
+            self._finish(False, "preempted by a new goal")
+        self.task = task
+        self._display.show(task.goal_m if task.kind == "reach" else task.follower.goal_m,
+                           None if task.kind == "reach" else task.follower.waypoints_m)
+        if hasattr(self.controller, "reset"):
+            self.controller.reset(1)  # stateful controllers (the fine stage) start afresh per goal
+        self.gate.reset_commands()
+        self._next_due_s = -math.inf
+        self._timer.reset()  # ticks from now on fall on the command schedule
+        self._control_step()  # the first command goes out at once when the state allows
+
+    def _on_goal_topic(self, msg: PointStamped) -> None:
+        self._on_goal_point(msg.point, msg.header.frame_id, "goal")
+
+    def _on_goal_point(self, point, frame_id: str, topic: str) -> None:
+        check = self._check_point(point, frame_id, topic)
+        message = check.message if topic != "goal_pose" else check.message.replace("goal_pose.point", "goal_pose.pose.position")
+        message = message if not check.accepted else self._conflict()
+        if message:
+            self._refuse(message)
+            return
+        tolerance = self._tolerance(0.0)
+        self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
+
+    def _conflict(self) -> str:
+        return joint_delta_conflict(self)
+
+    def _on_path_topic(self, msg: Path) -> None:
+        points, message = self._check_path(msg)
+        message = message if points is None else self._conflict()
+        if message:
+            self._refuse(message)
+            return
+        self._start(self._path_task(points, self._tolerance(0.0), self._timeout(0.0, "path_timeout_s")))
+
+    def _path_task(self, points: np.ndarray, tolerance: float, timeout_s: float) -> Task:
+        follower = PathFollower(points, tolerance, int(self._param("path_steps_per_waypoint")), int(self._param("approach_steps")))
+        return Task("path", None, tolerance, time.monotonic() + timeout_s, follower=follower)
+
+    # --- actions ------------------------------------------------------------------------------
+    async def _execute_reach(self, goal_handle):
+        request = goal_handle.request
+        check = self._check_point(request.goal.point, request.goal.header.frame_id, "goal")
+        message = check.message or self._request_problem(request, "goal_timeout_s") or self._conflict()
+        if message:
+            self._refuse(message)
+            goal_handle.abort()
+            return ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message)
+        task = Task("reach", check.goal_m, self._tolerance(request.tolerance_m),
+                    time.monotonic() + self._timeout(request.timeout_s, "goal_timeout_s"), goal_handle=goal_handle, done=Future())
+        self._start(task)
+        return await self._await_task(task, goal_handle)
+
+    async def _execute_path(self, goal_handle):
+        request = goal_handle.request
+        points, message = self._check_path(request.path)
+        message = message or self._request_problem(request, "path_timeout_s") or self._conflict()
+        if message:
+            self._refuse(message)
+            goal_handle.abort()
+            return FollowPath.Result(success=False, message=message)
+        task = self._path_task(points, self._tolerance(request.tolerance_m), self._timeout(request.timeout_s, "path_timeout_s"))
+        task.goal_handle, task.done = goal_handle, Future()
+        self._start(task)
+        return await self._await_task(task, goal_handle)
+
+    def _request_problem(self, request, timeout_parameter: str) -> str:
+        limit_s = {"goal_timeout_s": 3600.0, "path_timeout_s": 36000.0}[timeout_parameter]
+        return (policy_validation.tolerance_problem(request.tolerance_m)
+                or policy_validation.timeout_problem(request.timeout_s, limit_s) or "")
+
+    async def _await_task(self, task: Task, goal_handle):
+        status, result = await task.done
+        if status == "succeeded":
+            goal_handle.succeed()
+        elif status == "canceled":
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        return result
+
+    def _result(self, task: Task, success: bool, message: str):
+        state = self.gate.state()
+        if task.kind == "reach":
+            error = float(np.linalg.norm(state.tip_m - task.goal_m)) if state is not None else math.nan
+            return ReachGoal.Result(success=success, final_error_m=error, steps=task.steps, message=message)
+        stats = error_stats_m(task.follower.errors_m)
+        return FollowPath.Result(
+            success=success, mean_error_m=stats["mean_m"], std_error_m=stats["std_m"], max_error_m=stats["max_m"],
+            followed_tips=[point_msg(p) for p in task.follower.followed_m], message=message,
+        )
+
+    def _finish(self, success: bool, message: str, canceled: bool = False) -> None:
+        task, self.task = self.task, None
+        if task is None:
+            return
+        result = self._result(task, success, message)
+        self.last_outcome = message
+        self.get_logger().info(f"{task.kind} {'succeeded' if success else 'ended'}: {message} ({task.steps} commands)")
+        if task.done is not None and not task.done.done():
+            status = "succeeded" if success else ("canceled" if canceled else "aborted")
+            task.done.set_result((status, result))
+
+    # --- control ------------------------------------------------------------------------------
+    def _control_step(self) -> None:
+        task = self.task
+        if task is None:
+            return
+        now = time.monotonic()
+        if now < self._next_due_s - self.PACING_SLACK_S:
+            return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
+        if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
+            self._finish(False, "canceled", canceled=True)
+            return
+        ready, why = self.gate.ready(now)
+        if not ready:
+            if why in ("stale", "no_state"):
+                self.get_logger().warning(
+                    f"no joint_states for {self.gate.state_age_s(now):.2f} s (state_timeout_s "
+                    f"{self.gate.state_timeout_s} s): sending no commands", throttle_duration_sec=2.0,
+                )
+            if now > task.deadline_s:
+                self._finish(False, f"timed out after {task.steps} commands" + (
+                    " (no fresh robot state)" if why in ("stale", "no_state") else ""))
+            return
+        state = self.gate.state()
+        if task.kind == "path":
+            follower = task.follower
+            advanced = follower.update(state.tip_m)
+            if advanced and not follower.done:
+                self._display.show(follower.goal_m)
+            if task.goal_handle is not None:
+                if advanced:
+                    self._path_feedback(task, follower.index - 1, follower.errors_m[-1])
+                elif now - task.last_feedback_s >= self.FEEDBACK_PERIOD_S and not follower.done:
+                    self._path_feedback(task, follower.index, follower.error_m(state.tip_m))
+            if follower.done:
+                stats = error_stats_m(follower.errors_m)
+                ok = follower.reached_all()
+                self._finish(ok, f"followed {len(follower.errors_m)} waypoints: mean error {stats['mean_m'] * 1e3:.3f} mm, "
+                             f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else " (some beyond tolerance)"))
+                return
+            goal = follower.goal_m
+        else:
+            goal = task.goal_m
+            error = float(np.linalg.norm(state.tip_m - goal))
+            if error <= task.tolerance_m:
+                self._finish(True, f"reached: error {error * 1e3:.3f} mm <= {task.tolerance_m * 1e3:.3f} mm")
+                return
+            if task.goal_handle is not None and now - task.last_feedback_s >= self.FEEDBACK_PERIOD_S:
+                task.last_feedback_s = now
+                task.goal_handle.publish_feedback(ReachGoal.Feedback(error_m=error, tip=point_msg(state.tip_m), steps=task.steps))
+        if now > task.deadline_s:
+            self._finish(False, f"timed out after {task.steps} commands")
+            return
+        try:
+            rotation, extension = policy_increments(self.controller, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+        except ValueError as exc:  # non-finite policy output: refused, no command, the robot holds
+            self._refuse(f"policy output: {exc}")
+            self._finish(False, f"aborted, no command sent: {exc}")
+            return
+        msg = JointDelta()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.rotation_delta_rad = rotation.tolist()
+        msg.extension_delta_m = extension.tolist()
+        self._delta_pub.publish(msg)
+        self.gate.on_command(now, command_moves_joints(self.tubes, state.rotation_rad, state.extension_m, rotation, extension))
+        # Fixed schedule: a late command does not delay the ones after it (average rate =
+        # control_rate_hz while the loop can keep up); a backlog of over a period is dropped.
+        self._next_due_s = max(self._next_due_s + self._period_s, now - self._period_s) if math.isfinite(self._next_due_s) else now + self._period_s
+        task.steps += 1
+        self.commands_sent += 1
+        if task.kind == "path":
+            task.follower.count_step()
+
+    def _path_feedback(self, task: Task, index: int, error_m: float) -> None:
+        task.last_feedback_s = time.monotonic()
+        task.goal_handle.publish_feedback(FollowPath.Feedback(waypoint_index=index, error_m=error_m))
+
+
+def main(args=None) -> None:
+    from ctr_sim.node_help import exit_if_help, run_node
+
+    exit_if_help("policy_node", __doc__, help_rows(PARAMETERS), args)
+
+    def spin(node) -> None:
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+
+    run_node("policy_node", PolicyNode, args, spin)
+
+
+if __name__ == "__main__":
+    main()
