@@ -49,9 +49,24 @@ def scripts() -> list[Path]:
     return found
 
 
+def shim_targets() -> set[str]:
+    """Modules whose ``main`` a thin entry point runs (``python -m ctr_policy.train`` runs ``ctr_policy.learning.train``):
+    their ``--help`` is the entry point's, so it is asked once, through the entry point."""
+    import re
+
+    targets = set()
+    for pkg in ("ctr_sim", "ctr_policy"):
+        for path in (SRC / pkg / pkg).rglob("*.py"):
+            text = path.read_text()
+            match = re.search(r"^from ([\w.]+) import main$", text, re.M)
+            if match and len(text.splitlines()) <= 12:
+                targets.add(match.group(1))
+    return targets
+
+
 COMMANDS = (
     [[str(p), "--help"] for p in installed_executables()]
-    + [[sys.executable, "-m", m, "--help"] for m in python_modules()]
+    + [[sys.executable, "-m", m, "--help"] for m in python_modules() if m not in shim_targets()]
     + [[sys.executable, str(p), "--help"] for p in scripts()]
 )
 
@@ -67,6 +82,8 @@ def test_the_command_lists_are_complete():
     documented = {"ctr_policy.train", "ctr_policy.evaluate", "ctr_policy.track_shapes", "ctr_policy.export_policy", "ctr_policy.search",
                   "ctr_policy.robustness", "ctr_policy.experiments", "ctr_policy.bags", "ctr_policy.cli", "ctr_sim.cli"}
     assert documented | {"ctr_policy.learning.train", "ctr_policy.evaluation.evaluate"} <= set(python_modules())
+    assert {"ctr_policy.learning.train", "ctr_policy.evaluation.evaluate", "ctr_policy.cli.ctr"} <= shim_targets()
+    assert not documented & shim_targets(), "a documented entry point must itself be asked for --help"
 
 
 def test_every_command_answers_help():

@@ -150,8 +150,10 @@ def test_local_workers_train_every_cell_and_a_rerun_skips_them(tmp_path):
         assert json.loads((folder / "summary.json").read_text())["env_steps"] >= 1200
         assert (folder / "policy.pt").exists() and (folder / "progress.csv").exists()
         assert json.loads((folder / "cell.json").read_text())["key"] == cell.key
-    workers = {t.user_attrs.get("worker") for t in queue.open_study(grid).get_trials() if t.state == optuna.trial.TrialState.COMPLETE}
-    assert len(workers) >= 1
+    complete = [t for t in queue.open_study(grid).get_trials() if t.state == optuna.trial.TrialState.COMPLETE]
+    # every cell trained exactly once, each by a worker that put its name on the claim
+    assert sorted(t.user_attrs["cell"] for t in complete) == sorted(cell.key for cell in grid.cells())
+    assert all(t.user_attrs.get("worker") for t in complete)
     again = subprocess.run(run, env=python_env(), capture_output=True, text=True, timeout=120)
     assert again.returncode == 0 and "0 newly queued" in again.stderr
 

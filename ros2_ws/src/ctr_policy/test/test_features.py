@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 import torch
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from ctr_policy.deploy.actor import GoalFeatures, extension_window_coordinates
@@ -35,6 +35,7 @@ def test_a_binding_constraint_reads_as_minus_or_plus_one(n_tubes, raw, push):
     i = push % n_tubes
     beta = np.asarray(raw[:n_tubes], dtype=np.float64)
     beta = project_extensions(tubes, beta)
+    checked = 0
     for direction, end in ((+1.0, 1.0), (-1.0, -1.0)):
         pushed = beta.copy()
         pushed[i] += direction * 1.0  # a metre: beyond every window
@@ -42,6 +43,10 @@ def test_a_binding_constraint_reads_as_minus_or_plus_one(n_tubes, raw, push):
         projected = project_extensions(tubes, pushed)
         if np.allclose(projected[i + 1 :], beta[i + 1 :]) and (i == n_tubes - 1 or tubes.lengths_m[i] > tubes.lengths_m[i + 1]):
             assert window_coordinates(tubes, projected)[i] == pytest.approx(end, abs=1e-5)
+            checked += 1
+    # An example where neither push leaves the outer tubes alone proves nothing: hypothesis discards it
+    # (and fails its health check if most examples are discarded, so the assertion above is reached).
+    assume(checked > 0)
 
 
 def test_features_read_the_extensions_from_the_observation():

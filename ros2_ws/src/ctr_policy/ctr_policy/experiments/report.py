@@ -169,7 +169,7 @@ def fig5_learning(grid: Grid, cells: list[Cell], out: Path, group_field: str = "
     plt = _plt()
     curves = _curves(grid, cells, group_field)
     tube_sets = sorted({k[0] for k in curves})
-    fig, axes = plt.subplots(2, len(tube_sets), figsize=(5 * len(tube_sets), 8), squeeze=False)
+    fig, axes = plt.subplots(2, len(tube_sets), figsize=(max(5 * len(tube_sets), 8), 8), squeeze=False)
     rows = []
     for j, tubes in enumerate(tube_sets):
         for group, colour in colours.items():
@@ -214,7 +214,7 @@ def fig6_tolerance(cells: list[Cell], evals: dict, out: Path) -> list[Path]:
     plt = _plt()
     groups = _group([c for c in cells if c.key in evals], "noise_type")
     tube_sets = sorted({k[0] for k in groups})
-    fig, axes = plt.subplots(2, len(tube_sets), figsize=(5 * len(tube_sets), 8), squeeze=False)
+    fig, axes = plt.subplots(2, len(tube_sets), figsize=(max(5 * len(tube_sets), 8), 8), squeeze=False)
     rows = []
     for j, tubes in enumerate(tube_sets):
         for noise, colour in TYPE_COLOURS.items():
