@@ -52,11 +52,9 @@ class NodeParameter:
         note = f" {self.note}" if self.note else ""
         if self.kind in ("float", "int"):
             integer = self.kind == "int"
-            if not _is_number(value) or (integer and not isinstance(value, int)):
-                what = "an integer" if integer else "a finite number"
-                return f"{name}: must be {what} in {self.range_text()}{unit}{note}, got {value!r}"
-            if ((self.low is not None and (value <= self.low if self.low_open else value < self.low))
-                    or (self.high is not None and (value >= self.high if self.high_open else value > self.high))):
+            typed = _is_number(value) and (not integer or isinstance(value, int))
+            if not typed or ((self.low is not None and (value <= self.low if self.low_open else value < self.low))
+                             or (self.high is not None and (value >= self.high if self.high_open else value > self.high))):
                 what = "an integer" if integer else "a finite number"
                 return f"{name}: must be {what} in {self.range_text()}{unit}{note}, got {value!r}"
         elif self.kind == "str" and not isinstance(value, str):

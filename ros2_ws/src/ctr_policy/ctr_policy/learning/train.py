@@ -256,6 +256,11 @@ class Trainer:
             "policy.pt": lambda path: save_policy(policy, path),
         }, info={"env_steps": self.env_steps, "episodes": self.episodes, "replay_episodes_added": self.buffer.episodes_added})
 
+    def open_run_folder(self) -> bool:
+        """Create the run folder and, with ``config.resume``, resume from its checkpoint; whether it resumed."""
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        return bool(self.config.resume and self.load_checkpoint())
+
     def load_checkpoint(self) -> bool:
         """Resume from the run folder's verified checkpoint unit; False if there is none.
 
@@ -363,13 +368,13 @@ class StepBudgetHooks(TrainingHooks):
     def __init__(self, on_evaluation=None):
         self.on_evaluation = on_evaluation
         self.evaluation: dict = {}
+        self.bar = None  # the progress bar, from start() on
 
     def start(self, trainer: Trainer) -> None:
         from tqdm import tqdm
 
         c = trainer.config
-        trainer.out_dir.mkdir(parents=True, exist_ok=True)
-        if c.resume and trainer.load_checkpoint():
+        if trainer.open_run_folder():
             print(f"resumed from {trainer.out_dir / 'checkpoint.pt'} at {trainer.env_steps} steps", file=sys.stderr)
         (trainer.out_dir / "config.json").write_text(json.dumps(dataclasses.asdict(c), indent=2) + "\n")
         self.bar = tqdm(total=c.total_steps, initial=trainer.env_steps, unit="step", disable=not c.progress, dynamic_ncols=True)
@@ -395,7 +400,7 @@ class StepBudgetHooks(TrainingHooks):
             self.next_ckpt += c.checkpoint_interval
 
     def finish(self, trainer: Trainer, exc: BaseException | None) -> dict:
-        bar = getattr(self, "bar", None)
+        bar = self.bar
         if bar is not None:
             bar.close()
         if exc is not None:

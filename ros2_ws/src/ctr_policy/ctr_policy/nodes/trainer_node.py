@@ -125,9 +125,13 @@ def _config_parameter(f: dataclasses.Field) -> NodeParameter:
                          low_open=low_open, high_open=high_open, read_only=True, check=_config_rule(f.name))
 
 
+def _config_fields() -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(TrainConfig) if f.name not in EXCLUDED_FIELDS]
+
+
 # Every parameter but prefill_bags (a string array, declared on its own): the TrainConfig fields, then the node's own.
 # All read-only: a run's configuration is fixed when it starts.
-PARAMETERS = {**{f.name: _config_parameter(f) for f in dataclasses.fields(TrainConfig) if f.name not in EXCLUDED_FIELDS},
+PARAMETERS = {**{f.name: _config_parameter(f) for f in _config_fields()},
               **{name: dataclasses.replace(spec, read_only=True) for name, spec in NODE_PARAMETERS.items()}}
 
 
@@ -137,10 +141,6 @@ class StopRequested(Exception):
 
 class GraphError(RuntimeError):
     """The robot driver did not answer as expected (timeout, refused service, wrong tube count)."""
-
-
-def _config_fields() -> list[dataclasses.Field]:
-    return [f for f in dataclasses.fields(TrainConfig) if f.name not in EXCLUDED_FIELDS]
 
 
 class GraphEnv:
@@ -241,7 +241,6 @@ class TrainerNode(Node):
         self.published = {"/trainer/goal": 0, "/joint_delta": 0, "/training_step": 0}
         self.recorder: BagRecorder | None = None
         self.bag_paths: list[Path] = []
-        self._subscriptions_made = False
         reliable = QoSProfile(depth=10)
         self._goal_pub = self.create_publisher(PointStamped, "trainer/goal", reliable)
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", reliable)
@@ -299,8 +298,6 @@ class TrainerNode(Node):
     # -- state
     def _on_joint_state(self, msg: JointState) -> None:
         self.received["/joint_states"] += 1
-        if self.n_tubes is None:
-            return
         try:
             alpha, beta = joints_from_joint_state(msg, self.n_tubes)
         except ValueError as exc:
@@ -454,8 +451,8 @@ class GraphHooks(TrainingHooks):
     ``error``); the bag is closed and the checkpoint written in every case.
     """
 
-    def __init__(self, node: TrainerNode, env: GraphEnv):
-        self.node, self.env = node, env
+    def __init__(self, node: TrainerNode):
+        self.node = node
         self.collect_s = 0.0
         self.steps_this_run = 0
         self.prefilled_transitions = 0
@@ -505,8 +502,7 @@ class GraphHooks(TrainingHooks):
     # -- TrainingHooks
     def start(self, trainer: Trainer) -> None:
         node, c = self.node, trainer.config
-        trainer.out_dir.mkdir(parents=True, exist_ok=True)
-        if c.resume and trainer.load_checkpoint():
+        if trainer.open_run_folder():
             node.get_logger().info(f"resumed from {trainer.out_dir / 'checkpoint.pt'} at episode {trainer.episodes}")
         params = {**dataclasses.asdict(c), **{n: node.param(n) for n in NODE_PARAMETERS}, "prefill_bags": node.param("prefill_bags")}
         (trainer.out_dir / "config.json").write_text(json.dumps(params, indent=2) + "\n")
@@ -530,7 +526,7 @@ class GraphHooks(TrainingHooks):
         if self.split and done and done % self.split == 0 and done // self.split != self._bag_index:
             self._bag_index = done // self.split
             self.node.open_bag(self._bag_path(trainer, self._bag_index))
-        self.env.episode = trainer.episodes
+        trainer.env.episode = trainer.episodes  # the index GraphEnv reports on training_step
         self._t0 = time.perf_counter()
 
     def after_collect(self, trainer: Trainer, collected: int) -> None:
@@ -548,15 +544,11 @@ class GraphHooks(TrainingHooks):
 
     def finish(self, trainer: Trainer, exc: BaseException | None) -> dict:
         node = self.node
+        if isinstance(exc, CheckpointError):  # resume=true with a checkpoint that cannot be used: nothing to save
+            raise exc
         if isinstance(exc, (GraphError, BagError)):
             self.error = str(exc)
             node.get_logger().error(self.error)
-        elif exc is not None and not isinstance(exc, StopRequested):
-            if isinstance(exc, CheckpointError):  # resume=true with a checkpoint that cannot be used: nothing to save
-                raise exc
-            node.close_bag()
-            self.checkpoint(trainer)
-            raise exc
         # A signal between episodes (during the updates or a checkpoint) ends the loop by done(),
         # not by StopRequested: it is a stop by signal all the same.
         self.stopped_by_signal = node.stop_event.is_set()
@@ -564,6 +556,8 @@ class GraphHooks(TrainingHooks):
             node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
         node.close_bag()
         self.checkpoint(trainer)
+        if exc is not None and not isinstance(exc, (StopRequested, GraphError, BagError)):
+            raise exc  # anything else: bag closed and checkpoint written, then it propagates
         summary = {
             "run": str(trainer.out_dir), "episodes": trainer.episodes, "env_steps": trainer.env_steps, "updates": trainer.updates,
             "steps_this_run": self.steps_this_run, "collect_s": round(self.collect_s, 3),
@@ -586,7 +580,7 @@ class GraphTrainer:
         self.config = node.train_config()
         self.env = GraphEnv(node, self.config)
         self.trainer = Trainer(self.config, env=self.env)
-        self.hooks = GraphHooks(node, self.env)
+        self.hooks = GraphHooks(node)
         self.out_dir = self.trainer.out_dir
 
     def run(self) -> dict:
