@@ -157,6 +157,8 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=424242, help="sim_node seed (the sampled goal)")
     parser.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
                         help="extra policy_node parameter (repeatable)")
+    parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded",
+                        help="the executor parameter of sim_node and policy_node (ctr_sim.executors)")
     parser.add_argument("--measure-executor", choices=("events", "single_threaded"), default="events",
                         help="executor of this recording process")
     parser.add_argument("--node-source", default="",
@@ -179,9 +181,9 @@ def main() -> int:
         os.environ["PYTHONPATH"] = os.pathsep.join([str(Path(args.node_source) / "ros2_ws/src/ctr_policy"), os.environ.get("PYTHONPATH", "")])
     load_before = os.getloadavg()
     extra = dict(p.split("=", 1) for p in args.policy_param)
-    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz}, domain_id,
+    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz, "executor": args.executor}, domain_id,
                       Path(args.log_dir) / "sim_node.log", "warn")
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, **extra},
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, "executor": args.executor, **extra},
                       domain_id, Path(args.log_dir) / "policy_node.log", "warn")
     client = GraphClient("bench_control_loop", domain_id=domain_id)
     if args.measure_executor == "events":  # this recording process must keep up with ~3 kHz of messages
@@ -237,10 +239,10 @@ def main() -> int:
         "tubes": args.tubes, "policy": policy_path, "rate_hz_setting": args.rate_hz, "seconds": args.seconds,
         "cpu_count": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after,
         "cpu_per_command_us": cpu_per_command_us, "cpu_share_of_one_core": {k: (cpu_after[k] - cpu_before[k]) / duration for k in cpu_before},
-        "policy_params": extra, **figures,
+        "executor": args.executor, "policy_params": extra, **figures,
     }
     lat, pol_lat, gap = figures["latency_state_to_sim_ms"], figures["latency_state_to_command_stamp_ms"], figures["gap_ms"]
-    print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}), "
+    print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}), "
           f"{os.cpu_count()} CPUs, load average {load_before[0]:.2f} before / {load_after[0]:.2f} after")
     print(f"  achieved rate {figures['rate_hz']:.1f} Hz over {figures['commands']} commands "
           f"(gaps p50 {gap['p50']:.3f} / p99 {gap['p99']:.3f} / max {gap['max']:.3f} ms)")

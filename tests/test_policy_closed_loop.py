@@ -85,12 +85,14 @@ E2E_GOALS = 5
 E2E_MIN_REACHED = 4  # the shipped 3-tube policy reaches 99.7 % of held-out goals offline (docs/learning.md); one miss allowed for timing over DDS
 
 
-def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path, domain_id):
-    """Each goal is reached (as sim_node itself reports the tip) to < 1 mm, or the action says it failed."""
+@pytest.mark.parametrize("executor", ["single_threaded", "events"])
+def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path, domain_id, executor):
+    """Each goal is reached (as sim_node itself reports the tip) to < 1 mm, or the action says it failed;
+    with either executor of both nodes (ctr_sim.executors), and both nodes stop on SIGINT."""
     policy = default_policy_path(3)
     if not policy.exists():
         pytest.skip(f"shipped policy {policy} is missing (train it and rebuild the workspace)")
-    nodes = Nodes(domain_id, tmp_path, str(policy))
+    nodes = Nodes(domain_id, tmp_path, str(policy), sim_parameters={"executor": executor}, policy_parameters={"executor": executor})
     try:
         reached = []
         for _ in range(E2E_GOALS):
@@ -105,8 +107,12 @@ def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path, domain_id):
                 assert status != "succeeded" and not result.success and result.message, (status, result)
             reached.append(bool(result.success))
         assert sum(reached) >= E2E_MIN_REACHED, f"reached {reached}\n{nodes.policy.log_text()}"
+        for process in (nodes.sim, nodes.policy):
+            assert f"spinning with the {executor} executor" in process.log_text()
     finally:
         nodes.close()
+    # SIGINT (NodeProcess.stop) ended both within its grace period, quietly: exit 0, not SIGKILL
+    assert (nodes.sim.process.returncode, nodes.policy.process.returncode) == (0, 0), (nodes.sim.log_text(), nodes.policy.log_text())
 
 
 def test_kill_9_of_policy_node_leaves_the_robot_still_and_a_restart_takes_over(tmp_path, domain_id, untrained):

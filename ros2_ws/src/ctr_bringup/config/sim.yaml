@@ -11,6 +11,7 @@ sim_node:
     over_limit_policy: clip
     seed: 0
     state_qos: reliable
+    executor: single_threaded     # or events (rclpy EventsExecutor) for rate_hz of 500-1000
     world_frame: world            # static TF world -> ctr_base
     base_xyz_m: [0.0, 0.0, 0.0]
     base_rpy_rad: [0.0, 0.0, 0.0]

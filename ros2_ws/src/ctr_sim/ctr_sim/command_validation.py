@@ -26,6 +26,7 @@ import numpy as np
 
 from ctr_sim.kinematics import TubeSet, extensions_feasible, project_extensions, wrap_angle_rad
 from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
+from ctr_sim.executors import EXECUTOR_PARAMETER
 from ctr_sim.node_parameters import NodeParameter, problem
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
@@ -165,6 +166,7 @@ SIM_NODE_PARAMETERS = {
     "seed": NodeParameter(0, "seed of the RNG used by sample_goal and reset_robot(randomize)", "int", low=0),
     "state_qos": NodeParameter("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", "str",
                                choices=("reliable", "sensor_data"), read_only=True),
+    "executor": EXECUTOR_PARAMETER,
 }
 
 

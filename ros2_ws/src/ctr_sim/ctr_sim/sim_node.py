@@ -307,13 +307,14 @@ class SimNode(Node):
 
 
 def main(args=None) -> None:
+    from ctr_sim.executors import spin_node
     from ctr_sim.node_help import exit_if_help, run_node
     from ctr_sim.visualization import VIS_PARAMETERS
 
     exit_if_help("sim_node", __doc__, help_rows(PARAMETERS)
                  + [(n, [], t) for n, t in JOINT_PARAMETERS.items()]
                  + [(n, d, t) for n, (d, t) in VIS_PARAMETERS.items()], args)
-    run_node("sim_node", SimNode, args)
+    run_node("sim_node", SimNode, args, spin_node)
 
 if __name__ == "__main__":
     main()

@@ -18,8 +18,9 @@ Two entry points:
   signature as ``Policy.act``.
 * :meth:`NumpyPolicy.act_one`: one observation and goal, written for the control loop: all
   buffers are preallocated, every bias is folded into its weight matrix (the input carries a
-  trailing 1), and the three normalisers are one subtract / multiply / clip over the stacked
-  input, so one call is about a dozen NumPy operations and allocates only the returned action.
+  trailing 1), and the normalisers and the fine delta are one matrix-vector product over
+  ``[obs, goal, 1]`` followed by their clip and tanh, so one call is about fourteen NumPy
+  operations and allocates only the returned action.
 
 Precision: inputs are rounded to float32 (what the torch policy receives), then everything is
 computed in float64 by default. The float32 torch actor is itself only accurate to about 2e-5 in
@@ -145,52 +146,71 @@ class NumpyPolicy:
 
     # --- one sample, preallocated ---------------------------------------------------------------
     def _build_single_sample_path(self) -> None:
-        """Augmented weights [W | b] and buffers whose last entry is a constant 1."""
-        self._fast = not self._layer_norm
-        self._obs32 = np.empty(self.obs_dim, dtype=np.float32)
-        self._goal32 = np.empty(self.goal_dim, dtype=np.float32)
+        """The one-sample path's constant matrices and buffers.
+
+        The features before their clip / tanh are affine in ``v = [obs, goal, 1]``: the three
+        normalisers ``(x - m) / s`` over ``[obs, goal, goal - tip]`` and the fine delta
+        ``(goal - tip) / fine_delta_scale_m``. They are one matrix ``F`` (features x (obs + goal + 1)),
+        so the whole input is one ``F @ v`` followed by the clip and the tanh. Every Linear layer's
+        bias is folded into its weight matrix ``[W | b]``, and each layer's input buffer carries a
+        trailing 1.
+        """
+        self._fast = not self._layer_norm and not self.extension_windows_m.size
+        od, gd = self.obs_dim, self.goal_dim
+        # One float32 buffer for the rounded inputs (obs then goal), one float64 copy with the 1.
+        self._inputs32 = np.empty(od + gd, dtype=np.float32)
+        self._obs32 = self._inputs32[:od]
+        self._goal32 = self._inputs32[od:]
         self._trig = np.empty(self.n_tubes, dtype=float)
         if not self._fast:
             return
+        n = self._norm_dim
+        fine = gd if self.fine_delta_scale_m > 0 else 0
+        feature = np.zeros((n + fine, od + gd + 1))
+        inv_std = 1.0 / self._std.astype(np.float64)
+        tip, goal, one = slice(od - gd, od), slice(od, od + gd), od + gd
+        rows = np.arange(od + gd)
+        feature[rows, rows] = inv_std[:od + gd]  # obs and goal normalisers
+        if self.goal_delta_input:
+            delta_rows = np.arange(od + gd, od + 2 * gd)
+            feature[delta_rows, np.arange(goal.start, goal.stop)] = inv_std[od + gd:]
+            feature[delta_rows, np.arange(tip.start, tip.stop)] = -inv_std[od + gd:]
+        feature[:n, one] = -self._mean.astype(np.float64) * inv_std
+        if fine:
+            fine_rows = np.arange(n, n + gd)
+            feature[fine_rows, np.arange(goal.start, goal.stop)] = 1.0 / self.fine_delta_scale_m
+            feature[fine_rows, np.arange(tip.start, tip.stop)] = -1.0 / self.fine_delta_scale_m
+        self._feature_matrix = feature.astype(self.dtype)
+        self._v = np.ones(od + gd + 1, dtype=self.dtype)
         linears = [params for kind, params in self._layers if kind == "linear"]
         self._aug_weights = [np.ascontiguousarray(np.concatenate([w, b[:, None]], axis=1)) for w, b in linears]
         # Buffers: the input of each Linear, with a trailing 1 for the bias column.
         self._inputs = [np.ones(w.shape[1], dtype=self.dtype) for w in self._aug_weights]
         self._out = np.empty(self._aug_weights[-1].shape[0], dtype=self.dtype)
-        self._raw = np.empty(self._norm_dim, dtype=self.dtype)
-        self._neg_clip = -self._clip
-        self._fine_scale = self.dtype.type(1.0 / self.fine_delta_scale_m) if self.fine_delta_scale_m > 0 else None
+        x = self._inputs[0]
+        self._normed, self._fine = x[:n], x[n:n + fine]
+        self._clip_hi, self._clip_lo = self._clip.copy(), -self._clip
 
     def act_one(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The action (2n,) for one observation (3n+3,) and goal (3,), in metres; see the module docstring.
 
-        Falls back to :meth:`act` for networks with LayerNorm.
+        About fourteen NumPy calls: the inputs rounded to float32 (as the torch policy receives
+        them), one matrix-vector product for all features, their clip and tanh, then the MLP.
+        Falls back to :meth:`act` for networks with LayerNorm or extension-window inputs.
         """
         if not self._fast:
             return self.act(np.asarray(obs, np.float32)[None], np.asarray(goal, np.float32)[None])[0]
-        od, gd = self.obs_dim, self.goal_dim
-        raw = self._raw
         if obs is not self._obs32:
-            self._obs32[:] = obs  # rounded to float32 first, as the torch policy's input is
+            self._obs32[:] = obs
         self._goal32[:] = goal
-        raw[:od] = self._obs32
-        raw[od:od + gd] = self._goal32
+        v = self._v
+        v[:-1] = self._inputs32
         x = self._inputs[0]
-        if self.goal_delta_input:
-            np.subtract(raw[od:od + gd], raw[od - gd:od], out=raw[od + gd:od + 2 * gd])
-        # (raw - mean) / std as torch computes it: a true division, not a multiply by 1/std
-        n = self._norm_dim
-        np.subtract(raw, self._mean, out=x[:n])
-        np.divide(x[:n], self._std, out=x[:n])
-        np.clip(x[:n], self._neg_clip, self._clip, out=x[:n])
-        end = n
-        if self._fine_scale is not None:
-            np.multiply(np.subtract(raw[od:od + gd], raw[od - gd:od], out=x[end:end + gd]), self._fine_scale, out=x[end:end + gd])
-            np.tanh(x[end:end + gd], out=x[end:end + gd])
-            end += gd
-        if self.extension_windows_m.size:
-            k = self.extension_windows_m.size
-            x[end:end + k] = _window_coordinates(raw[2:3 * k:3], self.extension_windows_m)
+        np.dot(self._feature_matrix, v, out=x[:-1])
+        np.minimum(self._normed, self._clip_hi, out=self._normed)
+        np.maximum(self._normed, self._clip_lo, out=self._normed)
+        if self._fine.size:
+            np.tanh(self._fine, out=self._fine)
         return self._mlp_one()
 
     def act_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray, tip_m: np.ndarray, goal_m: np.ndarray) -> np.ndarray:

@@ -82,11 +82,21 @@ def policy_payload_problem(payload: dict) -> str | None:
 
 
 def finite_state_problem(field: str, values) -> str | None:
-    """A refusal naming ``field[i]`` when a state vector holds NaN or inf, else None."""
+    """A refusal naming ``field[i]`` when a state vector holds NaN or inf, else None.
+
+    Called on every state message of the control loop, so a finite state (the usual case) is
+    checked in one step: ``math.fsum`` is finite only when every value is (it raises on an
+    overflowing finite sum); otherwise the values are looked at one by one.
+    """
+    try:
+        if math.isfinite(math.fsum(values)):
+            return None
+    except (TypeError, ValueError, OverflowError):  # nested, non-numeric, or a finite sum too large for fsum
+        pass
     arr = np.asarray(values, dtype=float).reshape(-1)
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
-        return f"{field}[{int(bad[0])}]: must be finite, got {arr[bad[0]]!r}"
+        return f"{field}[{int(bad[0])}]: must be finite, got {float(arr[bad[0]])!r}"
     return None
 
 

@@ -38,8 +38,10 @@ advances when the tip is within tolerance of it or after ``path_steps_per_waypoi
 (``approach_steps`` for the first waypoint).
 
 Executor: the action callbacks are coroutines that await a future completed by the control
-timer, so one SingleThreadedExecutor serves subscriptions, timer and actions without blocking
+timer, so one single-threaded executor serves subscriptions, timer and actions without blocking
 and without locks (a MultiThreadedExecutor would add thread hand-offs to every control step).
+Which one is the ``executor`` parameter (:mod:`ctr_sim.executors`): rclpy's Python
+SingleThreadedExecutor by default, or its C++ EventsExecutor for control rates of 500 Hz-1 kHz.
 """
 
 from __future__ import annotations
@@ -55,7 +57,6 @@ from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.task import Future
@@ -74,6 +75,7 @@ from ctr_policy.control.controller import (
     policy_step_sizes,
     policy_tube_problem,
 )
+from ctr_sim.executors import EXECUTOR_PARAMETER
 from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.node_parameters import NodeParameter, declare, help_rows
 from ctr_sim.node_parameters import problem as parameter_problem
@@ -100,6 +102,7 @@ PARAMETERS = {
     "controller": NodeParameter("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
                                 "kinematics), fine or policy+fine (ctr_policy.control.controllers; read-only)", "str",
                                 choices=CONTROLLERS, read_only=True),
+    "executor": EXECUTOR_PARAMETER,
     # The robot driver's per-step limits (sim_node's parameters of the same names and defaults): a policy
     # trained with other step sizes would command other increments than it learned, so it is refused.
     "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "the robot's per-command rotation limit (rad), as set on the "
@@ -497,16 +500,12 @@ class PolicyNode(Node):
 
 
 def main(args=None) -> None:
+    from ctr_sim.executors import spin_node
     from ctr_sim.node_help import exit_if_help, run_node
 
     exit_if_help("policy_node", __doc__, help_rows(PARAMETERS), args)
 
-    def spin(node) -> None:
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-
-    run_node("policy_node", PolicyNode, args, spin)
+    run_node("policy_node", PolicyNode, args, spin_node)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,33 @@
+# Issue #14: sample efficiency at a 100k-step budget on 2, 3 and 4 tubes (type 4 exploration).
+# Round 1 (seed 1): the 2-tube recipe (TD3 smoothing and delay, weight averaging, action L2 0.1)
+# against the same with one gradient update per environment step instead of 0.5.
+# The tolerance curriculum follows the budget (decay over 0.6 x 100k). In-training evaluation:
+# 500 held-out goals of the eval seed every 10k steps, so the 50k figure is read from progress.csv.
+#   python -m ctr_policy.experiments run experiments/budget100k.yaml --workers 2
+#   python -m ctr_policy.experiments report experiments/budget100k.yaml --out docs/results/budget100k --only fig5 cells
+name: budget100k
+runs_dir: runs/grids
+base:
+  total_steps: 100000
+  eval_interval: 10000
+  eval_goals: 500
+  checkpoint_interval: 50000
+  target_policy_noise: 0.2
+  policy_delay: 2
+  policy_average_tau: 0.0002
+  action_l2: 0.1
+blocks:
+  recipe:
+    vary:
+      seed: [1]
+      tubes: [paper2, paper3, paper4]
+  utd1:
+    set:
+      updates_per_step: 1.0
+    vary:
+      seed: [1]
+      tubes: [paper2, paper3, paper4]
+report:
+  exploration_block: recipe
+  eval_seed: 7
+  tolerances_mm: [0.5, 1.0, 2.0]
