@@ -2,7 +2,10 @@
 
 Publishes
     ``joint_states`` (sensor_msgs/JointState): ``tube_<i>_rotation`` (rad) and ``tube_<i>_extension``
-        (m), i = 1 innermost, at ``rate_hz`` and immediately after every applied command.
+        (m), i = 1 innermost, immediately after every applied command and otherwise at ``rate_hz``:
+        a timer tick that follows a command's publication is skipped, so a state is never older
+        than two periods and a command stream at ``rate_hz`` does not double the publications
+        (which halves the messages of a 1 kHz loop).
     ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres; the orientation of the tip
         frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
         same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it.
@@ -117,6 +120,7 @@ class SimNode(Node):
 
         self._set_state(*self._initial_joints())
         self._state_timer = self._backbone_timer = None
+        self._command_published_since_tick = False
         self._make_timers()
         self.create_timer(0.05, self._watchdog)
         # On the steady clock: with use_sim_time and no /clock the ROS timers above never fire.
@@ -170,7 +174,7 @@ class SimNode(Node):
         for timer in (self._state_timer, self._backbone_timer):
             if timer is not None:
                 self.destroy_timer(timer)
-        self._state_timer = self.create_timer(1.0 / float(self._param("rate_hz")), self._publish_state)
+        self._state_timer = self.create_timer(1.0 / float(self._param("rate_hz")), self._publish_state_tick)
         rate = float(self._param("backbone_rate_hz"))
         self._backbone_timer = self.create_timer(1.0 / rate, self._publish_backbone) if rate > 0 else None
 
@@ -210,6 +214,13 @@ class SimNode(Node):
         q = self._tip_msg.pose.orientation
         q.x, q.y, q.z, q.w = quaternion_xyzw(self.tip_transform)
         self._vis.set_tip(self.tip_transform)
+
+    def _publish_state_tick(self) -> None:
+        """The rate_hz timer: skipped once when a command's publication came since the last tick."""
+        if self._command_published_since_tick:
+            self._command_published_since_tick = False
+            return
+        self._publish_state()
 
     def _publish_state(self) -> None:
         stamp = self.get_clock().now().to_msg()
@@ -254,6 +265,7 @@ class SimNode(Node):
         self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
         self.commands_applied += 1
         self._publish_state()
+        self._command_published_since_tick = True
 
     def _watchdog(self) -> None:
         if self._holding_logged or self._last_command_s is None or self.command_timeout_s <= 0.0:

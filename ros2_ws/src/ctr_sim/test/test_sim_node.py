@@ -116,6 +116,26 @@ def test_a_delta_is_applied_once_and_published_at_once(harness):
     np.testing.assert_allclose(harness.sim.rotation_rad, rotation)  # applied once, not integrated over time
 
 
+@pytest.mark.parametrize("harness", [{"rate_hz": 1.0}], indirect=True)
+def test_the_timer_skips_one_tick_after_a_commands_publication_and_only_one(harness):
+    """The rate_hz tick after a command's own publication is skipped (a 1 kHz command stream does not
+    double the state messages); the tick after that publishes again, and without commands every tick does."""
+    harness.sim._state_timer.cancel()  # the ticks are this test's calls only
+    published = []
+    original = harness.sim._publish_state
+    harness.sim._publish_state = lambda: (published.append(1), original())
+    harness.sim._publish_state_tick()
+    assert len(published) == 1  # idle: every tick publishes
+    harness.send([0.01, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert len(published) == 2  # the command's own publication
+    harness.sim._publish_state_tick()
+    assert len(published) == 2  # the tick right after it is skipped ...
+    harness.sim._publish_state_tick()
+    assert len(published) == 3  # ... and only that one
+    harness.sim._publish_state_tick()
+    assert len(published) == 4
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_non_finite_command_is_rejected_and_state_unchanged(harness, bad):
     before = state(harness)
