@@ -37,9 +37,14 @@ after that no commands are sent and the robot holds still. Paths follow
 advances when the tip is within tolerance of it or after ``path_steps_per_waypoint`` commands
 (``approach_steps`` for the first waypoint).
 
-Executor: the action callbacks are coroutines that await a future completed by the control
-timer, so one single-threaded executor serves subscriptions, timer and actions without blocking
+Executor: one single-threaded executor serves subscriptions, timer and actions without blocking
 and without locks (a MultiThreadedExecutor would add thread hand-offs to every control step).
+An accepted goal is handed to the control loop at once (``handle_accepted_callback``), and only
+when it ends is ``goal_handle.execute()`` called, whose execute callback sets the final state and
+returns the stored result in the same executor pass. So no coroutine waits while the robot moves:
+rclpy's tasks that await a future are resumed on every ``spin_once`` (ros2/rclpy#1405), which under
+the EventsExecutor was a busy loop costing a whole core. The goal's status is therefore ACCEPTED
+while it runs (feedback is published as usual) and becomes EXECUTING and final in one step.
 Which one is the ``executor`` parameter (:mod:`ctr_sim.executors`): rclpy's Python
 SingleThreadedExecutor by default, or its C++ EventsExecutor for control rates of 500 Hz-1 kHz.
 """
@@ -59,7 +64,6 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
-from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from ctr_policy.deploy import policy_validation
@@ -123,8 +127,7 @@ class Task:
     tolerance_m: float
     deadline_s: float
     follower: PathFollower | None = None
-    goal_handle: object = None
-    done: Future | None = None
+    goal_handle: object = None  # the action's ServerGoalHandle; None for goals from topics
     steps: int = 0
     started_s: float = field(default_factory=time.monotonic)
     last_feedback_s: float = 0.0
@@ -202,12 +205,13 @@ class PolicyNode(Node):
         self._display = GoalDisplay(self)
         self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
         self.action_servers = {}
-        for name, action_type, execute in (
-            ("reach_goal", ReachGoal, self._execute_reach),
-            ("follow_path", FollowPath, self._execute_path),
+        self._outcomes: dict[bytes, tuple[str, object]] = {}  # goal id -> (status, result), until _conclude_goal
+        for name, action_type, accept in (
+            ("reach_goal", ReachGoal, self._accept_reach),
+            ("follow_path", FollowPath, self._accept_path),
         ):
             self.action_servers[name] = ActionServer(
-                self, action_type, name, execute_callback=execute,
+                self, action_type, name, execute_callback=self._conclude_goal, handle_accepted_callback=accept,
                 goal_callback=lambda _request: GoalResponse.ACCEPT,
                 cancel_callback=lambda _handle: CancelResponse.ACCEPT,
                 # rclpy keeps every finished goal's result for result_timeout (default 900 s: about
@@ -359,46 +363,44 @@ class PolicyNode(Node):
         return Task("path", None, tolerance, time.monotonic() + timeout_s, follower=follower)
 
     # --- actions ------------------------------------------------------------------------------
-    async def _execute_reach(self, goal_handle):
+    def _accept_reach(self, goal_handle) -> None:
         request = goal_handle.request
         check = self._check_point(request.goal.point, request.goal.header.frame_id, "goal")
         message = check.message or self._request_problem(request, "goal_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
-            goal_handle.abort()
-            return ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message)
-        task = Task("reach", check.goal_m, self._tolerance(request.tolerance_m),
-                    time.monotonic() + self._timeout(request.timeout_s, "goal_timeout_s"), goal_handle=goal_handle, done=Future())
-        self._start(task)
-        return await self._await_task(task, goal_handle)
+            self._conclude(goal_handle, "aborted", ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message))
+            return
+        self._start(Task("reach", check.goal_m, self._tolerance(request.tolerance_m),
+                         time.monotonic() + self._timeout(request.timeout_s, "goal_timeout_s"), goal_handle=goal_handle))
 
-    async def _execute_path(self, goal_handle):
+    def _accept_path(self, goal_handle) -> None:
         request = goal_handle.request
         points, message = self._check_path(request.path)
         message = message or self._request_problem(request, "path_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
-            goal_handle.abort()
-            return FollowPath.Result(success=False, message=message)
+            self._conclude(goal_handle, "aborted", FollowPath.Result(success=False, message=message))
+            return
         task = self._path_task(points, self._tolerance(request.tolerance_m), self._timeout(request.timeout_s, "path_timeout_s"))
-        task.goal_handle, task.done = goal_handle, Future()
+        task.goal_handle = goal_handle
         self._start(task)
-        return await self._await_task(task, goal_handle)
+
+    def _conclude(self, goal_handle, status: str, result) -> None:
+        """End an action goal: store its outcome and let rclpy run :meth:`_conclude_goal` for it."""
+        self._outcomes[bytes(goal_handle.goal_id.uuid)] = (status, result)
+        goal_handle.execute()  # EXECUTING (unless a cancel is pending), then the execute callback below
+
+    def _conclude_goal(self, goal_handle):
+        """The action servers' execute callback: the goal's final state and result, stored by :meth:`_conclude`."""
+        status, result = self._outcomes.pop(bytes(goal_handle.goal_id.uuid))
+        {"succeeded": goal_handle.succeed, "canceled": goal_handle.canceled}.get(status, goal_handle.abort)()
+        return result
 
     def _request_problem(self, request, timeout_parameter: str) -> str:
         limit_s = {"goal_timeout_s": 3600.0, "path_timeout_s": 36000.0}[timeout_parameter]
         return (policy_validation.tolerance_problem(request.tolerance_m)
                 or policy_validation.timeout_problem(request.timeout_s, limit_s) or "")
-
-    async def _await_task(self, task: Task, goal_handle):
-        status, result = await task.done
-        if status == "succeeded":
-            goal_handle.succeed()
-        elif status == "canceled":
-            goal_handle.canceled()
-        else:
-            goal_handle.abort()
-        return result
 
     def _result(self, task: Task, success: bool, message: str):
         state = self.gate.state()
@@ -418,9 +420,8 @@ class PolicyNode(Node):
         result = self._result(task, success, message)
         self.last_outcome = message
         self.get_logger().info(f"{task.kind} {'succeeded' if success else 'ended'}: {message} ({task.steps} commands)")
-        if task.done is not None and not task.done.done():
-            status = "succeeded" if success else ("canceled" if canceled else "aborted")
-            task.done.set_result((status, result))
+        if task.goal_handle is not None:
+            self._conclude(task.goal_handle, "succeeded" if success else ("canceled" if canceled else "aborted"), result)
 
     # --- control ------------------------------------------------------------------------------
     def _control_step(self) -> None:
