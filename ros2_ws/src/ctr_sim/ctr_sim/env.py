@@ -57,6 +57,10 @@ class BatchedCtrReach:
 
     All robots share the tube set, step limits, episode length and goal tolerance. Every
     episode has the same length, so the batch starts and ends episodes in lock step.
+
+    ``tubes`` is the model a policy is trained for and saved with; ``plant_tubes`` the robot that
+    moves and that goals are drawn from (the same here; :class:`ctr_sim.randomization.RandomizedCtrReach`
+    perturbs it).
     """
 
     def __init__(
@@ -93,28 +97,33 @@ class BatchedCtrReach:
         self.goal_m = np.zeros((self.num_envs, 3))
         self.elapsed_steps = np.zeros(self.num_envs, dtype=np.int64)
 
+    @property
+    def plant_tubes(self) -> TubeSet:
+        """The tube set that the kinematics of this env's robots use (Eqs. 4-5, 10-11)."""
+        return self.tubes
+
     def seed(self, seed: int | None) -> None:
         """Reseed the generator that draws joints and goals."""
         self.np_random = np.random.default_rng(seed)
 
     def sample_goals(self, count: int) -> np.ndarray:
         """``count`` reachable goals (m): tips of uniformly drawn valid joints."""
-        alpha, beta = sample_joints(self.tubes, self.np_random, count)
-        return tip_positions(self.tubes, alpha, beta)
+        alpha, beta = sample_joints(self.plant_tubes, self.np_random, count)
+        return tip_positions(self.plant_tubes, alpha, beta)
 
     def set_joints(self, alpha_rad: np.ndarray, beta_m: np.ndarray) -> None:
         """Put every robot at the given joints (wrapped and projected)."""
         alpha = np.broadcast_to(np.asarray(alpha_rad, dtype=float), (self.num_envs, self.n_tubes))
         beta = np.broadcast_to(np.asarray(beta_m, dtype=float), (self.num_envs, self.n_tubes))
         self.alpha_rad = wrap_angle_rad(alpha.copy())
-        self.beta_m = project_extensions(self.tubes, beta)
-        self.tip_m = tip_positions(self.tubes, self.alpha_rad, self.beta_m)
+        self.beta_m = project_extensions(self.plant_tubes, beta)
+        self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
 
     def reset(self, goals_m: np.ndarray | None = None, full: bool | None = None) -> dict[str, np.ndarray]:
         """Start new episodes: new goals, and new joints on the first reset or when ``full``."""
         full = self.full_reset if full is None else full
         if self.alpha_rad is None or full:
-            alpha, beta = sample_joints(self.tubes, self.np_random, self.num_envs)
+            alpha, beta = sample_joints(self.plant_tubes, self.np_random, self.num_envs)
             self.set_joints(alpha, beta)
         if goals_m is None:
             goals_m = self.sample_goals(self.num_envs)
@@ -135,17 +144,22 @@ class BatchedCtrReach:
             "desired_goal": self.goal_m.astype(np.float32),
         }
 
-    def apply_actions(self, actions: np.ndarray) -> None:
-        """Eq. 7: add the scaled increments, wrap alpha, project beta (Eqs. 4, 5), update the tips."""
+    def checked_actions(self, actions: np.ndarray) -> np.ndarray:
+        """``actions`` as a float array, refused (``ValueError``) unless finite and of shape (num_envs, 2n)."""
         actions = np.asarray(actions, dtype=float)
         if actions.shape != (self.num_envs, self.action_dim):
             raise ValueError(f"actions: expected shape ({self.num_envs}, {self.action_dim}), got {actions.shape}")
         if not np.all(np.isfinite(actions)):
             raise ValueError("actions: must be finite (no NaN or inf)")
+        return actions
+
+    def apply_actions(self, actions: np.ndarray) -> None:
+        """Eq. 7: add the scaled increments, wrap alpha, project beta (Eqs. 4, 5), update the tips."""
+        actions = self.checked_actions(actions)
         delta = np.clip(actions, -1.0, 1.0) * self._action_scale
         self.alpha_rad = wrap_angle_rad(self.alpha_rad + delta[:, 0::2])
-        self.beta_m = project_extensions(self.tubes, self.beta_m + delta[:, 1::2])
-        self.tip_m = tip_positions(self.tubes, self.alpha_rad, self.beta_m)
+        self.beta_m = project_extensions(self.plant_tubes, self.beta_m + delta[:, 1::2])
+        self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
 
     def step(self, actions: np.ndarray):
         """One step of every robot: ``(obs, reward, terminated, truncated, info)`` arrays."""

@@ -11,9 +11,10 @@ whole length (``straight_length_m == 0``).
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import stat
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -161,6 +162,30 @@ def validate_tubes(tubes: Sequence[Tube]) -> None:
                 f"{where}.length_m: tube {i + 1} ({t.length_m} m) is longer than the tube inside it "
                 f"({tubes[i - 1].length_m} m); lengths must not increase from the innermost tube outwards"
             )
+
+
+def scaled_tubes(tubes: TubeSet, curvature_scale: float | Sequence[float] = 1.0,
+                 length_offset_m: float | Sequence[float] = 0.0, only_tube: int | None = None) -> TubeSet:
+    """A perturbed tube set (a model-mismatched plant): curvatures times ``curvature_scale`` and
+    lengths plus ``length_offset_m`` (m).
+
+    Each of the two is one value for every tube or a sequence of one value per tube (innermost
+    first); ``only_tube`` (an index) applies the curvature scale to that tube alone. Straight
+    lengths, names and diameters are kept. The result is validated like any tube set
+    (:class:`TubeSetError` naming the field, e.g. when an offset makes a tube longer than the tube
+    inside it). Used by the robustness evaluation and by training-time domain randomisation
+    (:mod:`ctr_sim.randomization`)."""
+    n = tubes.n_tubes
+    scales = [float(curvature_scale)] * n if isinstance(curvature_scale, numbers.Real) else [float(s) for s in curvature_scale]
+    offsets = [float(length_offset_m)] * n if isinstance(length_offset_m, numbers.Real) else [float(d) for d in length_offset_m]
+    if len(scales) != n or len(offsets) != n:
+        raise TubeSetError(f"scaled_tubes: expected one curvature scale and one length offset per tube ({n}), "
+                           f"got {len(scales)} and {len(offsets)}")
+    out = []
+    for i, t in enumerate(tubes.tubes):
+        scale = scales[i] if only_tube is None or only_tube == i else 1.0
+        out.append(replace(t, curvature_per_m=t.curvature_per_m * scale, length_m=t.length_m + offsets[i]))
+    return TubeSet(tuple(out))
 
 
 def tubes_from_dict(data: Any, source: str = "tube set") -> TubeSet:

@@ -30,17 +30,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
-from ctr_sim.tubes import TubeSet, resolve_tubes
-
-
-def scaled_tubes(tubes: TubeSet, curvature_scale=1.0, length_offset_m: float = 0.0, only_tube: int | None = None) -> TubeSet:
-    """A perturbed plant: curvatures times ``curvature_scale`` (one tube, index ``only_tube``, or all)
-    and every length plus ``length_offset_m`` (m)."""
-    out = []
-    for i, t in enumerate(tubes.tubes):
-        scale = curvature_scale if only_tube is None or only_tube == i else 1.0
-        out.append(replace(t, curvature_per_m=t.curvature_per_m * scale, length_m=t.length_m + length_offset_m))
-    return TubeSet(tuple(out))
+from ctr_sim.tubes import TubeSet, resolve_tubes, scaled_tubes
 
 
 def robustness_cases(tubes: TubeSet, curvature_scales, one_tube_scales, length_offsets_mm, noise_mm, delays, drop_rates) -> list[dict]:

@@ -59,6 +59,10 @@ class TrainConfig:
     tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
     tolerance_decay_steps: int = _f(0, "environment steps over which the tolerance decays (0 = tolerance_decay_fraction x total_steps, so the curriculum follows the run's budget; the shipped policies used 300000 of 500000)")
     tolerance_decay_fraction: float = _f(0.6, "with tolerance_decay_steps 0: the fraction of total_steps over which the tolerance decays")
+    dr_curvature_scale: float = _f(0.0, "domain randomisation: each training episode batch multiplies every tube's curvature by its own U[1 - s, 1 + s] draw, s in [0, 1) (0 = off; addition to the paper, ctr_sim.randomization)")
+    dr_length_offset_mm: float = _f(0.0, "domain randomisation: every tube's length plus its own U[-d, d] draw per episode batch (mm; 0 = off; at most half the smallest length gap or curved length of the tubes)")
+    dr_tip_noise_mm: float = _f(0.0, "domain randomisation: std of Gaussian noise per axis on the tip in the policy's observation; rewards and HER goals stay on the true tip (mm; 0 = off)")
+    dr_command_delay_steps: int = _f(0, "domain randomisation: each episode batch's commands reach the robot k steps late, k drawn from 0..this (steps; 0 = off; less than the episode length)")
     eval_interval: int = _f(25_000, "environment steps between evaluations")
     eval_goals: int = _f(500, "held-out evaluation goals")
     eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
@@ -87,6 +91,13 @@ class TrainConfig:
         progress = min(1.0, (env_steps - start) / (end - start))
         return 1.0 + progress * (self.lr_final_scale - 1.0)
 
+    def domain_randomization(self):
+        """The ``dr_*`` options as a :class:`ctr_sim.randomization.DomainRandomization` (SI units)."""
+        from ctr_sim.randomization import DomainRandomization
+
+        return DomainRandomization(curvature_scale_range=self.dr_curvature_scale, length_offset_m=self.dr_length_offset_mm * 1e-3,
+                                   tip_noise_m=self.dr_tip_noise_mm * 1e-3, command_delay_steps=self.dr_command_delay_steps)
+
     def run_name(self) -> str:
         tubes = self.tubes.replace("/", "_").replace(".yaml", "")
         return f"{tubes}-{self.noise_type}-{self.step_preset}-seed{self.seed}"
@@ -111,14 +122,15 @@ _INT_MINIMUM = {
     "total_steps": 1, "num_envs": 1, "batch_size": 1, "eval_interval": 1, "eval_goals": 1, "checkpoint_interval": 1,
     "buffer_size": 1, "param_adapt_interval": 1, "threads": 1, "policy_delay": 1,
     "episode_steps": 0, "future_k": 0, "warmup_steps": 0, "seed": 0, "eval_seed": 0, "lr_decay_start_steps": 0,
-    "tolerance_decay_steps": 0,
+    "tolerance_decay_steps": 0, "dr_command_delay_steps": 0,
 }
 _POSITIVE = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m", "ou_theta",
              "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "lr_final_scale", "target_noise_clip", "eval_tolerance_mm")
-_NON_NEGATIVE = ("action_l2", "updates_per_step", "target_policy_noise", "fine_delta_scale_m")
+_NON_NEGATIVE = ("action_l2", "updates_per_step", "target_policy_noise", "fine_delta_scale_m", "dr_length_offset_mm", "dr_tip_noise_mm")
 _INTERVALS = {  # name: (low, high, low inclusive, high inclusive)
     "random_eps": (0.0, 1.0, True, True), "gamma": (0.0, 1.0, False, True), "tau": (0.0, 1.0, False, True),
     "tolerance_decay_fraction": (0.0, 1.0, False, True), "policy_average_tau": (0.0, 1.0, True, False),
+    "dr_curvature_scale": (0.0, 1.0, True, False),
 }
 
 
@@ -182,12 +194,29 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
         from ctr_sim.tubes import resolve_tubes
 
         try:
-            resolve_tubes(c.tubes)
+            tubes = resolve_tubes(c.tubes)
         except Exception as exc:  # noqa: BLE001 - any failure to resolve is a bad value
             problems["tubes"] = str(exc)
+        else:
+            _randomization_problems(c, tubes, problems)
     else:
         problems["tubes"] = f"must be a preset name or a YAML path, got {c.tubes!r}"
     return problems
+
+
+def _randomization_problems(c: TrainConfig, tubes, problems: dict[str, str]) -> None:
+    """The ``dr_*`` rules that depend on the tube set and the episode length (ctr_sim.randomization's)."""
+    from ctr_sim.limits import DEFAULT_EPISODE_STEPS
+    from ctr_sim.randomization import max_length_offset_m
+
+    bound_mm = max_length_offset_m(tubes) * 1e3
+    if "dr_length_offset_mm" not in problems and c.dr_length_offset_mm > bound_mm:
+        problems["dr_length_offset_mm"] = (f"must be at most {bound_mm:g} mm for tubes {c.tubes!r} (half the smallest length gap "
+                                           f"or curved length), got {c.dr_length_offset_mm!r}")
+    if "dr_command_delay_steps" not in problems and "episode_steps" not in problems and c.step_preset in DEFAULT_EPISODE_STEPS:
+        episode_steps = c.episode_steps or DEFAULT_EPISODE_STEPS[c.step_preset]
+        if c.dr_command_delay_steps >= episode_steps:
+            problems["dr_command_delay_steps"] = f"must be less than the episode length ({episode_steps} steps), got {c.dr_command_delay_steps!r}"
 
 
 def config_problems(config: TrainConfig) -> list[str]:

@@ -41,6 +41,7 @@ from ctr_policy.deploy.policy_io import policy_payload, save_policy
 from ctr_sim.env import BatchedCtrReach
 from ctr_sim.goal_tolerance import GoalToleranceSchedule
 from ctr_sim.limits import StepLimits
+from ctr_sim.randomization import RandomizedCtrReach
 from ctr_sim.tubes import TubeSet
 
 CSV_FIELDS = [
@@ -55,7 +56,8 @@ CSV_FIELDS = [
 class TrainingEnv(Protocol):
     """What :class:`Trainer` trains on: ``num_envs`` robots whose episodes start and end in lock step.
 
-    :class:`ctr_sim.env.BatchedCtrReach` (simulated) and
+    :class:`ctr_sim.env.BatchedCtrReach` (simulated; :class:`ctr_sim.randomization.RandomizedCtrReach`
+    with domain randomisation) and
     :class:`ctr_policy.nodes.trainer_node.GraphEnv` (one robot over the ROS graph) implement it.
     Observations are the Dict of :mod:`ctr_sim.env` (Eq. 2 + tip, achieved and desired goal, m).
     """
@@ -78,6 +80,16 @@ class TrainingEnv(Protocol):
     def step(self, actions: np.ndarray) -> tuple: ...
 
     def set_joints(self, alpha_rad: np.ndarray, beta_m: np.ndarray) -> None: ...
+
+
+def simulated_env(c: TrainConfig) -> BatchedCtrReach:
+    """The simulated :class:`TrainingEnv` of ``c``: the batched simulator, or with any ``dr_*`` option on,
+    :class:`ctr_sim.randomization.RandomizedCtrReach` (a new perturbed plant every episode batch)."""
+    kwargs = {"num_envs": c.num_envs, "step_preset": c.step_preset, "max_episode_steps": c.episode_steps or None, "seed": c.seed}
+    randomization = c.domain_randomization()
+    if randomization.enabled:
+        return RandomizedCtrReach(c.tubes, randomization, **kwargs)
+    return BatchedCtrReach(c.tubes, **kwargs)
 
 
 class TrainingHooks:
@@ -111,7 +123,8 @@ class TrainingHooks:
 
 
 class Trainer:
-    """State of one training run on ``env`` (default: the batched simulator of ``config``); :meth:`run` trains."""
+    """State of one training run on ``env`` (default: the batched simulator of ``config``, :func:`simulated_env`;
+    with a ``dr_*`` option on, domain-randomised, evaluated on the nominal plant); :meth:`run` trains."""
 
     def __init__(self, config: TrainConfig, env: TrainingEnv | None = None):
         problems = config_problems(config)
@@ -122,7 +135,10 @@ class Trainer:
         torch.manual_seed(c.seed)
         self.rng = np.random.default_rng(c.seed)
         if env is None:
-            env = BatchedCtrReach(c.tubes, num_envs=c.num_envs, step_preset=c.step_preset, max_episode_steps=c.episode_steps or None, seed=c.seed)
+            env = simulated_env(c)
+        elif c.domain_randomization().enabled:
+            raise ValueError("training config: --dr-*: domain randomisation perturbs the simulator Trainer builds itself; "
+                             f"it cannot be applied to the given env ({type(env).__name__})")
         self.env = env
         self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps_for_run())
         window_lengths_m = self.env.tubes.lengths_m if c.extension_window_input else ()
@@ -243,6 +259,8 @@ class Trainer:
             "rng": {"numpy": json.dumps(self.rng.bit_generator.state), "env": json.dumps(self.env.np_random.bit_generator.state),
                     "buffer": json.dumps(self.buffer.rng.bit_generator.state), "torch": torch.get_rng_state()},
         }
+        if isinstance(self.env, RandomizedCtrReach):  # its own generators and the current plant
+            state["rng"]["randomization"] = self.env.randomization_state()
         state["replay_episodes_added"] = self.buffer.episodes_added
         replay = self.buffer.state_dict()
         policy = self.policy_payload(self.last_evaluation if evaluation is None else evaluation)
@@ -289,6 +307,8 @@ class Trainer:
         self.best_success = max((float(r["eval_success_rate"]) for r in self.rows), default=-1.0)
         if self.param_noise:
             self.param_noise.sigma = state["param_sigma"]
+        if isinstance(self.env, RandomizedCtrReach) and "randomization" in state["rng"]:
+            self.env.load_randomization_state(state["rng"]["randomization"])  # before the joints: they are projected onto its plant
         alpha, beta = state["env_joints"]
         self.env.set_joints(alpha.numpy(), beta.numpy())
         self.rng.bit_generator.state = json.loads(state["rng"]["numpy"])
