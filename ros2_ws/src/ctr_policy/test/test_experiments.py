@@ -137,6 +137,26 @@ def test_a_stale_claim_is_failed_and_queued_again(tmp_path):
 
 
 # ----------------------------------------------------------------------------- workers
+@pytest.mark.timeout(300)
+def test_a_worker_trains_cells_that_a_grown_grid_file_added_after_it_started(tmp_path):
+    """A second `run` of a grown grid file enqueues new cells; a worker that read the file before
+    re-reads it instead of failing them. A cell of no version of the file is still failed."""
+    from ctr_policy.experiments.runner import work
+
+    path = tiny_grid(tmp_path, seeds=(1,))
+    old = load_grid(path)
+    study = queue.open_study(old)
+    queue.enqueue_cells(study, old)
+    tiny_grid(tmp_path, seeds=(1, 2))  # the file grows ...
+    grown = load_grid(path)
+    assert queue.enqueue_cells(study, grown) == 1  # ... and its new cell is queued
+    study.enqueue_trial({}, user_attrs={"cell": "no-such-cell-00000000", "blocks": ["a"]})
+    assert work(old, worker="old-reader") == 2  # the worker still holds the old grid
+    states = {t.user_attrs["cell"]: t.state for t in queue.open_study(grown).get_trials()}
+    assert all(states[cell.key] == optuna.trial.TrialState.COMPLETE for cell in grown.cells()), states
+    assert states["no-such-cell-00000000"] == optuna.trial.TrialState.FAIL
+
+
 @pytest.mark.timeout(600)
 def test_local_workers_train_every_cell_and_a_rerun_skips_them(tmp_path):
     path = tiny_grid(tmp_path)

@@ -19,7 +19,7 @@ import sys
 import time
 
 from ctr_policy.experiments import queue
-from ctr_policy.experiments.grid import Grid
+from ctr_policy.experiments.grid import Grid, load_grid
 
 PR_SET_PDEATHSIG = 1
 
@@ -67,6 +67,10 @@ def work(grid: Grid, storage_url: str = "", worker: str = "", poll_s: float = 5.
             time.sleep(poll_s)  # another worker holds the last cells: wait for them to finish or go stale
             continue
         cell = cells.get(claim.cell_key)
+        if cell is None:  # the grid file may have grown since this worker read it (a second `run` enqueued more)
+            grid = load_grid(grid.path, grid.runs_dir)
+            cells = {c.key: c for c in grid.cells()}
+            cell = cells.get(claim.cell_key)
         if cell is None:  # a cell of an older version of the grid file
             study.tell(claim.number, state=queue.TrialState.FAIL)
             continue
