@@ -145,10 +145,18 @@ class RandomizedCtrReach(BatchedCtrReach):
         """A new plant for the whole batch: tube parameters and the delay k (no draw for what is off)."""
         r, rng, n = self.randomization, self.randomization_generators["plant"], self.n_tubes
         s, d = r.curvature_scale_range, r.length_offset_m
-        self.curvature_scales = 1.0 + rng.uniform(-s, s, n) if s > 0.0 else np.ones(n)
-        self.length_offsets_m = rng.uniform(-d, d, n) if d > 0.0 else np.zeros(n)
-        self._plant = scaled_tubes(self.tubes, self.curvature_scales, self.length_offsets_m) if (s > 0.0 or d > 0.0) else self.tubes
-        self.command_delay_steps = int(rng.integers(0, r.command_delay_steps + 1)) if r.command_delay_steps else 0
+        scales = 1.0 + rng.uniform(-s, s, n) if s > 0.0 else np.ones(n)
+        offsets_m = rng.uniform(-d, d, n) if d > 0.0 else np.zeros(n)
+        self._use_plant(scales, offsets_m, int(rng.integers(0, r.command_delay_steps + 1)) if r.command_delay_steps else 0)
+
+    def _use_plant(self, curvature_scales: np.ndarray, length_offsets_m: np.ndarray, command_delay_steps: int) -> None:
+        """Make the given draw the current plant (tubes and delay), with no command pending."""
+        r = self.randomization
+        self.curvature_scales = np.asarray(curvature_scales, dtype=float).reshape(self.n_tubes)
+        self.length_offsets_m = np.asarray(length_offsets_m, dtype=float).reshape(self.n_tubes)
+        randomized = r.curvature_scale_range > 0.0 or r.length_offset_m > 0.0
+        self._plant = scaled_tubes(self.tubes, self.curvature_scales, self.length_offsets_m) if randomized else self.tubes
+        self.command_delay_steps = int(command_delay_steps)
         self._pending = deque(np.zeros((self.command_delay_steps, self.num_envs, self.action_dim)))
 
     def reset(self, goals_m: np.ndarray | None = None, full: bool | None = None) -> dict[str, np.ndarray]:
@@ -187,10 +195,4 @@ class RandomizedCtrReach(BatchedCtrReach):
         data = json.loads(text)
         for name, saved in data["generators"].items():
             self.randomization_generators[name].bit_generator.state = saved
-        self.curvature_scales = np.asarray(data["curvature_scales"], dtype=float).reshape(self.n_tubes)
-        self.length_offsets_m = np.asarray(data["length_offsets_m"], dtype=float).reshape(self.n_tubes)
-        r = self.randomization
-        randomized = r.curvature_scale_range > 0.0 or r.length_offset_m > 0.0
-        self._plant = scaled_tubes(self.tubes, self.curvature_scales, self.length_offsets_m) if randomized else self.tubes
-        self.command_delay_steps = int(data["command_delay_steps"])
-        self._pending = deque(np.zeros((self.command_delay_steps, self.num_envs, self.action_dim)))
+        self._use_plant(data["curvature_scales"], data["length_offsets_m"], data["command_delay_steps"])

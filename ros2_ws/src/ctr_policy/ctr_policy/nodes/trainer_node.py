@@ -81,7 +81,7 @@ from ctr_sim.tubes import resolve_tubes
 # TrainConfig fields that are not parameters here: one robot, episodes instead of steps, no
 # simulator evaluation, output_dir / checkpoint_interval_episodes instead, and no domain
 # randomisation (the dr_* options perturb the simulator; the robot on the graph cannot be perturbed).
-RANDOMIZATION_FIELDS = {"dr_curvature_scale", "dr_length_offset_mm", "dr_tip_noise_mm", "dr_command_delay_steps"}
+RANDOMIZATION_FIELDS = {f.name for f in dataclasses.fields(TrainConfig) if f.name.startswith("dr_")}
 EXCLUDED_FIELDS = {"num_envs", "total_steps", "eval_interval", "eval_goals", "eval_seed", "eval_tolerance_mm",
                    "checkpoint_interval", "out_dir", "progress"} | RANDOMIZATION_FIELDS
 # sim_node's default tube set; a run here has no step budget, so the tolerance decay has a fixed length
