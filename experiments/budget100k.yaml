@@ -2,6 +2,10 @@
 # Round 1 (seed 1): the 2-tube recipe (TD3 smoothing and delay, weight averaging, action L2 0.1)
 # against the same with one gradient update per environment step instead of 0.5.
 # Round 2: seed 2 of the recipe (utd1 learns faster to 50k but ends lower at 100k on held-out goals).
+# Round 3 (issues #14, #11, #10): seed 3 of the recipe; the exploration types 1-3 under the same
+# recipe at the same budget (block `types`, which shares its type-4 cells with `recipe`); and one
+# domain-randomised run per 2 and 3 tubes (block `dr`, issue #10: curvature x U[0.8, 1.2] per tube,
+# lengths +-2 mm, 0.25 mm tip noise on the observation, commands 0-1 steps late).
 # The tolerance curriculum follows the budget (decay over 0.6 x 100k). In-training evaluation:
 # 500 held-out goals of the eval seed every 10k steps, so the 50k figure is read from progress.csv.
 #   python -m ctr_policy.experiments run experiments/budget100k.yaml --workers 2
@@ -20,7 +24,21 @@ base:
 blocks:
   recipe:
     vary:
-      seed: [1, 2]  # seed 2 ran in round 2 (see below)
+      seed: [1, 2, 3]  # seed 2 ran in round 2, seed 3 in round 3
+      tubes: [paper2, paper3, paper4]
+  dr:
+    set:
+      dr_curvature_scale: 0.2
+      dr_length_offset_mm: 2.0
+      dr_tip_noise_mm: 0.25
+      dr_command_delay_steps: 1
+    vary:
+      seed: [1]
+      tubes: [paper2, paper3]
+  types:
+    vary:
+      seed: [1, 2]
+      noise_type: [type1, type2, type3, type4]
       tubes: [paper2, paper3, paper4]
   utd1:
     set:
@@ -32,6 +50,6 @@ blocks:
   # utd1 seed 2 was started and dropped for it; seed 3 was queued and dropped: the session's two
   # cores ran out of time).
 report:
-  exploration_block: recipe
+  exploration_block: types
   eval_seed: 7
   tolerances_mm: [0.5, 1.0, 2.0]
