@@ -69,8 +69,9 @@ def _as_array(values: Sequence[float], name: str, n_tubes: int, allow_empty: boo
         expected = f"0 or {n_tubes}" if allow_empty else f"{n_tubes}"
         problems.append(f"{name}: expected {expected} entries (one per tube), got {arr.size}")
         return None
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
+    finite = np.isfinite(arr)
+    if not finite.all():
+        bad = np.flatnonzero(~finite)
         problems.append(f"{name}[{int(bad[0])}]: must be finite, got {arr[bad[0]]!r}")
         return None
     return arr
@@ -96,9 +97,9 @@ def validate_joint_delta(
         ("rotation_delta_rad", rot, limits.rotation_rad, "rad"),
         ("extension_delta_m", ext, limits.extension_m, "m"),
     ):
-        over = np.flatnonzero(np.abs(arr) > limit * (1.0 + 1e-12))
-        if over.size:
-            i = int(over[0])
+        beyond = np.abs(arr) > limit * (1.0 + 1e-12)
+        if beyond.any():
+            i = int(np.flatnonzero(beyond)[0])
             problems.append(f"{name}[{i}]: |{arr[i]:.6g}| {unit} exceeds the per-step limit {limit:.6g} {unit}")
             if policy == "reject":
                 return CommandCheck(False, problems=problems)

@@ -28,6 +28,8 @@ check it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ctr_sim.tubes import Tube, TubeSet, TubeSetError, load_tubes_yaml, paper_tubes, resolve_tubes
@@ -46,6 +48,7 @@ __all__ = [
     "tip_distances_m",
     "section_lengths_m",
     "tip_positions",
+    "tip_frame",
     "backbone_points",
 ]
 
@@ -265,6 +268,54 @@ def _tips_chunk(tubes: TubeSet, alpha: np.ndarray, beta: np.ndarray, out: np.nda
     out[:, 0] = x
     out[:, 1] = y
     out[:, 2] = z
+
+
+def tip_frame(tubes: TubeSet, alpha, beta) -> np.ndarray:
+    """4x4 pose of the tip of ONE configuration in the base frame: Eq. 11's chain of Eq. 10 sections.
+
+    ``alpha`` (rad) and ``beta`` (m) have shape (n,) and ``beta`` is expected to satisfy Eqs. 4
+    and 5 (:func:`project_extensions`); infeasible sections are treated as length 0, as in
+    :func:`tip_positions`. The translation is the tip of Eq. 11; the z axis is the backbone
+    tangent at the tip. Scalar float math: this is the per-command path of ``sim_node`` (a few
+    microseconds, where the batched NumPy functions cost tens of microseconds for one sample).
+    """
+    n = tubes.n_tubes
+    alpha, beta = np.asarray(alpha, dtype=float), np.asarray(beta, dtype=float)
+    if alpha.shape != (n,) or beta.shape != (n,):
+        raise ValueError(f"alpha, beta: expected shape ({n},) each (one value per tube), got {alpha.shape} and {beta.shape}")
+    a, b = alpha.tolist(), beta.tolist()
+    lengths, straights, kappas = tubes.lengths_m, tubes.straight_lengths_m, tubes.curvatures_per_m
+    tips = [b[i] + lengths[i] for i in range(n)]
+    # rows of the 3x4 affine part, composed base (section n) to tip (section 1)
+    r00, r01, r02, t0 = 1.0, 0.0, 0.0, 0.0
+    r10, r11, r12, t1 = 0.0, 1.0, 0.0, 0.0
+    r20, r21, r22, t2 = 0.0, 0.0, 1.0, 0.0
+    for k in range(n - 1, -1, -1):
+        start = tips[k + 1] if k + 1 < n else 0.0
+        total = max(tips[k] - start, 0.0)
+        straight = min(max(b[k] + straights[k] - start, 0.0), total)
+        curved = total - straight
+        kappa = kappas[k]
+        c_a, s_a = math.cos(a[k]), math.sin(a[k])
+        theta = kappa * curved
+        c_t, s_t = math.cos(theta), math.sin(theta)
+        if kappa > 0.0:
+            p_x, p_z = (1.0 - c_t) / kappa, s_t / kappa
+        else:
+            p_x, p_z = 0.0, curved
+        # Eq. 10 (as _section_transform), the straight run added along the local z
+        m00 = c_a * c_a * (c_t - 1.0) + 1.0
+        m01 = s_a * c_a * (c_t - 1.0)
+        m02 = c_a * s_t
+        m11 = c_a * c_a * (1.0 - c_t) + c_t
+        m12 = s_a * s_t
+        m20, m21, m22 = -c_a * s_t, -s_a * s_t, c_t
+        x, y, z = c_a * p_x, s_a * p_x, p_z + straight
+        t0, t1, t2 = (r00 * x + r01 * y + r02 * z + t0, r10 * x + r11 * y + r12 * z + t1, r20 * x + r21 * y + r22 * z + t2)
+        r00, r01, r02 = r00 * m00 + r01 * m01 + r02 * m20, r00 * m01 + r01 * m11 + r02 * m21, r00 * m02 + r01 * m12 + r02 * m22
+        r10, r11, r12 = r10 * m00 + r11 * m01 + r12 * m20, r10 * m01 + r11 * m11 + r12 * m21, r10 * m02 + r11 * m12 + r12 * m22
+        r20, r21, r22 = r20 * m00 + r21 * m01 + r22 * m20, r20 * m01 + r21 * m11 + r22 * m21, r20 * m02 + r21 * m12 + r22 * m22
+    return np.array([[r00, r01, r02, t0], [r10, r11, r12, t1], [r20, r21, r22, t2], [0.0, 0.0, 0.0, 1.0]])
 
 
 def backbone_points(tubes: TubeSet, alpha: np.ndarray, beta: np.ndarray, points_per_section: int = 10) -> np.ndarray:

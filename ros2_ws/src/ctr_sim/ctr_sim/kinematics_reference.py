@@ -42,6 +42,11 @@ def straight_transform(length_m: float) -> np.ndarray:
 
 def tip_position_one(tubes: TubeSet, alpha_rad, beta_m) -> np.ndarray:
     """Tip (m) of one joint configuration: walk the sections from the base, Eq. 11."""
+    return tip_frame_one(tubes, alpha_rad, beta_m)[:3, 3].copy()
+
+
+def tip_frame_one(tubes: TubeSet, alpha_rad, beta_m) -> np.ndarray:
+    """4x4 tip frame of one joint configuration: the product of Eq. 11, section by section."""
     n = tubes.n_tubes
     frame = np.eye(4)
     tip_s = [tubes.tubes[i].length_m + float(beta_m[i]) for i in range(n)]
@@ -56,7 +61,7 @@ def tip_position_one(tubes: TubeSet, alpha_rad, beta_m) -> np.ndarray:
         curved_len = (end - start) - straight_len
         frame = frame @ straight_transform(straight_len)
         frame = frame @ arc_transform(float(alpha_rad[k]), tube.curvature_per_m, curved_len)
-    return frame[:3, 3].copy()
+    return frame
 
 
 def tip_positions_loop(tubes: TubeSet, alpha_rad: np.ndarray, beta_m: np.ndarray) -> np.ndarray:

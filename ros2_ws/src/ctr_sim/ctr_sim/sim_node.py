@@ -61,6 +61,7 @@ from ctr_sim.command_validation import (
     validate_joints,
 )
 from ctr_sim.limits import StepLimits
+from ctr_sim.visualization import quaternion_xyzw
 from ctr_sim.node_parameters import declare, help_rows
 from ctr_sim.ros_conversions import (
     BASE_FRAME,
@@ -118,6 +119,8 @@ class SimNode(Node):
         self.create_service(SetJoints, "set_joints", self._on_set_joints)
         self.create_service(SampleGoal, "sample_goal", self._on_sample_goal)
 
+        self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
+        self._tip_msg = pose_stamped_msg(None, np.zeros(3))
         self._set_state(*self._initial_joints())
         self._state_timer = self._backbone_timer = None
         self._command_published_since_tick = False
@@ -205,15 +208,17 @@ class SimNode(Node):
         """Store joints (after wrapping and projection, so Eqs. 4 and 5 always hold) and the tip."""
         self.rotation_rad = kinematics.wrap_angle_rad(np.asarray(rotation_rad, dtype=float))
         self.extension_m = kinematics.project_extensions(self.tubes, np.asarray(extension_m, dtype=float))
-        self.tip_m = kinematics.tip_positions(self.tubes, self.rotation_rad[None], self.extension_m[None])[0]
-        self._joint_msg = joint_state_msg(None, self.rotation_rad, self.extension_m, self._names)
-        self._tip_msg = pose_stamped_msg(None, self.tip_m)
-        from ctr_sim.visualization import quaternion_xyzw, tip_transform
-
-        self.tip_transform = tip_transform(self.tubes, self.rotation_rad, self.extension_m)
-        q = self._tip_msg.pose.orientation
-        q.x, q.y, q.z, q.w = quaternion_xyzw(self.tip_transform)
-        self._vis.set_tip(self.tip_transform)
+        # One evaluation of Eqs. 10-11 gives the tip (tip_pose) and the tip frame (its orientation, TF).
+        self.tip_transform = kinematics.tip_frame(self.tubes, self.rotation_rad, self.extension_m)
+        self.tip_m = self.tip_transform[:3, 3].copy()
+        quaternion = quaternion_xyzw(self.tip_transform)
+        # The state messages are built once and updated in place (published synchronously, so a
+        # later update never reaches an earlier publication).
+        self._joint_msg.position = self.rotation_rad.tolist() + self.extension_m.tolist()
+        p, q = self._tip_msg.pose.position, self._tip_msg.pose.orientation
+        p.x, p.y, p.z = self.tip_m.tolist()
+        q.x, q.y, q.z, q.w = quaternion
+        self._vis.set_tip(self.tip_transform, quaternion)
 
     def _publish_state_tick(self) -> None:
         """The rate_hz timer: skipped once when a command's publication came since the last tick."""
@@ -287,7 +292,9 @@ class SimNode(Node):
         if request.randomize:
             self._set_state(*kinematics.sample_joints(self.tubes, self._rng))
         else:
-            self._set_state(*self._initial_joints())
+            self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
+        self._tip_msg = pose_stamped_msg(None, np.zeros(3))
+        self._set_state(*self._initial_joints())
         self._publish_state()
         return self._fill_joints(response, "reset to random joints" if request.randomize else "reset to initial joints")
 

@@ -43,37 +43,32 @@ PATH_RGBA = (0.0, 0.6, 0.0, 0.6)
 def tip_transform(tubes: TubeSet, rotation_rad, extension_m) -> np.ndarray:
     """4x4 pose of the tip frame in ``ctr_base``: the section transforms of Eq. 10 chained base to tip.
 
-    Its translation is the tip position of Eq. 11 (:func:`ctr_sim.kinematics.tip_positions`).
+    Its translation is the tip position of Eq. 11 (:func:`ctr_sim.kinematics.tip_positions`); the
+    extensions are projected onto Eqs. 4 and 5 first (:func:`ctr_sim.kinematics.tip_frame`).
     """
-    alpha = np.asarray(rotation_rad, dtype=float)
     beta = kinematics.project_extensions(tubes, np.asarray(extension_m, dtype=float))
-    straight, curved = kinematics.section_lengths_m(tubes, beta)
-    frame = np.eye(4)
-    for k in range(tubes.n_tubes - 1, -1, -1):  # the base section (tube n) first, as backbone_points
-        frame = frame @ kinematics._section_transform(alpha[k], tubes.curvatures_per_m[k], straight[k], curved[k])
-    return frame
+    return kinematics.tip_frame(tubes, np.asarray(rotation_rad, dtype=float), beta)
 
 
 def quaternion_xyzw(matrix: np.ndarray) -> tuple[float, float, float, float]:
     """Unit quaternion (x, y, z, w) of the rotation part of a 4x4 (or 3x3) matrix, w >= 0."""
-    r = np.asarray(matrix, dtype=float)[:3, :3]
-    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = (row[:3] for row in np.asarray(matrix, dtype=float)[:3].tolist())
+    trace = r00 + r11 + r22
     if trace > 0.0:
         s = 2.0 * math.sqrt(trace + 1.0)
-        q = (( r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s)
-    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
-        q = (0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s)
-    elif r[1, 1] > r[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
-        q = ((r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s)
+        q = ((r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s)
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        q = (0.25 * s, (r01 + r10) / s, (r02 + r20) / s, (r21 - r12) / s)
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        q = ((r01 + r10) / s, 0.25 * s, (r12 + r21) / s, (r02 - r20) / s)
     else:
-        s = 2.0 * math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
-        q = ((r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s)
-    q = np.asarray(q) / np.linalg.norm(q)
-    if q[3] < 0.0:
-        q = -q
-    return tuple(float(v) for v in q)
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q = ((r02 + r20) / s, (r12 + r21) / s, 0.25 * s, (r10 - r01) / s)
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    sign = -1.0 if q[3] < 0.0 else 1.0
+    return tuple(sign * v / norm for v in q)
 
 
 def rpy_matrix(xyz_m, rpy_rad) -> np.ndarray:
@@ -114,12 +109,16 @@ def transform_msg(stamp, parent: str, child: str, matrix: np.ndarray):
         msg.header.stamp = stamp
     msg.header.frame_id = parent
     msg.child_frame_id = child
-    x, y, z = (float(v) for v in np.asarray(matrix)[:3, 3])
-    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = x, y, z
-    q = quaternion_xyzw(matrix)
-    r = msg.transform.rotation
-    r.x, r.y, r.z, r.w = q
+    set_transform(msg, matrix)
     return msg
+
+
+def set_transform(msg, matrix: np.ndarray, quaternion=None) -> None:
+    """Write ``matrix`` (and its :func:`quaternion_xyzw`, unless given) into a TransformStamped in place."""
+    t = msg.transform.translation
+    t.x, t.y, t.z = np.asarray(matrix, dtype=float)[:3, 3].tolist()
+    r = msg.transform.rotation
+    r.x, r.y, r.z, r.w = quaternion if quaternion is not None else quaternion_xyzw(matrix)
 
 
 def _colour(rgba):
@@ -245,10 +244,17 @@ class SimVisualization:
             base = rpy_matrix(node.get_parameter("base_xyz_m").value, node.get_parameter("base_rpy_rad").value)
             self._static_pub.publish(TFMessage(transforms=[transform_msg(node.get_clock().now().to_msg(), world, base_frame, base)]))
 
-    def set_tip(self, tip_matrix: np.ndarray) -> None:
-        """Build the ``ctr_base -> ctr_tip`` message of a new state (once per state, not per publication)."""
-        if self._tf_pub is not None:
+    def set_tip(self, tip_matrix: np.ndarray, quaternion=None) -> None:
+        """Update the ``ctr_base -> ctr_tip`` message to a new state (once per state, not per publication).
+
+        ``quaternion``: the matrix's :func:`quaternion_xyzw` when the caller has it already.
+        """
+        if self._tf_pub is None:
+            return
+        if getattr(self, "_tip_tf", None) is None:
             self._tip_tf = self._TFMessage(transforms=[transform_msg(None, self.base_frame, TIP_FRAME, tip_matrix)])
+        else:
+            set_transform(self._tip_tf.transforms[0], tip_matrix, quaternion)
 
     def state(self, stamp) -> None:
         """Publish the tip transform of the latest :meth:`set_tip`, stamped ``stamp``."""

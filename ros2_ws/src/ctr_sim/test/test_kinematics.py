@@ -13,7 +13,7 @@ from hypothesis.extra import numpy as hnp
 
 from ctr_sim import kinematics
 from ctr_sim.kinematics import Tube, TubeSet, TubeSetError
-from ctr_sim.kinematics_reference import tip_positions_loop
+from ctr_sim.kinematics_reference import tip_frame_one, tip_positions_loop
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 STRAIGHT_PARTS = TubeSet(
@@ -88,6 +88,19 @@ def test_batched_tips_match_the_reference(tubes):
     assert got32.dtype == np.float32
     np.testing.assert_allclose(got32, expected, rtol=0, atol=1e-6)
     assert np.ptp(expected, axis=0).min() > 1e-3, "samples should span the workspace"
+
+
+@pytest.mark.parametrize("tubes", [kinematics.paper_tubes(2), kinematics.paper_tubes(3), kinematics.paper_tubes(4), STRAIGHT_PARTS],
+                         ids=["paper2", "paper3", "paper4", "straight_parts"])
+def test_scalar_tip_frame_matches_the_reference_frame_and_the_batched_tips(tubes):
+    alpha, beta = kinematics.sample_joints(tubes, np.random.default_rng(99), 300)
+    batched = kinematics.tip_positions(tubes, alpha, beta)
+    for a, b, tip in zip(alpha, beta, batched):
+        frame = kinematics.tip_frame(tubes, a, b)
+        np.testing.assert_allclose(frame, tip_frame_one(tubes, a, b), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(frame[:3, 3], tip, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"alpha, beta: expected shape \(%d,\)" % tubes.n_tubes):
+        kinematics.tip_frame(tubes, alpha[0, :-1], beta[0])
 
 
 def test_batch_shape_is_kept_and_chunks_agree():
