@@ -5,7 +5,10 @@
 # Round 3 (issues #14, #11, #10): seed 3 of the recipe; the exploration types 1-3 under the same
 # recipe at the same budget (block `types`, which shares its type-4 cells with `recipe`); and one
 # domain-randomised run per 2 and 3 tubes (block `dr`, issue #10: curvature x U[0.8, 1.2] per tube,
-# lengths +-2 mm, 0.25 mm tip noise on the observation, commands 0-1 steps late).
+# lengths +-2 mm, 0.25 mm tip noise on the observation, commands 0-1 steps late); and a 50k budget
+# with one update per step (block `utd1_50k`: the ``>= 95 % within 50k'' target with the schedule
+# following that budget). Queue order of round 3 set by hand: types seed 1, utd1_50k, recipe seed 3,
+# types seed 2.
 # The tolerance curriculum follows the budget (decay over 0.6 x 100k). In-training evaluation:
 # 500 held-out goals of the eval seed every 10k steps, so the 50k figure is read from progress.csv.
 #   python -m ctr_policy.experiments run experiments/budget100k.yaml --workers 2
@@ -35,6 +38,13 @@ blocks:
     vary:
       seed: [1]
       tubes: [paper2, paper3]
+  utd1_50k:  # round 3: a 50k budget (curriculum over 0.6 x 50k), one update per step
+    set:
+      total_steps: 50000
+      updates_per_step: 1.0
+    vary:
+      seed: [1]
+      tubes: [paper2, paper3, paper4]
   types:
     vary:
       seed: [1, 2]
