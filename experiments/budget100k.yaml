@@ -38,6 +38,13 @@ blocks:
     vary:
       seed: [1]
       tubes: [paper2, paper3]
+  dr_model:  # round 3, after the dr block's results: the tube parameters only (no tip noise, no delay)
+    set:
+      dr_curvature_scale: 0.2
+      dr_length_offset_mm: 2.0
+    vary:
+      seed: [1]
+      tubes: [paper2]
   utd1_50k:  # round 3: a 50k budget (curriculum over 0.6 x 50k), one update per step
     set:
       total_steps: 50000
