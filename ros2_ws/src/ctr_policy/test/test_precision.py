@@ -121,6 +121,23 @@ def test_fine_stage_settles_where_the_approach_controller_cannot():
     assert combined["held_median_error_mm"] < 0.01 and combined["held_success_rate"] >= alone["held_success_rate"]
 
 
+@pytest.mark.parametrize("n_tubes,fine_at_2mm", [(2, True), (3, False), (4, False)])
+def test_combined_controller_hands_over_at_the_radius_of_its_tube_count(n_tubes, fine_at_2mm):
+    """2 mm from the goal the fine stage has taken over on 2 tubes (3 mm radius) and not on 3 or 4
+    (1 mm), unless settings are given; the policy's actions pass through unchanged while it drives."""
+    env = BatchedCtrReach(f"paper{n_tubes}", num_envs=6, seed=4, full_reset=True)
+    obs = env.reset()
+    tip = env.tip_m
+    direction = np.random.default_rng(0).normal(size=tip.shape)
+    goal = tip + 0.002 * direction / np.linalg.norm(direction, axis=1, keepdims=True)
+    marker = np.full((len(tip), 2 * n_tubes), 0.125, dtype=np.float32)
+    for settings, fine in ((None, fine_at_2mm), (FineSettings(switch_radius_m=0.003, exit_radius_m=0.006), True)):
+        combined = PolicyWithFineApproach(lambda o, g: marker, n_tubes, settings=settings)
+        actions = combined.act(obs["observation"], goal)
+        assert combined.fine_mode.all() == fine and (~combined.fine_mode).all() == (not fine)
+        assert np.array_equal(actions, marker) == (not fine)
+
+
 def test_fine_stage_alone_probes_then_moves_toward_the_goal():
     env = BatchedCtrReach("paper2", num_envs=30, seed=10, full_reset=True)
     env.reset()

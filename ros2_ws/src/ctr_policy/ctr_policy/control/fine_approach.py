@@ -24,7 +24,8 @@ Combined (:class:`PolicyWithFineApproach`): the learned policy drives the robot 
 error falls within ``switch_radius_m``, then the fine stage takes over (the window is already
 filled by the policy's own approach motions, so no probing); back to the policy beyond
 ``exit_radius_m`` or when the fine stage stalls (no 10 % cut of its best error in
-``patience_steps``), for ``cooldown_steps``. The success rule noise cannot end early is the evaluation's
+``patience_steps``), for ``cooldown_steps``. The hand-over radius depends on the tube count when
+no settings are given (:func:`combined_settings`: 3 mm for 2 tubes, 1 mm for 3 and more). The success rule noise cannot end early is the evaluation's
 :class:`ctr_policy.evaluation.rollout.StopRule` (a filtered tip and a dwell), which applies to any
 controller. Tuning and figures: docs/precision.md.
 """
@@ -87,6 +88,20 @@ class FineSettings:
             raise ValueError(f"patience_steps must be >= 1 and cooldown_steps >= 0, got {self.patience_steps!r}, {self.cooldown_steps!r}")
         if not self.exit_radius_m >= self.switch_radius_m:
             raise ValueError(f"exit_radius_m: must be >= switch_radius_m ({self.switch_radius_m}), got {self.exit_radius_m!r}")
+
+
+# Hand-over radii of the combined controller by tube count: (switch_radius_m, exit_radius_m).
+# Chosen on the tuning seeds 101 / 102 and confirmed on the reported seeds 11 / 13 (docs/precision.md,
+# "Hand-over radius by tube count"): on 2 tubes the early 3 mm hand-over is better, on 3 and 4
+# tubes the 1 mm one (the slower fine stage then does not cost the far goals their last steps).
+HANDOVER_RADII_M = {2: (0.003, 0.006)}
+HANDOVER_RADII_DEFAULT_M = (0.001, 0.002)
+
+
+def combined_settings(n_tubes: int) -> FineSettings:
+    """The default :class:`FineSettings` of :class:`PolicyWithFineApproach` for ``n_tubes`` tubes."""
+    switch_m, exit_m = HANDOVER_RADII_M.get(int(n_tubes), HANDOVER_RADII_DEFAULT_M)
+    return FineSettings(switch_radius_m=switch_m, exit_radius_m=exit_m)
 
 
 class LocalJacobian:
@@ -190,7 +205,7 @@ class PolicyWithFineApproach:
 
     def __init__(self, policy_act, n_tubes: int, limits: StepLimits | None = None, settings: FineSettings | None = None):
         self.policy_act = policy_act
-        self.fine = FineApproach(n_tubes, limits, settings)
+        self.fine = FineApproach(n_tubes, limits, settings if settings is not None else combined_settings(n_tubes))
         self.settings = self.fine.settings
         self.fine_mode: np.ndarray | None = None
 
