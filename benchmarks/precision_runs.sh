@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates the evaluation JSONs of docs/precision.md (one file per tube set, seed, sampler and controller).
+# Regenerates the evaluation JSONs of docs/precision.md (one file per tube set, seed, sampler and controller,
+# scored at 1 mm, and the same episodes scored at 0.5 mm: *_tol0.5.json).
 # Usage: bash benchmarks/precision_runs.sh SEED [GOALS] [TUBES...]   (after `source scripts/env.sh`)
 set -euo pipefail
 seed=${1:?seed}; goals=${2:-1000}; shift 2 || true
@@ -10,10 +11,13 @@ for t in "${tubes[@]}"; do
   for sampler in joint workspace; do
     for c in policy jacobian policy+fine; do
       f="$out/${t}_seed${seed}_${goals}_${sampler}_${c/+/_}.json"
-      [ -s "$f" ] && continue
-      python -m ctr_policy.evaluate --policy "ros2_ws/src/ctr_policy/policies/$t.pt" --controller "$c" --goals "$goals" --seed "$seed" \
-        --tolerance-mm 1 --goal-sampler "$sampler" > "$f.tmp" && mv "$f.tmp" "$f"
-      echo "$(date +%T) $f"
+      for tol in 1 0.5; do
+        g=$f; [ "$tol" = 1 ] || g="${f%.json}_tol$tol.json"
+        [ -s "$g" ] && continue
+        python -m ctr_policy.evaluate --policy "ros2_ws/src/ctr_policy/policies/$t.pt" --controller "$c" --goals "$goals" --seed "$seed" \
+          --tolerance-mm "$tol" --goal-sampler "$sampler" > "$g.tmp" && mv "$g.tmp" "$g"
+        echo "$(date +%T) $g"
+      done
     done
   done
 done

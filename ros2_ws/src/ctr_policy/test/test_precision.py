@@ -133,6 +133,7 @@ def test_combined_controller_hands_over_at_the_radius_of_its_tube_count(n_tubes,
     marker = np.full((len(tip), 2 * n_tubes), 0.125, dtype=np.float32)
     for settings, fine in ((None, fine_at_2mm), (FineSettings(switch_radius_m=0.003, exit_radius_m=0.006), True)):
         combined = PolicyWithFineApproach(lambda o, g: marker, n_tubes, settings=settings)
+        assert combined.settings.probe_on_entry == (n_tubes == 2 or settings is not None)
         actions = combined.act(obs["observation"], goal)
         assert combined.fine_mode.all() == fine and (~combined.fine_mode).all() == (not fine)
         assert np.array_equal(actions, marker) == (not fine)

@@ -24,8 +24,8 @@ Combined (:class:`PolicyWithFineApproach`): the learned policy drives the robot 
 error falls within ``switch_radius_m``, then the fine stage takes over (the window is already
 filled by the policy's own approach motions, so no probing); back to the policy beyond
 ``exit_radius_m`` or when the fine stage stalls (no 10 % cut of its best error in
-``patience_steps``), for ``cooldown_steps``. The hand-over radius depends on the tube count when
-no settings are given (:func:`combined_settings`: 3 mm for 2 tubes, 1 mm for 3 and more). The success rule noise cannot end early is the evaluation's
+``patience_steps``), for ``cooldown_steps``. The hand-over depends on the tube count when no
+settings are given (:func:`combined_settings`: 3 mm for 2 tubes; 1 mm and no probe on entry for 3 and more). The success rule noise cannot end early is the evaluation's
 :class:`ctr_policy.evaluation.rollout.StopRule` (a filtered tip and a dwell), which applies to any
 controller. Tuning and figures: docs/precision.md.
 """
@@ -90,18 +90,19 @@ class FineSettings:
             raise ValueError(f"exit_radius_m: must be >= switch_radius_m ({self.switch_radius_m}), got {self.exit_radius_m!r}")
 
 
-# Hand-over radii of the combined controller by tube count: (switch_radius_m, exit_radius_m).
-# Chosen on the tuning seeds 101 / 102 and confirmed on the reported seeds 11 / 13 (docs/precision.md,
-# "Hand-over radius by tube count"): on 2 tubes the early 3 mm hand-over is better, on 3 and 4
-# tubes the 1 mm one (the slower fine stage then does not cost the far goals their last steps).
-HANDOVER_RADII_M = {2: (0.003, 0.006)}
-HANDOVER_RADII_DEFAULT_M = (0.001, 0.002)
+# Hand-over of the combined controller by tube count: FineSettings fields that differ from the
+# defaults. Chosen on the tuning seeds 101 / 102 and confirmed on the reported seeds 11 / 13
+# (docs/precision.md, "Hand-over by tube count"): on 2 tubes the early 3 mm hand-over (the
+# defaults) is better; on 3 and 4 tubes a 1 mm one, so that the slower fine stage does not cost the
+# far goals their last steps, and without the probe on entry, whose moves at the 1 mm edge kept a
+# filtered stop rule (window 5, dwell 3) from ending the episode on a true tip within tolerance.
+HANDOVER_BY_TUBES = {2: {}}
+HANDOVER_DEFAULT = {"switch_radius_m": 0.001, "exit_radius_m": 0.002, "probe_on_entry": False}
 
 
 def combined_settings(n_tubes: int) -> FineSettings:
     """The default :class:`FineSettings` of :class:`PolicyWithFineApproach` for ``n_tubes`` tubes."""
-    switch_m, exit_m = HANDOVER_RADII_M.get(int(n_tubes), HANDOVER_RADII_DEFAULT_M)
-    return FineSettings(switch_radius_m=switch_m, exit_radius_m=exit_m)
+    return FineSettings(**HANDOVER_BY_TUBES.get(int(n_tubes), HANDOVER_DEFAULT))
 
 
 class LocalJacobian:
