@@ -15,3 +15,7 @@ for spec in paper2:paper2-type4-exponential-seed1-14f70f07:paper2-type4-exponent
       --out "$out/$which"
   done
 done
+# block dr_model (tube parameters only), 2 tubes
+python -m ctr_policy.robustness --tubes paper2 --policy "$cells/paper2-type4-exponential-seed1-120cb4ca/policy.pt" --controllers policy \
+  --goals 100 --seed 11 --one-tube-scales --tip-noise-mm 0.1 0.25 0.5 --delays 1 2 --stop-window 5 --dwell-steps 3 \
+  --out "$out/dr_model"

@@ -7,12 +7,15 @@ from pathlib import Path
 
 HERE = Path(__file__).parent
 for tubes in ("paper2", "paper3"):
-    runs = {w: json.loads((HERE / w / f"robustness_{tubes}.json").read_text()) for w in ("nominal", "dr")}
+    runs = {w: json.loads((HERE / w / f"robustness_{tubes}.json").read_text()) for w in ("nominal", "dr", "dr_model")
+            if (HERE / w / f"robustness_{tubes}.json").exists()}
     print(f"\n#### {tubes}: 100 goals of seed 11, stop rule window 5 / dwell 3: reached / held @ 1 mm / held median (mm)\n")
-    print("| case | no randomisation (recipe, seed 1, 100k) | randomised (block dr, seed 1, 100k) |")
-    print("|---|---|---|")
-    for a, b in zip(runs["nominal"]["rows"], runs["dr"]["rows"]):
-        assert a["case"] == b["case"]
-        cells = [f"{100 * r['success_rate']:.0f} % / {100 * r['held_success_rate']:.0f} % / {r['held_median_error_mm']:.2f}"
-                 for r in (a["results"]["policy"], b["results"]["policy"])]
-        print(f"| {a['case']} | {cells[0]} | {cells[1]} |")
+    titles = {"nominal": "no randomisation (recipe, seed 1, 100k)", "dr": "full randomisation (block dr)",
+              "dr_model": "tube parameters only (block dr_model)"}
+    print("| case | " + " | ".join(titles[w] for w in runs) + " |")
+    print("|---" * (len(runs) + 1) + "|")
+    for rows in zip(*(runs[w]["rows"] for w in runs)):
+        assert len({r["case"] for r in rows}) == 1
+        cells = [f"{100 * r['results']['policy']['success_rate']:.0f} % / {100 * r['results']['policy']['held_success_rate']:.0f} % / "
+                 f"{r['results']['policy']['held_median_error_mm']:.2f}" for r in rows]
+        print(f"| {rows[0]['case']} | " + " | ".join(cells) + " |")
