@@ -292,9 +292,7 @@ class SimNode(Node):
         if request.randomize:
             self._set_state(*kinematics.sample_joints(self.tubes, self._rng))
         else:
-            self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
-        self._tip_msg = pose_stamped_msg(None, np.zeros(3))
-        self._set_state(*self._initial_joints())
+            self._set_state(*self._initial_joints())
         self._publish_state()
         return self._fill_joints(response, "reset to random joints" if request.randomize else "reset to initial joints")
 

@@ -201,6 +201,10 @@ def test_services(harness):
 
     random_reset = harness.call(ResetRobot, "reset_robot", ResetRobot.Request(randomize=True))
     assert random_reset.success and kinematics.extensions_feasible(TUBES, np.array(random_reset.extension_m))
+    # random joints, not the initial ones, and the sim's state is what the response says
+    assert not np.allclose(random_reset.extension_m, reset.extension_m)
+    np.testing.assert_array_equal(harness.sim.extension_m, random_reset.extension_m)
+    np.testing.assert_array_equal(harness.sim.rotation_rad, random_reset.rotation_rad)
 
     good = harness.call(SetJoints, "set_joints", SetJoints.Request(rotation_rad=[0.1, 0.2, 0.3], extension_m=[-0.05, -0.03, -0.01]))
     assert good.success and good.message == "applied"
