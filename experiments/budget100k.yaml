@@ -9,6 +9,11 @@
 # with one update per step (block `utd1_50k`: the ``>= 95 % within 50k'' target with the schedule
 # following that budget). Queue order of round 3 set by hand: types seed 1, utd1_50k, recipe seed 3,
 # types seed 2.
+# Round 4 (issue #11): type 3 adapted its sigma only once every 10 episode batches (about 8 times
+# in a 100k run, by 1 % each: not adaptive at all); it now adapts once every 50 gradient updates as
+# stable-baselines. Its cells were retrained (the earlier ones are in
+# docs/results/budget100k/type3_legacy_adaptation/, `--param-adapt-updates 0` reproduces them), and
+# seeds 2 and 3 of types 1-3 added.
 # The tolerance curriculum follows the budget (decay over 0.6 x 100k). In-training evaluation:
 # 500 held-out goals of the eval seed every 10k steps, so the 50k figure is read from progress.csv.
 #   python -m ctr_policy.experiments run experiments/budget100k.yaml --workers 2
@@ -52,9 +57,9 @@ blocks:
     vary:
       seed: [1]
       tubes: [paper2, paper3, paper4]
-  types:
+  types:  # round 4 (2026-12-20): seeds 1-3; type 3 retrained with its sigma adapted every 50 updates
     vary:
-      seed: [1, 2]
+      seed: [1, 2, 3]
       noise_type: [type1, type2, type3, type4]
       tubes: [paper2, paper3, paper4]
   utd1:

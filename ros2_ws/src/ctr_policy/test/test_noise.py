@@ -64,3 +64,42 @@ def test_type3_parameter_noise_skips_layer_norm_and_adapts():
 def test_unknown_noise_type_is_rejected():
     with pytest.raises(ValueError, match="noise_type"):
         make_action_noise("type5", 2, ROT, EXT, NoiseSettings(), np.random.default_rng())
+
+
+@pytest.mark.parametrize("adapt_updates, adapt_interval, batches, expected", [
+    (50, 10, 3, 3 * 40 // 50),  # 40 updates per batch: once every 50 updates
+    (7, 10, 3, 3 * 40 // 7),
+    (0, 2, 4, 2),  # the legacy rule: once every 2 episode batches
+])
+def test_type3_sigma_adapts_once_every_param_adapt_updates(tmp_path, adapt_updates, adapt_interval, batches, expected):
+    """The trainer adapts type 3's sigma on the update count (stable-baselines' rule), not once per
+    many episode batches: the earlier rule moved sigma by about 8 % in a whole 100k-step run."""
+    import dataclasses
+
+    from ctr_policy.learning.train import Trainer
+    from ctr_policy.testing.policy_factories import small_train_config
+
+    config = dataclasses.replace(small_train_config(tmp_path), noise_type="type3", param_adapt_updates=adapt_updates,
+                                 param_adapt_interval=adapt_interval)
+    trainer = Trainer(config)
+    assert any(isinstance(m, torch.nn.LayerNorm) for m in trainer.agent.actor.modules())
+    distances = []
+    adapt = trainer.param_noise.adapt
+    trainer.param_noise.adapt = lambda actor, x: distances.append(adapt(actor, x)) or distances[-1]
+    sigma = trainer.param_noise.sigma
+    for _ in range(batches):
+        trainer.collect_episodes()
+        trainer.train_batch(40)
+    assert len(distances) == expected
+    factors = [1 / 1.01 if d > config.param_sigma else 1.01 for d in distances]
+    assert trainer.param_noise.sigma == pytest.approx(sigma * np.prod(factors))
+
+
+def test_type3_actor_layer_norm_can_be_switched_off(tmp_path):
+    import dataclasses
+
+    from ctr_policy.learning.train import Trainer
+    from ctr_policy.testing.policy_factories import small_train_config
+
+    config = dataclasses.replace(small_train_config(tmp_path), noise_type="type3", param_noise_layer_norm=False)
+    assert not any(isinstance(m, torch.nn.LayerNorm) for m in Trainer(config).agent.actor.modules())

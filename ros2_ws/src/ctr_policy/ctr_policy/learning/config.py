@@ -53,7 +53,9 @@ class TrainConfig:
     ou_sigma_extension_m: float = _f(0.00021, "type 4 extension sigma (m per step)")
     ou_theta: float = _f(0.3, "type 4 mean-reversion rate")
     param_sigma: float = _f(0.24, "type 3 initial weight std and target action distance (normalised units)")
-    param_adapt_interval: int = _f(10, "type 3: adapt sigma every this many episode batches")
+    param_adapt_updates: int = _f(50, "type 3: adapt sigma once every this many gradient updates (stable-baselines' param_noise_adaption_interval; 0 = the legacy rule of param_adapt_interval)")
+    param_adapt_interval: int = _f(10, "type 3, legacy rule (only with param_adapt_updates 0): adapt sigma once every this many episode batches; it adapted sigma about 8 times in a 100k-step run, and reproduces the type-3 cells trained before 2026-12-20")
+    param_noise_layer_norm: bool = _f(True, "type 3: a LayerNorm after every hidden layer of the actor, as Plappert et al. (2017) (False: the plain actor of types 1, 2 and 4)")
     tolerance_schedule: str = _f("exponential", "goal tolerance schedule: constant, linear or exponential (the paper trains at a constant 1 mm and proposes a decay)")
     tolerance_initial_mm: float = _f(10.0, "training goal tolerance at step 0 (mm; paper: constant 1 mm)")
     tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
@@ -122,7 +124,7 @@ _INT_MINIMUM = {
     "total_steps": 1, "num_envs": 1, "batch_size": 1, "eval_interval": 1, "eval_goals": 1, "checkpoint_interval": 1,
     "buffer_size": 1, "param_adapt_interval": 1, "threads": 1, "policy_delay": 1,
     "episode_steps": 0, "future_k": 0, "warmup_steps": 0, "seed": 0, "eval_seed": 0, "lr_decay_start_steps": 0,
-    "tolerance_decay_steps": 0, "dr_command_delay_steps": 0,
+    "tolerance_decay_steps": 0, "dr_command_delay_steps": 0, "param_adapt_updates": 0,
 }
 _POSITIVE = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m", "ou_theta",
              "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "lr_final_scale", "target_noise_clip", "eval_tolerance_mm")

@@ -147,7 +147,7 @@ class Trainer:
             action_l2=c.action_l2, action_l2_preactivation=c.action_l2_preactivation,
             twin_critics=c.twin_critics, target_noise=c.target_policy_noise, target_noise_clip=c.target_noise_clip,
             policy_delay=c.policy_delay, policy_average_tau=c.policy_average_tau, goal_delta_input=c.goal_delta_input,
-            fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=window_lengths_m, layer_norm=(c.noise_type == "type3"),
+            fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=window_lengths_m, layer_norm=(c.noise_type == "type3" and c.param_noise_layer_norm),
         )
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
         self.buffer = HerReplayBuffer(env.obs_dim, 3, env.action_dim, env.max_episode_steps, c.buffer_size, future_k=c.future_k, seed=c.seed + 1)
@@ -217,15 +217,22 @@ class Trainer:
         """``count`` DDPG updates on HER-relabelled minibatches."""
         critic_loss = actor_loss = None
         self.agent.set_learning_rate_scale(self.config.learning_rate_scale(self.env_steps))
+        every = self.config.param_adapt_updates
         for _ in range(count):
             critic_loss, actor_loss = self.agent.update(self.buffer.sample(self.config.batch_size, self.tolerance_m))
-        self.updates += count
+            self.updates += 1
+            if self.param_noise is not None and every > 0 and self.updates % every == 0:
+                self.adapt_param_noise()
         if critic_loss is not None:
             self.last_losses = (float(critic_loss), float(actor_loss))
-        if self.param_noise is not None and self.episodes // self.env.num_envs % self.config.param_adapt_interval == 0:
-            batch = self.buffer.sample(self.config.batch_size, self.tolerance_m)
-            x, *_ = self.agent.batch_tensors(batch)
-            self.param_noise.adapt(self.agent.actor, x)
+        if self.param_noise is not None and every == 0 and self.episodes // self.env.num_envs % self.config.param_adapt_interval == 0:
+            self.adapt_param_noise()
+
+    def adapt_param_noise(self) -> None:
+        """One step of type 3's sigma adaptation (Eq. 15), measured on a replay minibatch."""
+        batch = self.buffer.sample(self.config.batch_size, self.tolerance_m)
+        x, *_ = self.agent.batch_tensors(batch)
+        self.param_noise.adapt(self.agent.actor, x)
 
     def evaluate(self, actor=None) -> dict:
         """The held-out evaluation of ``actor`` (default: the one that is saved, ``agent.policy_actor``)."""
