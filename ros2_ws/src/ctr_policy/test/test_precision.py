@@ -139,6 +139,24 @@ def test_combined_controller_hands_over_at_the_radius_of_its_tube_count(n_tubes,
         assert np.array_equal(actions, marker) == (not fine)
 
 
+def test_a_new_goal_restarts_the_stall_watch_of_the_combined_controller():
+    """A robot that does not move stalls the fine stage for a fixed goal (back to the policy after
+    ``patience_steps``), but not while the goal moves on every step, as a path's waypoints do: the
+    best error of the previous goal is not held against the next one."""
+    env = BatchedCtrReach("paper3", num_envs=4, seed=4, full_reset=True)
+    obs = env.reset()["observation"]
+    tip = env.tip_m.copy()
+    settings = FineSettings(switch_radius_m=0.003, exit_radius_m=0.006, patience_steps=5, probe_on_entry=False)
+    offsets = (np.array([0.002, 0.0, 0.0]), np.array([0.0, 0.002, 0.0]))
+    idle = lambda o, g: np.zeros((len(tip), 6), np.float32)  # noqa: E731
+    fixed, moving = PolicyWithFineApproach(idle, 3, settings=settings), PolicyWithFineApproach(idle, 3, settings=settings)
+    for k in range(settings.patience_steps + 3):
+        fixed.act(obs, tip + offsets[0])
+        moving.act(obs, tip + offsets[k % 2])
+    assert not fixed.fine_mode.any()
+    assert moving.fine_mode.all()
+
+
 def test_fine_stage_alone_probes_then_moves_toward_the_goal():
     env = BatchedCtrReach("paper2", num_envs=30, seed=10, full_reset=True)
     env.reset()
