@@ -13,7 +13,7 @@
 # in a 100k run, by 1 % each: not adaptive at all); it now adapts once every 50 gradient updates as
 # stable-baselines. Its cells were retrained (the earlier ones are in
 # docs/results/budget100k/type3_legacy_adaptation/, `--param-adapt-updates 0` reproduces them), and
-# seeds 2 and 3 of types 1-3 added.
+# seeds 2 and 3 of types 1-3 added; seeds 2 and 3 of utd1_50k (the >= 95 % within 50k target).
 # The tolerance curriculum follows the budget (decay over 0.6 x 100k). In-training evaluation:
 # 500 held-out goals of the eval seed every 10k steps, so the 50k figure is read from progress.csv.
 #   python -m ctr_policy.experiments run experiments/budget100k.yaml --workers 2
@@ -50,12 +50,12 @@ blocks:
     vary:
       seed: [1]
       tubes: [paper2]
-  utd1_50k:  # round 3: a 50k budget (curriculum over 0.6 x 50k), one update per step
+  utd1_50k:  # round 3: a 50k budget (curriculum over 0.6 x 50k), one update per step; seeds 2-3 in round 4
     set:
       total_steps: 50000
       updates_per_step: 1.0
     vary:
-      seed: [1]
+      seed: [1, 2, 3]
       tubes: [paper2, paper3, paper4]
   types:  # round 4 (2026-12-20): seeds 1-3; type 3 retrained with its sigma adapted every 50 updates
     vary:

@@ -139,22 +139,33 @@ def test_combined_controller_hands_over_at_the_radius_of_its_tube_count(n_tubes,
         assert np.array_equal(actions, marker) == (not fine)
 
 
-def test_a_new_goal_restarts_the_stall_watch_of_the_combined_controller():
-    """A robot that does not move stalls the fine stage for a fixed goal (back to the policy after
-    ``patience_steps``), but not while the goal moves on every step, as a path's waypoints do: the
-    best error of the previous goal is not held against the next one."""
-    env = BatchedCtrReach("paper3", num_envs=4, seed=4, full_reset=True)
-    obs = env.reset()["observation"]
-    tip = env.tip_m.copy()
-    settings = FineSettings(switch_radius_m=0.003, exit_radius_m=0.006, patience_steps=5, probe_on_entry=False)
-    offsets = (np.array([0.002, 0.0, 0.0]), np.array([0.0, 0.002, 0.0]))
-    idle = lambda o, g: np.zeros((len(tip), 6), np.float32)  # noqa: E731
-    fixed, moving = PolicyWithFineApproach(idle, 3, settings=settings), PolicyWithFineApproach(idle, 3, settings=settings)
-    for k in range(settings.patience_steps + 3):
-        fixed.act(obs, tip + offsets[0])
-        moving.act(obs, tip + offsets[k % 2])
-    assert not fixed.fine_mode.any()
-    assert moving.fine_mode.all()
+def test_the_stall_watch_of_the_combined_controller_follows_a_moving_goal():
+    """On a path (a new goal every few steps) the fine stage stays in control while it closes on
+    each waypoint: the best error of the last waypoint is not held against the next one. A robot
+    that cannot move still stalls and goes back to the policy."""
+    n_tubes, steps_per_waypoint = 3, 6
+    settings = FineSettings(switch_radius_m=0.003, exit_radius_m=0.006)
+    env = BatchedCtrReach(f"paper{n_tubes}", num_envs=4, seed=4, full_reset=True)
+    obs = env.reset()
+    start = env.tip_m.copy()
+    direction = np.random.default_rng(1).normal(size=start.shape)
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    idle = lambda o, g: np.zeros((len(start), 2 * n_tubes), np.float32)  # noqa: E731
+    follower = PolicyWithFineApproach(idle, n_tubes, settings=settings)
+    in_fine = []
+    for k in range(1, 9):
+        env.goal_m[:] = start + 0.0005 * k * direction
+        for _ in range(steps_per_waypoint):
+            obs = env.observe()
+            env.apply_actions(follower.act(obs["observation"], obs["desired_goal"]))
+            in_fine.append(follower.fine_mode.copy())
+    assert np.all(in_fine), np.mean(in_fine, axis=1)
+    assert np.all(goal_errors_m(env.tip_m, env.goal_m) < 0.5e-3)
+    stuck = PolicyWithFineApproach(idle, n_tubes, settings=settings)
+    still = env.observe()["observation"]  # the robot is never stepped: no command has an effect
+    for k in range(settings.patience_steps + 2):
+        stuck.act(still, env.tip_m + 0.001 * direction * (1 + 0.01 * k))
+    assert not stuck.fine_mode.any()
 
 
 def test_fine_stage_alone_probes_then_moves_toward_the_goal():

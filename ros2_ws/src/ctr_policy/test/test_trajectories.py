@@ -83,3 +83,8 @@ def test_offline_tracker_follows_with_a_jacobian_policy():
     follower, tips = track_offline(JacobianPolicy(paper_tubes(2)), paper_tubes(2), waypoints, tolerance_m=1e-3, steps_per_waypoint=20)
     assert follower.done and len(follower.errors_m) == 12 and len(tips) > 12
     assert max(follower.errors_m) < 1e-3, follower.errors_m
+    from ctr_policy.evaluation.track_shapes import path_metrics_mm
+
+    strict = path_metrics_mm(follower, tips, waypoints, tolerance_m=1e-5, settle_steps=0)
+    errors = np.asarray(follower.errors_m)
+    assert strict["within_1mm"] == 12 and strict["reached"] == int(np.sum(errors <= 1e-5)) < 12

@@ -24,7 +24,8 @@ Combined (:class:`PolicyWithFineApproach`): the learned policy drives the robot 
 error falls within ``switch_radius_m``, then the fine stage takes over (the window is already
 filled by the policy's own approach motions, so no probing); back to the policy beyond
 ``exit_radius_m`` or when the fine stage stalls (no 10 % cut of its best error in
-``patience_steps``; a new goal, such as the next waypoint of a path, restarts that watch), for
+``patience_steps``, counted from the error at which the goal last changed, so a path's next
+waypoint is not judged by the error reached on the last one), for
 ``cooldown_steps``. The hand-over depends on the tube count when no
 settings are given (:func:`combined_settings`: 3 mm for 2 tubes; 1 mm and no probe on entry for 3 and more). The success rule noise cannot end early is the evaluation's
 :class:`ctr_policy.evaluation.rollout.StopRule` (a filtered tip and a dwell), which applies to any
@@ -227,11 +228,12 @@ class PolicyWithFineApproach:
             self.fine.observe(obs)
         goal = np.asarray(goal_m, dtype=float)
         error = np.linalg.norm(goal - tip, axis=1)
-        # A new goal (the next waypoint of a path) starts a new stall watch: the best error so far
-        # belongs to the old goal, and a fine stage that is closing on the new one has not stalled.
+        # A new goal (the next waypoint of a path) resets the error the stall watch must cut by 10 %
+        # to the error at that moment: the best error of the old goal is not held against the new
+        # one, while the steps since the last cut keep counting (a stuck robot still stalls).
         moved = np.any(goal != self._goal_m, axis=1)
         self._goal_m = goal.copy()
-        self._best_m = np.where(moved, np.inf, self._best_m)
+        self._best_m = np.where(moved, error, self._best_m)
         improved = error < 0.9 * self._best_m
         self._best_m = np.where(self.fine_mode & improved, error, self._best_m)
         self._since_best = np.where(self.fine_mode & ~improved, self._since_best + 1, 0)

@@ -66,7 +66,7 @@ def track_offline(policy, tubes, waypoints_m: np.ndarray, tolerance_m: float = 1
 
 
 def path_metrics_mm(follower: PathFollower, tips_m: np.ndarray, waypoints_m: np.ndarray, tolerance_m: float, settle_steps: int) -> dict:
-    """Waypoints reached, the settled error on the last waypoint and the tip's distance to the path (mm).
+    """Waypoints reached (within ``tolerance_m`` and within 1 mm), the settled error on the last waypoint and the tip's distance to the path (mm).
 
     The distance to the path is taken over every tip from the moment the first waypoint was left
     to the end of the path (the approach from the start pose is not part of the path).
@@ -77,6 +77,7 @@ def path_metrics_mm(follower: PathFollower, tips_m: np.ndarray, waypoints_m: np.
     distance = distance_to_path_m(tips_m[first:end], waypoints_m) * 1e3
     return {
         "reached": int(np.sum(errors <= tolerance_m)),
+        "within_1mm": int(np.sum(errors <= 1e-3)),
         "settled_error_mm": float(np.linalg.norm(tips_m[-1] - follower.waypoints_m[-1]) * 1e3),
         "path_distance_mean_mm": float(distance.mean()),
         "path_distance_max_mm": float(distance.max()),
@@ -85,10 +86,10 @@ def path_metrics_mm(follower: PathFollower, tips_m: np.ndarray, waypoints_m: np.
 
 def markdown_table(rows: list[dict], title: str) -> str:
     lines = [f"### {title}", "", "| Shape | Mean (mm) | Std (mm) | Max (mm) | Waypoints | Reached within tolerance | Settled on the last (mm) "
-             "| Tip to path: mean / max (mm) |", "|---|---|---|---|---|---|---|---|"]
+             "| Within 1 mm | Tip to path: mean / max (mm) |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['shape']} | {r['mean_mm']:.2f} | {r['std_mm']:.2f} | {r['max_mm']:.2f} | {r['waypoints']} | "
-                     f"{r['reached']}/{r['waypoints']} | {r['settled_error_mm']:.3f} | {r['path_distance_mean_mm']:.2f} / {r['path_distance_max_mm']:.2f} |")
+                     f"{r['reached']}/{r['waypoints']} | {r['settled_error_mm']:.3f} | {r['within_1mm']}/{r['waypoints']} | {r['path_distance_mean_mm']:.2f} / {r['path_distance_max_mm']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
