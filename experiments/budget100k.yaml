@@ -57,6 +57,12 @@ blocks:
     vary:
       seed: [1, 2, 3]
       tubes: [paper2, paper3, paper4]
+  lr_decay:  # round 4, late (issue #14, 2 tubes): learning rates decay linearly to 0.1x over the last 40k steps, after the curriculum (result: lower than the recipe on every seed, not kept)
+    set:
+      lr_decay_start_steps: 60000
+    vary:
+      seed: [1, 2, 3]
+      tubes: [paper2]
   types:  # round 4 (2026-12-20): seeds 1-3; type 3 retrained with its sigma adapted every 50 updates
     vary:
       seed: [1, 2, 3]
