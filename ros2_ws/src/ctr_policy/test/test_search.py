@@ -259,9 +259,10 @@ def test_workers_share_a_postgres_study_prune_and_survive_a_killed_worker(postgr
                 killed = running[0].number
             else:
                 os.kill(b.pid, signal.SIGCONT)  # it had just finished the trial: wait for its next one
-        at_kill = len(trials())
-        assert at_kill <= n_trials - 2, f"only {n_trials - at_kill} trials left after the kill: too few for the grace period"
-        # the survivor marks the dead worker's trial FAIL (heartbeat older than the grace period)
+        # However much of the study is left (B may be caught late, with 0 or 1 trials to go), the survivor
+        # marks the dead worker's trial FAIL once its heartbeat is older than the grace period: at its next
+        # trial start, or, with the study full, while it waits one grace period (search.close_stale_trials).
+        assert len(trials()) <= n_trials
         wait_until(lambda: [t for t in trials((TrialState.FAIL,)) if t.number == killed], 120, f"killed trial {killed} to be FAIL", [a],
                    interval_s=0.1)
         assert a.wait(timeout=150) == 0
