@@ -62,6 +62,16 @@ def mutate(data: bytes, draw) -> bytes:
     return bytes(raw[:i]) + draw(st.binary(min_size=1, max_size=40)) + bytes(raw[i:])
 
 
+def same_json(a: bytes, b: bytes) -> bool:
+    """True when both byte strings parse as JSON to the same value."""
+    import json
+
+    try:
+        return json.loads(a) == json.loads(b)
+    except ValueError:  # UnicodeDecodeError is a ValueError too
+        return False
+
+
 def no_torch_advice(message: str) -> None:
     assert "weights_only" not in message and "Traceback" not in message
 
@@ -73,8 +83,8 @@ def test_fuzz_resume_from_damaged_unit_files_is_refused(saved_run, tmp_path_fact
     target = run / "checkpoints" / "current" / which
     original = target.read_bytes()
     damaged = mutate(original, data.draw)
-    if damaged == original:
-        return
+    if damaged == original or (which == "manifest.json" and same_json(damaged, original)):
+        return  # not damage: the same bytes, or a manifest that still says the same (a trailing newline cut off)
     target.write_bytes(damaged)
     trainer = Trainer(small_train_config(run))
     with pytest.raises(CheckpointError) as info:
