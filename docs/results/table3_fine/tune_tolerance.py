@@ -14,7 +14,7 @@ import numpy as np
 from ctr_policy.control.controllers import make_controller
 from ctr_policy.control.trajectories import SHAPES, paper_plane_z_m, shape_waypoints, tracking_stats_mm
 from ctr_policy.deploy.policy_io import load_policy
-from ctr_policy.evaluation.track_shapes import track_offline
+from ctr_policy.evaluation.track_shapes import path_metrics_mm, track_offline
 from ctr_sim.limits import StepLimits
 from ctr_sim.tubes import tubes_from_dict
 
@@ -32,10 +32,11 @@ for name in ("paper2", "paper3", "paper4"):
         means, maxima, reached = [], [], []
         for shape in SHAPES:
             waypoints = shape_waypoints(shape, tubes, z_m=z_m)
-            follower, _ = track_offline(policy, tubes, waypoints, tol_mm * 1e-3, 10, 300, controller=controller)
+            follower, tips = track_offline(policy, tubes, waypoints, tol_mm * 1e-3, 10, 300, controller=controller)
             stats = tracking_stats_mm(follower.errors_m)
-            means.append(stats["mean_mm"]), maxima.append(stats["max_mm"])
-            reached.append(int(np.sum(np.asarray(follower.errors_m) <= 1e-3)))
+            means.append(stats["mean_mm"])
+            maxima.append(stats["max_mm"])
+            reached.append(path_metrics_mm(follower, tips, waypoints, tol_mm * 1e-3, 0)["within_1mm"])
         scores[tol_mm] = float(np.mean(means))
         print(f"{name} z {z_m * 1e3:.0f} mm tolerance {tol_mm:g} mm: mean per shape {[round(m, 3) for m in means]} "
               f"max {[round(m, 2) for m in maxima]} within 1 mm {reached} -> score {scores[tol_mm]:.3f}", flush=True)

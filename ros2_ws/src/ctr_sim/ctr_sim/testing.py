@@ -237,20 +237,15 @@ def wait_until(condition: Callable[[], object], timeout_s: float, what: str | Ca
     procs = list(procs)
     last_error = None
     while True:
+        # exits are read before the look: a process that made the condition true and then exited is
+        # seen succeeding, not failing
+        exited = next(filter(None, (_exited(p) for p in procs)), None)
         try:
             result = condition()
         except retry_on as exc:
             result, last_error = None, exc
         if result:
             return result
-        exited = next(filter(None, (_exited(p) for p in procs)), None)
-        if exited:  # the process may have made the condition true just before it exited: one last look
-            try:
-                result = condition()
-            except retry_on as exc:
-                result, last_error = None, exc
-            if result:
-                return result
         if exited or time.monotonic() > deadline:
             text = what() if callable(what) else what
             reason = exited or f"timed out after {timeout_s:g} s"
