@@ -77,6 +77,24 @@ def _as_array(values: Sequence[float], name: str, n_tubes: int, allow_empty: boo
     return arr
 
 
+def _within_limits(rotation_delta_rad, extension_delta_m, n_tubes: int, limits: StepLimits) -> CommandCheck | None:
+    """The usual command (n finite values each, all within the limits) accepted in Python floats,
+    a fraction of the NumPy path's cost on n values; None for anything else, which the full rules
+    of :func:`validate_joint_delta` then judge (and word)."""
+    try:
+        rotation = [float(v) for v in rotation_delta_rad]
+        extension = [float(v) for v in extension_delta_m]
+    except (TypeError, ValueError):
+        return None
+    if len(rotation) != n_tubes or len(extension) != n_tubes:
+        return None
+    rotation_limit, extension_limit = limits.rotation_rad * (1.0 + 1e-12), limits.extension_m * (1.0 + 1e-12)
+    # `not (|v| <= limit)` is also true for NaN, so a non-finite value takes the full path
+    if any(not (abs(v) <= rotation_limit) for v in rotation) or any(not (abs(v) <= extension_limit) for v in extension):
+        return None
+    return CommandCheck(True, np.array(rotation), np.array(extension))
+
+
 def validate_joint_delta(
     rotation_delta_rad: Sequence[float],
     extension_delta_m: Sequence[float],
@@ -87,6 +105,9 @@ def validate_joint_delta(
     """Check one joint-delta command; see the module docstring for the rules."""
     if policy not in OVER_LIMIT_POLICIES:
         raise ValueError(f"over_limit_policy: must be one of {OVER_LIMIT_POLICIES}, got {policy!r}")
+    within = _within_limits(rotation_delta_rad, extension_delta_m, n_tubes, limits)
+    if within is not None:
+        return within
     problems: list[str] = []
     rot = _as_array(rotation_delta_rad, "rotation_delta_rad", n_tubes, True, problems)
     ext = _as_array(extension_delta_m, "extension_delta_m", n_tubes, True, problems)

@@ -52,12 +52,19 @@ __all__ = [
     "backbone_points",
 ]
 
+_SCALAR_MAX = 8  # up to this many values, one robot's joints take the Python-float paths below
+_TWO_PI = 2.0 * math.pi
 _CHUNK = 4096  # samples per chunk: keeps ~20 temporaries of 32 KiB each in L2 cache
 
 
 def wrap_angle_rad(alpha: np.ndarray) -> np.ndarray:
     """Wrap angles (rad) to the half-open interval (-pi, pi]."""
     alpha = np.asarray(alpha)
+    if alpha.ndim == 1 and alpha.size <= _SCALAR_MAX and alpha.dtype == np.float64:
+        # One robot's joints (the nodes' per-command path): Python floats, the same IEEE operations
+        # as np.mod (fmod with the sign of the divisor), so the same bits, at a third of the cost.
+        out = [(a + math.pi) % _TWO_PI - math.pi for a in alpha.tolist()]
+        return np.array([math.pi if w == -math.pi else w for w in out])
     wrapped = np.mod(alpha + np.pi, 2.0 * np.pi) - np.pi  # in [-pi, pi)
     return np.where(wrapped == -np.pi, np.pi, wrapped).astype(alpha.dtype if alpha.dtype.kind == "f" else float)
 
@@ -80,9 +87,13 @@ def project_extensions(tubes: TubeSet, beta: np.ndarray) -> np.ndarray:
     projection is idempotent (all property-tested). It is not the Euclidean projection: the
     outer tube has priority.
     """
+    n = tubes.n_tubes
+    if isinstance(beta, np.ndarray) and beta.shape == (n,) and beta.dtype == np.float64 and n <= _SCALAR_MAX:
+        values = beta.tolist()
+        if all(b == b for b in values):  # no NaN (Python's min / max do not propagate it)
+            return _project_extensions_one(tubes.lengths_m, values)
     beta = np.array(beta, dtype=np.result_type(beta, np.float32), copy=True)
     lengths = _lengths(tubes, beta.dtype)
-    n = tubes.n_tubes
     if beta.shape[-1:] != (n,):
         raise ValueError(f"beta: expected last dimension {n} (one extension per tube), got shape {beta.shape}")
     beta[..., n - 1] = np.clip(beta[..., n - 1], -lengths[n - 1], 0.0)
@@ -91,6 +102,22 @@ def project_extensions(tubes: TubeSet, beta: np.ndarray) -> np.ndarray:
         lower = upper - (lengths[i] - lengths[i + 1])
         beta[..., i] = np.minimum(np.maximum(beta[..., i], lower), upper)
     return beta
+
+
+def _project_extensions_one(lengths_m: tuple[float, ...], beta: list[float]) -> np.ndarray:
+    """:func:`project_extensions` of one robot's extensions (m, no NaN) in Python floats: the same
+    clips in the same order, so the same bits at a fraction of the cost of NumPy on n values."""
+    n = len(beta)
+    out = beta[:]
+    b, lower = out[n - 1], -lengths_m[n - 1]
+    out[n - 1] = lower if b < lower else (0.0 if b > 0.0 else b)  # np.clip keeps x on a tie (-0.0 stays)
+    for i in range(n - 2, -1, -1):
+        upper = out[i + 1]
+        lower = upper - (lengths_m[i] - lengths_m[i + 1])
+        b = out[i]
+        b = b if b > lower else lower  # np.maximum and np.minimum take the second operand on a tie
+        out[i] = b if b < upper else upper
+    return np.array(out)
 
 
 def extensions_feasible(tubes: TubeSet, beta: np.ndarray, atol_m: float = 1e-12) -> np.ndarray:

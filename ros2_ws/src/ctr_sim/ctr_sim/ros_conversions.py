@@ -47,16 +47,25 @@ def joints_from_joint_state(msg: JointState, n_tubes: int) -> tuple[np.ndarray, 
 
     Raises ValueError naming the missing joint when ``msg`` lacks one.
     """
-    index = {name: i for i, name in enumerate(msg.name)}
-    if len(msg.position) != len(msg.name):
-        raise ValueError(f"position: {len(msg.position)} entries for {len(msg.name)} names")
-    values = []
-    for name in joint_names(n_tubes):
-        if name not in index:
-            raise ValueError(f"name: joint {name!r} missing from joint_states")
-        values.append(msg.position[index[name]])
-    arr = np.asarray(values, dtype=float)
+    names = tuple(msg.name)
+    position = msg.position
+    if len(position) != len(names):
+        raise ValueError(f"position: {len(position)} entries for {len(names)} names")
+    order = _JOINT_ORDER.get((names, n_tubes))
+    if order is None:  # a name list not seen before (a publisher sends the same one every time)
+        index = {name: i for i, name in enumerate(names)}
+        for name in joint_names(n_tubes):
+            if name not in index:
+                raise ValueError(f"name: joint {name!r} missing from joint_states")
+        order = [index[name] for name in joint_names(n_tubes)]
+        if len(_JOINT_ORDER) >= 64:  # bounded: a publisher that varies its names cannot grow it
+            _JOINT_ORDER.clear()
+        _JOINT_ORDER[(names, n_tubes)] = order
+    arr = np.array([position[i] for i in order], dtype=float)
     return arr[:n_tubes], arr[n_tubes:]
+
+
+_JOINT_ORDER: dict[tuple[tuple[str, ...], int], list[int]] = {}  # (names, n_tubes) -> position index per joint
 
 
 def point_msg(xyz: Sequence[float]) -> Point:

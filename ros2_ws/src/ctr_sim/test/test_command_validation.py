@@ -4,9 +4,12 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ctr_sim import kinematics
 from ctr_sim.command_validation import (
+    DEFAULT_LIMITS,
     StepLimits,
     default_initial_joints,
     parameter_problem,
@@ -90,3 +93,38 @@ def test_bad_parameters_are_named(name, value):
                                         ("command_timeout_s", 0.0), ("over_limit_policy", "reject"), ("seed", 3)])
 def test_good_parameters_pass(name, value):
     assert parameter_problem(name, value) is None
+
+
+
+def _commands(limit: float):
+    """Lists of about one per tube, mostly within +-1.5 x the limit (both sides of it), with specials."""
+    value = st.one_of(st.floats(-1.5, 1.5).map(lambda x: x * limit), st.sampled_from([limit, -limit, 0.0, -0.0]),
+                      st.floats(allow_nan=True, allow_infinity=True))
+    return st.lists(value, min_size=0, max_size=5)
+
+
+@settings(max_examples=600, deadline=None)
+@given(st.integers(1, 4), st.data(), st.sampled_from(["clip", "reject"]))
+def test_the_python_float_path_of_usual_commands_decides_as_the_full_rules(n, data, policy):
+    """validate_joint_delta's shortcut for n finite in-limit values (command_validation._within_limits)
+    gives the same outcome, arrays and problems as the full NumPy rules on any input."""
+    from ctr_sim import command_validation
+
+    lengths = st.sampled_from([n, n, n, 0, n + 1, max(n - 1, 0)])
+    rotation = data.draw(_commands(DEFAULT_LIMITS.rotation_rad), label="rotation")
+    extension = data.draw(_commands(DEFAULT_LIMITS.extension_m), label="extension")
+    size_r, size_e = data.draw(lengths), data.draw(lengths)
+    rotation = (rotation * (size_r // max(len(rotation), 1) + 1))[:size_r] if rotation else [0.0] * size_r
+    extension = (extension * (size_e // max(len(extension), 1) + 1))[:size_e] if extension else [0.0] * size_e
+    fast = validate_joint_delta(rotation, extension, n, DEFAULT_LIMITS, policy)
+    shortcut = command_validation._within_limits
+    command_validation._within_limits = lambda *args: None
+    try:
+        full = validate_joint_delta(rotation, extension, n, DEFAULT_LIMITS, policy)
+    finally:
+        command_validation._within_limits = shortcut
+    assert (fast.accepted, fast.problems, fast.clipped) == (full.accepted, full.problems, full.clipped)
+    for a, b in ((fast.rotation_rad, full.rotation_rad), (fast.extension_m, full.extension_m)):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()

@@ -191,6 +191,24 @@ def test_wrap_angle_lies_in_the_half_open_interval_and_keeps_the_direction(angle
     assert math.isclose(math.sin(wrapped), math.sin(angle), abs_tol=1e-9)
 
 
+_SPECIAL = st.sampled_from([0.0, -0.0, math.pi, -math.pi, 3 * math.pi, math.inf, -math.inf, math.nan])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(sorted(TUBE_SETS, key=str)), st.data())
+def test_one_robots_joints_take_the_python_float_path_with_the_same_bits_as_the_batched_numpy_path(key, data):
+    """project_extensions and wrap_angle_rad on shape (n,) (the nodes' per-command path) against
+    the same values as one row of a batch, bit for bit: signed zeros, infinities and NaN included."""
+    tubes = TUBE_SETS[key]
+    values = st.one_of(st.floats(-0.4, 0.2, allow_nan=False), _SPECIAL, st.sampled_from([-v for v in tubes.lengths_m]))
+    beta = np.array(data.draw(st.lists(values, min_size=tubes.n_tubes, max_size=tubes.n_tubes)))
+    angles = np.array(data.draw(st.lists(st.one_of(st.floats(-1e4, 1e4, allow_nan=False), _SPECIAL),
+                                         min_size=tubes.n_tubes, max_size=tubes.n_tubes)))
+    with np.errstate(invalid="ignore"):
+        assert kinematics.project_extensions(tubes, beta).tobytes() == kinematics.project_extensions(tubes, beta[None])[0].tobytes()
+        assert kinematics.wrap_angle_rad(angles).tobytes() == kinematics.wrap_angle_rad(angles[None])[0].tobytes()
+
+
 def test_wrap_angle_edges():
     np.testing.assert_array_equal(kinematics.wrap_angle_rad(np.array([math.pi, -math.pi, 0.0, 3 * math.pi])),
                                   [math.pi, math.pi, 0.0, math.pi])

@@ -194,6 +194,7 @@ class PolicyNode(Node):
         self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
+        self._delta_msg = JointDelta()
         self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
         self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
@@ -481,7 +482,7 @@ class PolicyNode(Node):
             self._refuse(f"policy output: {exc}")
             self._finish(False, f"aborted, no command sent: {exc}")
             return
-        msg = JointDelta()
+        msg = self._delta_msg  # one message updated in place: publish() has converted it when it returns
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.rotation_delta_rad = rotation.tolist()
         msg.extension_delta_m = extension.tolist()

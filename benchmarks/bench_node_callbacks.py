@@ -1,0 +1,92 @@
+"""The Python work of one control cycle of sim_node and policy_node, in one process, without DDS.
+
+Both nodes are built in-process and their callbacks are called directly, in the order the
+closed loop calls them: policy_node's ``_on_joint_states`` and ``_on_tip_pose`` (which computes
+and publishes a command) on sim_node's state messages, then sim_node's ``_on_joint_delta`` on that
+command (which applies it and publishes the new state), with policy_node's rate schedule
+cleared before each cycle. The figure is the time of each half per
+cycle; what it leaves out is rclpy's executor and DDS (take, deserialise, wake-up), which
+``bench_control_loop.py`` measures together with this between processes.
+
+    source scripts/env.sh && python benchmarks/bench_node_callbacks.py --tubes paper3 --cycles 5000
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import time
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tubes", default="paper3")
+    parser.add_argument("--cycles", type=int, default=5000, help="control cycles per repeat")
+    parser.add_argument("--repeats", type=int, default=5, help="repeats; the median is printed")
+    args = parser.parse_args()
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 100 + 1))
+
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from ctr_policy.nodes.policy_node import PolicyNode
+    from ctr_sim.sim_node import SimNode
+
+    rclpy.init()
+    params = [Parameter("tubes", value=args.tubes)]
+    sim = SimNode(parameter_overrides=params + [Parameter("rate_hz", value=1.0)])
+    policy = PolicyNode(parameter_overrides=params + [
+        Parameter("control_rate_hz", value=2000.0), Parameter("goal_tolerance_m", value=1e-9),
+        Parameter("goal_timeout_s", value=3600.0)])
+    commands = []
+    publish = policy._delta_pub.publish
+
+    def capture(msg):  # the command goes out on DDS as usual and is kept for sim_node's callback
+        publish(msg)
+        commands.append(msg)
+
+    policy._delta_pub.publish = capture
+    try:
+        from geometry_msgs.msg import Point
+
+        goal = sim.tip_m + [0.0, 0.0, -0.01]
+        policy._on_goal_point(Point(x=float(goal[0]), y=float(goal[1]), z=float(goal[2])), "ctr_base", "goal")
+        if policy.task is None:
+            print(f"bench_node_callbacks: goal refused: {policy.last_refusal}", file=sys.stderr)
+            return 1
+        policy_us, sim_us = [], []
+        for _ in range(args.repeats):
+            t_policy = t_sim = 0.0
+            for _ in range(args.cycles):
+                policy._next_due_s = -math.inf  # no pacing: the cycle runs as fast as the callbacks allow
+                t0 = time.perf_counter()
+                policy._on_joint_states(sim._joint_msg)
+                policy._on_tip_pose(sim._tip_msg)
+                t1 = time.perf_counter()
+                if not commands:
+                    print(f"bench_node_callbacks: policy_node sent no command ({policy.commands_sent} sent, gate {policy.gate.ready(time.monotonic())})", file=sys.stderr)
+                    return 1
+                sim._on_joint_delta(commands.pop())
+                t2 = time.perf_counter()
+                t_policy += t1 - t0
+                t_sim += t2 - t1
+            policy_us.append(t_policy / args.cycles * 1e6)
+            sim_us.append(t_sim / args.cycles * 1e6)
+    finally:
+        policy.destroy_node()
+        sim.destroy_node()
+        rclpy.shutdown()
+    p, s = statistics.median(policy_us), statistics.median(sim_us)
+    print(f"one control cycle ({args.tubes}, {args.cycles} cycles x {args.repeats}, median of repeats), load average {os.getloadavg()[0]:.2f}:")
+    print(f"  policy_node: joint_states + tip_pose callbacks with the command: {p:.1f} us")
+    print(f"  sim_node: joint_delta callback with the new state: {s:.1f} us")
+    print(f"  both: {p + s:.1f} us per cycle")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
