@@ -162,7 +162,7 @@ def main() -> int:
     parser.add_argument("--measure-executor", choices=("events", "single_threaded"), default="events",
                         help="executor of this recording process")
     parser.add_argument("--node-source", default="",
-                        help="run policy_node's Python package from this source tree (e.g. an export of an earlier commit)")
+                        help="run the nodes' Python packages (ctr_policy, ctr_sim) from this source tree (e.g. an export of an earlier commit)")
     parser.add_argument("--json", default="", help="also write the figures to this JSON file")
     parser.add_argument("--log-dir", default="/tmp/bench_control_loop")
     args = parser.parse_args()
@@ -178,7 +178,8 @@ def main() -> int:
     from sensor_msgs.msg import JointState
 
     if args.node_source:  # the nodes (only) run from another source tree: a before/after comparison
-        os.environ["PYTHONPATH"] = os.pathsep.join([str(Path(args.node_source) / "ros2_ws/src/ctr_policy"), os.environ.get("PYTHONPATH", "")])
+        os.environ["PYTHONPATH"] = os.pathsep.join([str(Path(args.node_source) / "ros2_ws/src" / package) for package in ("ctr_policy", "ctr_sim")]
+                                                   + [os.environ.get("PYTHONPATH", "")])
     load_before = os.getloadavg()
     extra = dict(p.split("=", 1) for p in args.policy_param)
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz, "executor": args.executor}, domain_id,
