@@ -122,6 +122,44 @@ def test_each_cell_is_claimed_once_and_enqueueing_is_idempotent(tmp_path):
     assert all(study._storage.get_trial(c.trial_id).user_attrs["worker"] == f"w{i}" for i, c in enumerate(claims[:3]))
 
 
+_CLAIM_AT_ONCE = """
+import json, sys, time
+from ctr_policy.experiments import queue
+from ctr_policy.experiments.grid import load_grid
+grid_path, start_at, out = sys.argv[1], float(sys.argv[2]), sys.argv[3]
+grid = load_grid(grid_path)
+study = queue.open_study(grid)
+while time.time() < start_at:  # every process reaches the claim at the same moment
+    pass
+claim = queue.claim_next(study, out)
+with open(out, "w") as f:
+    json.dump(None if claim is None else claim.trial_id, f)
+"""
+
+
+def test_workers_that_claim_at_the_same_moment_never_share_a_cell(tmp_path):
+    """A grid's workers start together and all claim at once (on 2026-12-21 two of them took the
+    same first cell of a SQLite queue: Optuna's SELECT ... FOR UPDATE is a no-op on SQLite)."""
+    import time
+
+    grid_file = tiny_grid(tmp_path, seeds=(1, 2, 3, 4, 5, 6))
+    grid = load_grid(grid_file)
+    study = queue.open_study(grid)
+    assert queue.enqueue_cells(study, grid) == 6
+    script = tmp_path / "claim.py"
+    script.write_text(_CLAIM_AT_ONCE)
+    start_at = time.time() + 6.0
+    outs = [tmp_path / f"claim{i}.json" for i in range(6)]
+    procs = [subprocess.Popen([sys.executable, str(script), str(grid_file), str(start_at), str(out)], env=python_env())
+             for out in outs]
+    assert [p.wait(timeout=120) for p in procs] == [0] * len(procs)
+    taken = [json.loads(out.read_text()) for out in outs]
+    claimed = [t for t in taken if t is not None]
+    assert len(claimed) == len(set(claimed)), f"one trial claimed by several workers: {taken}"
+    running = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,))
+    assert len(running) == len(claimed)
+
+
 def test_a_stale_claim_is_failed_and_queued_again(tmp_path):
     grid = load_grid(tiny_grid(tmp_path, seeds=(1,)))
     study = queue.open_study(grid, heartbeat_interval_s=1, grace_period_s=1)

@@ -16,6 +16,8 @@ journal-file storage has no heartbeat, so it is not offered here.
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import threading
 import warnings
 from dataclasses import dataclass
@@ -67,15 +69,39 @@ def enqueue_cells(study: optuna.Study, grid: Grid) -> int:
     return added
 
 
+@contextlib.contextmanager
+def _claim_lock(study: optuna.Study):
+    """Hold the queue's claim lock: an exclusive ``flock`` on ``<study.db>.claim-lock`` for a SQLite
+    queue, nothing for a server database.
+
+    Optuna moves a trial from WAITING to RUNNING under ``SELECT ... FOR UPDATE``, a row lock on
+    PostgreSQL and MySQL but a no-op on SQLite: two processes that claim at the same moment can
+    both read WAITING and both take the trial (seen on 2026-12-21, when a grid's two workers
+    started together and trained its first cell twice). A SQLite queue is a file on one machine,
+    so a file lock beside it serialises the claims."""
+    url = getattr(getattr(study._storage, "_backend", study._storage), "url", "") or ""
+    if not url.startswith("sqlite:///") or url == "sqlite:///:memory:":
+        yield
+        return
+    with open(url[len("sqlite:///"):] + ".claim-lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
 def claim_next(study: optuna.Study, worker: str) -> Claim | None:
-    """Fail stale trials (re-enqueueing them), then take the oldest WAITING trial; None if none is left."""
+    """Fail stale trials (re-enqueueing them), then take the oldest WAITING trial; None if none is left.
+    One claimant at a time (:func:`_claim_lock`), so a trial is never taken twice."""
     storage = study._storage
-    optuna.storages.fail_stale_trials(study)
-    for trial in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
-        if storage.set_trial_state_values(trial._trial_id, state=TrialState.RUNNING):
-            storage.set_trial_user_attr(trial._trial_id, "worker", worker)
-            storage.record_heartbeat(trial._trial_id)
-            return Claim(trial._trial_id, trial.number, trial.user_attrs["cell"])
+    with _claim_lock(study):
+        optuna.storages.fail_stale_trials(study)
+        for trial in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+            if storage.set_trial_state_values(trial._trial_id, state=TrialState.RUNNING):
+                storage.set_trial_user_attr(trial._trial_id, "worker", worker)
+                storage.record_heartbeat(trial._trial_id)
+                return Claim(trial._trial_id, trial.number, trial.user_attrs["cell"])
     return None
 
 
