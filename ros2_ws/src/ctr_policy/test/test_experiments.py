@@ -230,10 +230,10 @@ def test_a_killed_worker_s_cell_resumes_from_its_checkpoint(tmp_path):
     queue.enqueue_cells(study, grid)
     worker = subprocess.Popen([sys.executable, "-m", "ctr_policy.experiments", "worker", str(path), "--name", "doomed"], env=python_env(),
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    checkpoints = grid.cell_dir(cell) / "checkpoints"
+    current = grid.cell_dir(cell) / "checkpoints" / "current"  # the commit point of a finished checkpoint unit
     try:
-        wait_until(lambda: checkpoints.exists() and any(checkpoints.iterdir()), 300, "a checkpoint of the worker's cell", [worker],
-                   interval_s=0.2)
+        # a finished checkpoint, not just a unit being written (killed then, there was nothing to resume)
+        wait_until(current.is_symlink, 300, "a finished checkpoint of the worker's cell", [worker], interval_s=0.2)
     finally:
         worker.send_signal(signal.SIGKILL)
         worker.wait()

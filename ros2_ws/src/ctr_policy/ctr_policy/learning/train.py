@@ -18,11 +18,14 @@ the best evaluation so far), ``checkpoint.pt`` (+ ``replay.npz``) for resuming; 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Protocol
@@ -382,6 +385,21 @@ class Trainer:
         return hooks.finish(self, None)
 
 
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored inside the block (main thread only; elsewhere a no-op). A grid worker's death
+    has been seen to deliver SIGINT to its trainer twice (``PR_SET_PDEATHSIG``), the second during
+    the checkpoint the first one asked for, which then was never finished."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 class StepBudgetHooks(TrainingHooks):
     """A simulated run to ``config.total_steps`` (resuming first with ``config.resume``).
 
@@ -433,7 +451,8 @@ class StepBudgetHooks(TrainingHooks):
         if exc is not None:
             if isinstance(exc, KeyboardInterrupt) and bar is not None:
                 print("interrupted: writing checkpoint", file=sys.stderr)
-                trainer.save_checkpoint()
+                with _sigint_ignored():  # a second SIGINT must not cut this checkpoint short (SIGTERM / SIGKILL still end the run)
+                    trainer.save_checkpoint()
             raise exc
         trainer.save_checkpoint(self.evaluation)
         summary = {"run": str(trainer.out_dir), "env_steps": trainer.env_steps, "updates": trainer.updates,
