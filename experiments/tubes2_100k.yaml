@@ -38,6 +38,40 @@ blocks:
       tolerance_decay_fraction: 0.4
     vary:
       seed: [2, 3]
+  # Round 5b, queued after 5a's in-training figures (none above the recipe on seeds 2-3): the
+  # recipe's misses end stuck 1-3 mm off with large actions (failure_breakdown.py on seed 2: 46 of
+  # 50 misses stuck, |a| 0.3-0.6; 12-22 % against an Eq. 4-5 constraint), so damping, capacity,
+  # gradient quality and constraint awareness.
+  l2_03:  # action L2 0.3 instead of 0.1
+    set:
+      action_l2: 0.3
+    vary:
+      seed: [2, 3]
+  batch512:  # minibatch 512 instead of 256 (same number of updates)
+    set:
+      batch_size: 512
+    vary:
+      seed: [2, 3]
+  h256:  # 3 x 256 hidden units instead of 3 x 128
+    set:
+      hidden_sizes: "256,256,256"
+    vary:
+      seed: [2, 3]
+  ewin:  # each extension's place in its Eq. 4-5 window as an input
+    set:
+      extension_window_input: true
+    vary:
+      seed: [2, 3]
+  k8:  # 8 HER future goals per real goal instead of Table 2's 4
+    set:
+      future_k: 8
+    vary:
+      seed: [2, 3]
+  envs2:  # 2 robots per collection batch instead of 8: updates (same count) every 300 steps instead of 1200
+    set:
+      num_envs: 2
+    vary:
+      seed: [2, 3]
   recipe:
     vary:
       seed: [1, 2, 3]
