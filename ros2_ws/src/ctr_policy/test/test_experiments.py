@@ -320,3 +320,26 @@ def test_two_workers_share_one_grid_through_postgresql(postgres_url, tmp_path):
     assert {t.user_attrs["worker"] for t in trials} <= {"machine0", "machine1"}
     # each cell's log shows a single training from step 0 (nobody trained a cell twice)
     assert all((grid.cell_dir(c) / "train.log").read_text().count("resumed from") == 0 for c in grid.cells())
+
+
+def test_a_cells_report_evaluation_is_reused_by_policy_content_not_file_time(tmp_path):
+    """A fresh clone gives every policy.pt a new modification time: the committed report_eval.json
+    still counts (the key is the file's sha256); a different policy is evaluated anew."""
+    import os
+    import shutil
+
+    from ctr_policy.experiments.cell_eval import evaluate_cell
+    from ctr_policy.learning.checkpoint_io import sha256_of
+
+    policies = REPO / "ros2_ws" / "src" / "ctr_policy" / "policies"
+    cell = tmp_path / "cell"
+    cell.mkdir()
+    shutil.copy(policies / "paper2.pt", cell / "policy.pt")
+    settings = {"version": 1, "tolerances_mm": [1.0], "goals": 4, "seed": 3, "policy_sha256": sha256_of(cell / "policy.pt")}
+    (cell / "report_eval.json").write_text(json.dumps({"settings": settings, "joint": "committed"}))
+    os.utime(cell / "policy.pt", (1.0, 1.0))  # as after a clone: another time, the same bytes
+    assert evaluate_cell(cell, [1.0], goals=4, seed=3)["joint"] == "committed"
+    shutil.copy(policies / "paper3.pt", cell / "policy.pt")  # another policy in the same cell
+    fresh = evaluate_cell(cell, [1.0], goals=4, seed=3)
+    assert fresh["joint"] != "committed" and fresh["joint"]["per_tolerance"][0]["tolerance_mm"] == 1.0
+    assert json.loads((cell / "report_eval.json").read_text())["settings"]["policy_sha256"] == sha256_of(cell / "policy.pt")

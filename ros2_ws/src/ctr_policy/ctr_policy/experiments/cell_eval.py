@@ -100,10 +100,15 @@ def cached(path: Path, settings: dict, compute) -> dict:
 
 
 def evaluate_cell(cell_dir: Path, tolerances_mm, goals: int, seed: int) -> dict:
-    """The cell's report evaluation, from the cache (``report_eval.json``) when it was made with the same settings and policy."""
+    """The cell's report evaluation, from the cache (``report_eval.json``) when it was made with the same settings and policy.
+
+    The policy is named by the sha256 of its file, so a fresh clone (new modification times) reuses
+    the committed evaluations instead of recomputing every cell."""
+    from ctr_policy.learning.checkpoint_io import sha256_of
+
     policy_path = cell_dir / "policy.pt"
     settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),
-                "policy_mtime_ns": policy_path.stat().st_mtime_ns}
+                "policy_sha256": sha256_of(policy_path)}
 
     def compute() -> dict:
         policy, tubes = _load(policy_path)
