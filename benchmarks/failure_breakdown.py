@@ -8,7 +8,8 @@ step within the tolerance) on the held-out set and prints, in millimetres,
   the others;
 * the start-to-goal distance of the far goals against all goals;
 * of the goals not reached, how many are stuck (the tip moved less than 1 mm over the last 50
-  steps) and how many were still moving when the episode ended;
+  steps), how many of those in a two-step cycle (each step undoes the one before: the policy jumps
+  over the goal and back), and how many were still moving when the episode ended;
 * the distribution of the steps the policy needed to reach its goals (to choose episode lengths);
 * how fast it moves far from the goal: the mean |action| of each joint (Eq. 7 order, a fraction
   of the step limit) over the steps taken more than 30 mm from the goal;
@@ -31,6 +32,8 @@ FAR_MM = 10.0
 STUCK_WINDOW_STEPS = 50
 STUCK_MOTION_MM = 1.0
 FAR_FROM_GOAL_M = 0.03
+CYCLE_RETURN_UM = 1.0
+CYCLE_STEP_MM = 0.1
 
 
 def recording_far_actions(act, far_actions: list):
@@ -64,13 +67,22 @@ def main(argv=None) -> dict:
     window = min(STUCK_WINDOW_STEPS, len(tip_path_m) - 1)  # the path is shorter when every goal was reached early
     moved_mm = np.linalg.norm(tip_path_m[-1] - tip_path_m[-1 - window], axis=-1) * 1e3
     stuck = ~reached & (moved_mm < STUCK_MOTION_MM)
+    # a period-2 cycle: the tip is back where it was two steps before, but moved in between (the
+    # policy jumps over the goal and back, each step undoing the one before)
+    if len(tip_path_m) >= 3:
+        back_um = np.linalg.norm(tip_path_m[-1] - tip_path_m[-3], axis=-1) * 1e6
+        between_mm = np.linalg.norm(tip_path_m[-1] - tip_path_m[-2], axis=-1) * 1e3
+        cycling = stuck & (back_um < CYCLE_RETURN_UM) & (between_mm > CYCLE_STEP_MM)
+    else:
+        cycling = np.zeros_like(stuck)
     result = {
         "policy": args.policy, "goals": args.goals, "seed": args.seed, "episode_steps": int(env.max_episode_steps),
         "reached": float(reached.mean()), "mean_error_mm": float(error_mm.mean()),
         "far_goals": int(far.sum()), "far_share_of_mean_mm": float(error_mm[far].sum() / args.goals),
         "mean_error_others_mm": float(error_mm[~far].mean()),
         "start_distance_median_mm": {"far": float(np.median(start_mm[far])) if far.any() else None, "all": float(np.median(start_mm))},
-        "not_reached": int((~reached).sum()), "stuck": int(stuck.sum()), "still_moving": int((~reached & ~stuck).sum()),
+        "not_reached": int((~reached).sum()), "stuck": int(stuck.sum()), "stuck_in_a_two_step_cycle": int(cycling.sum()),
+        "still_moving": int((~reached & ~stuck).sum()),
         "stuck_error_median_mm": float(np.median(error_mm[stuck])) if stuck.any() else None,
         "mean_abs_action_far_from_goal": [round(float(v), 3) for v in np.concatenate(far_actions).mean(0)] if sum(map(len, far_actions)) else None,
         "steps_to_goal": {q: float(np.percentile(steps[reached], int(q[1:]))) for q in ("p50", "p90", "p95", "p99")} | {"max": int(steps[reached].max())},
@@ -80,7 +92,9 @@ def main(argv=None) -> dict:
     print(f"  {result['far_goals']} goals end > {FAR_MM:.0f} mm off and add {result['far_share_of_mean_mm']:.2f} mm to the mean; the others average {result['mean_error_others_mm']:.2f} mm")
     far_start = result["start_distance_median_mm"]["far"]
     print(f"  start-to-goal distance, median: far goals {'-' if far_start is None else round(far_start)} mm, all goals {result['start_distance_median_mm']['all']:.0f} mm")
-    print(f"  not reached {result['not_reached']}: stuck (tip moved < {STUCK_MOTION_MM:.0f} mm over the last {window} steps) {result['stuck']}, still moving {result['still_moving']}")
+    print(f"  not reached {result['not_reached']}: stuck (tip moved < {STUCK_MOTION_MM:.0f} mm over the last {window} steps) {result['stuck']}"
+          f" (of which in a two-step cycle, back within {CYCLE_RETURN_UM:.0f} um of where it was two steps before: {result['stuck_in_a_two_step_cycle']}),"
+          f" still moving {result['still_moving']}")
     print(f"  steps to goal of the reached: {result['steps_to_goal']}")
     print(f"  mean |action| per joint (fraction of the step limit) while > {FAR_FROM_GOAL_M * 1e3:.0f} mm from the goal: {result['mean_abs_action_far_from_goal']}")
     print(json.dumps(result))
