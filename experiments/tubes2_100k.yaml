@@ -51,27 +51,17 @@ blocks:
     set:
       batch_size: 512
     vary:
-      seed: [2, 3]
-  h256:  # 3 x 256 hidden units instead of 3 x 128
+      seed: [2]  # seed 3 stopped at 40k steps for time (seed 2 below the recipe, 1.7x its cost)
+  h256:  # 3 x 256 hidden units instead of 3 x 128 (seed 1 added after seed 2's 99.1 %)
     set:
       hidden_sizes: "256,256,256"
     vary:
-      seed: [2, 3]
+      seed: [1, 2, 3]
   ewin:  # each extension's place in its Eq. 4-5 window as an input
     set:
       extension_window_input: true
     vary:
-      seed: [2, 3]
-  k8:  # 8 HER future goals per real goal instead of Table 2's 4
-    set:
-      future_k: 8
-    vary:
-      seed: [2, 3]
-  envs2:  # 2 robots per collection batch instead of 8: updates (same count) every 300 steps instead of 1200
-    set:
-      num_envs: 2
-    vary:
-      seed: [2, 3]
+      seed: [2]  # seed 3 not run: the time went to h256 (as were blocks k8, future_k 8, and envs2, num_envs 2, queued and dropped)
   recipe:
     vary:
       seed: [1, 2, 3]
