@@ -62,6 +62,13 @@ blocks:
       extension_window_input: true
     vary:
       seed: [2]  # seed 3 not run: the time went to h256 (as were blocks k8, future_k 8, and envs2, num_envs 2, queued and dropped)
+  h256_utd1_50k:  # round 5c: the width on budget100k's utd1_50k block (>= 95 % within 50k steps: 94.2 / 83.4 / 91.5 % at 3 x 128)
+    set:
+      hidden_sizes: "256,256,256"
+      total_steps: 50000
+      updates_per_step: 1.0
+    vary:
+      seed: [1, 2, 3]
   recipe:
     vary:
       seed: [1, 2, 3]
