@@ -343,3 +343,21 @@ def test_a_cells_report_evaluation_is_reused_by_policy_content_not_file_time(tmp
     fresh = evaluate_cell(cell, [1.0], goals=4, seed=3)
     assert fresh["joint"] != "committed" and fresh["joint"]["per_tolerance"][0]["tolerance_mm"] == 1.0
     assert json.loads((cell / "report_eval.json").read_text())["settings"]["policy_sha256"] == sha256_of(cell / "policy.pt")
+
+
+def test_the_summary_of_a_screening_grid_has_one_row_per_block_with_its_seeds():
+    """A grid whose blocks each change one option (no exploration_block) is summarised by block."""
+    from ctr_policy.experiments.report import summary_table
+
+    def row(block, seed, success):
+        return {"cell": f"{block}-{seed}", "blocks": block, "tubes": "paper2", "noise_type": "type4", "seed": seed,
+                "heldout_success_rate_1mm": success, "heldout_mean_error_mm": 0.8, "settled_success_rate_1mm": 0.9,
+                "settled_mean_error_mm": 0.5, "settled_median_error_mm": 0.3, "workspace_success_rate_1mm": 0.85,
+                "workspace_settled_mean_error_mm": 1.0, "wall_s": 400}
+
+    rows = [row("recipe", 1, 0.96), row("recipe", 2, 0.98), row("h256", 1, 0.99), row("h256", 2, ""), row("tol08", 1, 0.94)]
+    table = summary_table(rows, "blocks", rows)
+    body = {line.split("|")[2].strip(): line for line in table[2:]}
+    assert set(body) == {"recipe", "h256", "tol08"}
+    assert "| 2 | 97.0 % (96.0-98.0)" in body["recipe"]
+    assert "| 1 | 99.0 % (99.0-99.0)" in body["h256"]  # an unfinished cell (no held-out figure) is not counted

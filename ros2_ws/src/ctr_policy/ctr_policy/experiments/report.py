@@ -438,7 +438,8 @@ def report(grid: Grid, out_dir: str, goals: int = 500, only=None) -> int:
     if want & {"table3", "cells"}:
         from ctr_policy.experiments.cell_eval import evaluate_baselines
 
-        tube_sets = sorted({c.value("tubes") for c in exploration if str(c.value("tubes")).startswith("paper")})
+        beside = exploration if "exploration_block" in settings else cells  # a grid without an exploration study: all its tube sets
+        tube_sets = sorted({c.value("tubes") for c in beside if str(c.value("tubes")).startswith("paper")})
         baselines = evaluate_baselines(out / "baselines_eval.json", tube_sets, tolerances, goals, seed)
     if "table3" in want:
         paths, table_rows = table3_tracking(exploration, evals, out)
@@ -461,9 +462,13 @@ def report(grid: Grid, out_dir: str, goals: int = 500, only=None) -> int:
         md = [f"# {grid.name}: held-out evaluation of every finished cell", "",
               f"Held-out set: seed {seed}, {goals} goals; success at 1 mm with the paper's stop-at-first-success rule, "
               "settled = the policy acts for the whole episode and the error after the last step counts; workspace goals: uniform over "
-              "the reachable volume (ctr_policy.evaluation.goal_sampling).", "", "## Exploration types", ""]
-        md += summary_table(rows, "noise_type", [r for r in rows if r["cell"] in keys])
-        md += ["", f"Paper (Fig. 5 text): {PAPER_FIG5_TEXT}.", "", "## Baselines on the same goals", ""]
+              "the reachable volume (ctr_policy.evaluation.goal_sampling).", ""]
+        if "exploration_block" in settings:  # an exploration study: its block by type, beside the paper's text
+            md += ["## Exploration types", ""] + summary_table(rows, "noise_type", [r for r in rows if r["cell"] in keys])
+            md += ["", f"Paper (Fig. 5 text): {PAPER_FIG5_TEXT}."]
+        else:  # a screening grid (one option per block): every block by its seeds
+            md += ["## By block", ""] + summary_table(rows, "blocks", rows)
+        md += ["", "## Baselines on the same goals", ""]
         md += baseline_summary(baselines) if baselines else ["(not evaluated)"]
         (out / "summary.md").write_text("\n".join(md) + "\n")
         written.append(out / "summary.md")
