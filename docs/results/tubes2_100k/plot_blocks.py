@@ -33,7 +33,7 @@ def main(cells_csv: str, out_png: str) -> None:
     ax.axhline(99, color="k", ls="--", lw=0.8)
     ax.set_xticks(range(len(order)), order, rotation=30)
     ax.set_ylabel("held-out goals within 1 mm (%)")
-    ax.set_title("2 tubes, 100k steps: one option of the recipe per block (seed 7, 1000 goals)")
+    ax.set_title("2 tubes: one option of the recipe per block, 100k steps unless named 50k (seed 7, 1000 goals)", fontsize=9)
     ax.legend(fontsize=7, loc="lower left")
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
