@@ -3,6 +3,8 @@
 # The recipe cells are budget100k's (same keys; copied, not retrained).
 #   python -m ctr_policy.experiments run experiments/h256_100k.yaml --workers 1
 #   python -m ctr_policy.experiments report experiments/h256_100k.yaml --out docs/results/h256_100k --only cells --goals 1000
+# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
+# copy docs/results/h256_100k/cells/* into runs/grids/h256_100k/cells/ first (finished cells are skipped).
 name: h256_100k
 runs_dir: runs/grids
 base:

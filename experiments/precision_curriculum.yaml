@@ -4,6 +4,8 @@
 # final tolerance; `recipe` (1 mm) is budget100k's cell (same key, copied, not retrained).
 #   python -m ctr_policy.experiments run experiments/precision_curriculum.yaml --workers 1
 #   python -m ctr_policy.experiments report experiments/precision_curriculum.yaml --out docs/results/precision_curriculum --only cells --goals 1000
+# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
+# copy docs/results/precision_curriculum/cells/* into runs/grids/precision_curriculum/cells/ first (finished cells are skipped).
 name: precision_curriculum
 runs_dir: runs/grids
 base:
