@@ -30,6 +30,7 @@ from ctr_sim.executors import EXECUTOR_PARAMETER
 from ctr_sim.node_parameters import NodeParameter, problem
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
+LIMIT_SLACK = 1.0 + 1e-12  # a value up to this factor over a per-step limit is within it (rounding of a limit-sized command)
 
 
 
@@ -88,7 +89,7 @@ def _within_limits(rotation_delta_rad, extension_delta_m, n_tubes: int, limits: 
         return None
     if len(rotation) != n_tubes or len(extension) != n_tubes:
         return None
-    rotation_limit, extension_limit = limits.rotation_rad * (1.0 + 1e-12), limits.extension_m * (1.0 + 1e-12)
+    rotation_limit, extension_limit = limits.rotation_rad * LIMIT_SLACK, limits.extension_m * LIMIT_SLACK
     # `not (|v| <= limit)` is also true for NaN, so a non-finite value takes the full path
     if any(not (abs(v) <= rotation_limit) for v in rotation) or any(not (abs(v) <= extension_limit) for v in extension):
         return None
@@ -118,7 +119,7 @@ def validate_joint_delta(
         ("rotation_delta_rad", rot, limits.rotation_rad, "rad"),
         ("extension_delta_m", ext, limits.extension_m, "m"),
     ):
-        beyond = np.abs(arr) > limit * (1.0 + 1e-12)
+        beyond = np.abs(arr) > limit * LIMIT_SLACK
         if beyond.any():
             i = int(np.flatnonzero(beyond)[0])
             problems.append(f"{name}[{i}]: |{arr[i]:.6g}| {unit} exceeds the per-step limit {limit:.6g} {unit}")

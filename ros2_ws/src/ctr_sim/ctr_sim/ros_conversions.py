@@ -6,6 +6,7 @@ the order rotation_1..rotation_n, extension_1..extension_n.
 
 from __future__ import annotations
 
+import functools
 from typing import Sequence
 
 import numpy as np
@@ -51,21 +52,18 @@ def joints_from_joint_state(msg: JointState, n_tubes: int) -> tuple[np.ndarray, 
     position = msg.position
     if len(position) != len(names):
         raise ValueError(f"position: {len(position)} entries for {len(names)} names")
-    order = _JOINT_ORDER.get((names, n_tubes))
-    if order is None:  # a name list not seen before (a publisher sends the same one every time)
-        index = {name: i for i, name in enumerate(names)}
-        for name in joint_names(n_tubes):
-            if name not in index:
-                raise ValueError(f"name: joint {name!r} missing from joint_states")
-        order = [index[name] for name in joint_names(n_tubes)]
-        if len(_JOINT_ORDER) >= 64:  # bounded: a publisher that varies its names cannot grow it
-            _JOINT_ORDER.clear()
-        _JOINT_ORDER[(names, n_tubes)] = order
-    arr = np.array([position[i] for i in order], dtype=float)
+    arr = np.array([position[i] for i in _joint_order(names, n_tubes)], dtype=float)
     return arr[:n_tubes], arr[n_tubes:]
 
 
-_JOINT_ORDER: dict[tuple[tuple[str, ...], int], list[int]] = {}  # (names, n_tubes) -> position index per joint
+@functools.lru_cache(maxsize=64)  # a publisher sends the same name list every time; bounded for one that does not
+def _joint_order(names: tuple[str, ...], n_tubes: int) -> tuple[int, ...]:
+    """The index in ``names`` of each joint of :func:`joint_names`; ValueError naming a missing joint."""
+    index = {name: i for i, name in enumerate(names)}
+    for name in joint_names(n_tubes):
+        if name not in index:
+            raise ValueError(f"name: joint {name!r} missing from joint_states")
+    return tuple(index[name] for name in joint_names(n_tubes))
 
 
 def point_msg(xyz: Sequence[float]) -> Point:
