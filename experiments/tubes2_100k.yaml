@@ -41,9 +41,9 @@ blocks:
     vary:
       seed: [2, 3]
   # Round 5b, queued after 5a's in-training figures (none above the recipe on seeds 2-3): the
-  # recipe's misses end stuck 1-3 mm off with large actions (failure_breakdown.py on seed 2: 46 of
-  # 50 misses stuck, |a| 0.3-0.6; 12-22 % against an Eq. 4-5 constraint), so damping, capacity,
-  # gradient quality and constraint awareness.
+  # recipe's misses end stuck 1-3 mm off (benchmarks/failure_breakdown.py on seed 2: 46 of 50 misses
+  # stuck, 23 of them in a two-step cycle), so damping, capacity, gradient quality and constraint
+  # awareness.
   l2_03:  # action L2 0.3 instead of 0.1
     set:
       action_l2: 0.3
