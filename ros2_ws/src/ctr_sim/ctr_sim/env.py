@@ -6,7 +6,9 @@
 ## Description
 An n-tube concentric tube robot (dominant-stiffness kinematics, :mod:`ctr_sim.kinematics`)
 must bring its tip to a desired Cartesian goal. Goals are tips of joints drawn uniformly from
-the valid joint space (Eqs. 4 and 5), so every goal is reachable.
+the valid joint space (Eqs. 4 and 5), so every goal is reachable. ``BatchedCtrReach``'s
+``workspace_goal_fraction`` draws that share of the goals workspace-uniform instead
+(:mod:`ctr_sim.goal_sampling`; an addition to the paper, off by default).
 
 ## Action Space
 ``Box(-1, 1, (2n,), float32)`` ordered as Eq. 7, (d_alpha_1, d_beta_1, ..., d_alpha_n, d_beta_n).
@@ -47,10 +49,14 @@ import math
 import gymnasium as gym
 import numpy as np
 
+from ctr_sim.goal_sampling import WorkspaceGoalPool
 from ctr_sim.kinematics import project_extensions, sample_joints, tip_positions, wrap_angle_rad
 from ctr_sim.limits import DEFAULT_EPISODE_STEPS, StepLimits
 from ctr_sim.mdp import goal_errors_m, joint_observation, sparse_reward
 from ctr_sim.tubes import TubeSet, resolve_tubes
+
+WORKSPACE_POOL_STREAM = 20_201_023  # the seed's stream of the workspace-goal pool (ctr_sim.randomization has ..021, ..022)
+
 
 class BatchedCtrReach:
     """``num_envs`` independent reaching MDPs stepped together in NumPy.
@@ -73,6 +79,7 @@ class BatchedCtrReach:
         full_reset: bool = False,
         terminate_on_success: bool = False,
         seed: int | None = None,
+        workspace_goal_fraction: float = 0.0,
     ) -> None:
         self.tubes = resolve_tubes(tubes)
         self.n_tubes = self.tubes.n_tubes
@@ -96,6 +103,14 @@ class BatchedCtrReach:
         self.tip_m = np.zeros((self.num_envs, 3))
         self.goal_m = np.zeros((self.num_envs, 3))
         self.elapsed_steps = np.zeros(self.num_envs, dtype=np.int64)
+        fraction = float(workspace_goal_fraction)
+        if not (np.isfinite(fraction) and 0.0 <= fraction <= 1.0):
+            raise ValueError(f"workspace_goal_fraction: must be in [0, 1], got {workspace_goal_fraction!r}")
+        self.workspace_goal_fraction = fraction
+        # The pool is drawn from its own stream of the seed, so it is the same after a resume; the
+        # draws from it use np_random (checkpointed). It is of the nominal tubes.
+        self._workspace_pool = (WorkspaceGoalPool(self.tubes, np.random.default_rng(None if seed is None else [seed, WORKSPACE_POOL_STREAM]))
+                                if fraction > 0.0 else None)
 
     @property
     def plant_tubes(self) -> TubeSet:
@@ -107,9 +122,15 @@ class BatchedCtrReach:
         self.np_random = np.random.default_rng(seed)
 
     def sample_goals(self, count: int) -> np.ndarray:
-        """``count`` reachable goals (m): tips of uniformly drawn valid joints."""
+        """``count`` reachable goals (m): tips of uniformly drawn valid joints; with a
+        ``workspace_goal_fraction`` f > 0, each goal is instead a workspace-uniform one
+        (:mod:`ctr_sim.goal_sampling`) with probability f."""
         alpha, beta = sample_joints(self.plant_tubes, self.np_random, count)
-        return tip_positions(self.plant_tubes, alpha, beta)
+        goals = tip_positions(self.plant_tubes, alpha, beta)
+        if self._workspace_pool is not None:
+            workspace = self.np_random.random(count) < self.workspace_goal_fraction
+            goals[workspace] = self._workspace_pool.draw(self.np_random, int(np.count_nonzero(workspace)))
+        return goals
 
     def set_joints(self, alpha_rad: np.ndarray, beta_m: np.ndarray) -> None:
         """Put every robot at the given joints (wrapped and projected)."""

@@ -118,9 +118,10 @@ class RandomizedCtrReach(BatchedCtrReach):
 
     def __init__(self, tubes, randomization: DomainRandomization, num_envs: int = 1, step_preset: str = "release",
                  max_episode_steps: int | None = None, goal_tolerance_m: float = 1.0e-3, full_reset: bool = False,
-                 terminate_on_success: bool = False, seed: int | None = None) -> None:
+                 terminate_on_success: bool = False, seed: int | None = None, workspace_goal_fraction: float = 0.0) -> None:
         super().__init__(tubes, num_envs=num_envs, step_preset=step_preset, max_episode_steps=max_episode_steps,
-                         goal_tolerance_m=goal_tolerance_m, full_reset=full_reset, terminate_on_success=terminate_on_success, seed=seed)
+                         goal_tolerance_m=goal_tolerance_m, full_reset=full_reset, terminate_on_success=terminate_on_success, seed=seed,
+                         workspace_goal_fraction=workspace_goal_fraction)
         if not isinstance(randomization, DomainRandomization):
             raise ValueError(f"randomization: must be a DomainRandomization, got {type(randomization).__name__}")
         randomization.check_plant(self.tubes, self.max_episode_steps)

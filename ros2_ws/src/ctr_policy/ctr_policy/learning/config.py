@@ -61,6 +61,7 @@ class TrainConfig:
     tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
     tolerance_decay_steps: int = _f(0, "environment steps over which the tolerance decays (0 = tolerance_decay_fraction x total_steps, so the curriculum follows the run's budget; the shipped policies used 300000 of 500000)")
     tolerance_decay_fraction: float = _f(0.6, "with tolerance_decay_steps 0: the fraction of total_steps over which the tolerance decays")
+    workspace_goal_fraction: float = _f(0.0, "share of the training episodes' goals drawn uniform over the reachable volume (ctr_sim.goal_sampling) instead of joint-uniform as the paper (0 = the paper's; addition to the paper, for #10's workspace goals)")
     dr_curvature_scale: float = _f(0.0, "domain randomisation: each training episode batch multiplies every tube's curvature by its own U[1 - s, 1 + s] draw, s in [0, 1) (0 = off; addition to the paper, ctr_sim.randomization)")
     dr_length_offset_mm: float = _f(0.0, "domain randomisation: every tube's length plus its own U[-d, d] draw per episode batch (mm; 0 = off; at most half the smallest length gap or curved length of the tubes)")
     dr_tip_noise_mm: float = _f(0.0, "domain randomisation: std of Gaussian noise per axis on the tip in the policy's observation; rewards and HER goals stay on the true tip (mm; 0 = off)")
@@ -132,7 +133,7 @@ _NON_NEGATIVE = ("action_l2", "updates_per_step", "target_policy_noise", "fine_d
 _INTERVALS = {  # name: (low, high, low inclusive, high inclusive)
     "random_eps": (0.0, 1.0, True, True), "gamma": (0.0, 1.0, False, True), "tau": (0.0, 1.0, False, True),
     "tolerance_decay_fraction": (0.0, 1.0, False, True), "policy_average_tau": (0.0, 1.0, True, False),
-    "dr_curvature_scale": (0.0, 1.0, True, False),
+    "dr_curvature_scale": (0.0, 1.0, True, False), "workspace_goal_fraction": (0.0, 1.0, True, True),
 }
 
 

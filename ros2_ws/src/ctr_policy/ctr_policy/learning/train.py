@@ -88,7 +88,8 @@ class TrainingEnv(Protocol):
 def simulated_env(c: TrainConfig) -> BatchedCtrReach:
     """The simulated :class:`TrainingEnv` of ``c``: the batched simulator, or with any ``dr_*`` option on,
     :class:`ctr_sim.randomization.RandomizedCtrReach` (a new perturbed plant every episode batch)."""
-    kwargs = {"num_envs": c.num_envs, "step_preset": c.step_preset, "max_episode_steps": c.episode_steps or None, "seed": c.seed}
+    kwargs = {"num_envs": c.num_envs, "step_preset": c.step_preset, "max_episode_steps": c.episode_steps or None, "seed": c.seed,
+              "workspace_goal_fraction": c.workspace_goal_fraction}
     randomization = c.domain_randomization()
     if randomization.enabled:
         return RandomizedCtrReach(c.tubes, randomization, **kwargs)
@@ -142,6 +143,9 @@ class Trainer:
         elif c.domain_randomization().enabled:
             raise ValueError("training config: --dr-*: domain randomisation perturbs the simulator Trainer builds itself; "
                              f"it cannot be applied to the given env ({type(env).__name__})")
+        elif c.workspace_goal_fraction > 0.0:
+            raise ValueError("training config: --workspace-goal-fraction: draws the goals of the simulator Trainer builds itself; "
+                             f"the given env ({type(env).__name__}) draws its own")
         self.env = env
         self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps_for_run())
         window_lengths_m = self.env.tubes.lengths_m if c.extension_window_input else ()

@@ -80,10 +80,12 @@ from ctr_sim.tubes import resolve_tubes
 
 # TrainConfig fields that are not parameters here: one robot, episodes instead of steps, no
 # simulator evaluation, output_dir / checkpoint_interval_episodes instead, and no domain
-# randomisation (the dr_* options perturb the simulator; the robot on the graph cannot be perturbed).
+# randomisation (the dr_* options perturb the simulator; the robot on the graph cannot be perturbed), and
+# no workspace_goal_fraction (the goals come from the robot driver's sample_goal service).
 RANDOMIZATION_FIELDS = {f.name for f in dataclasses.fields(TrainConfig) if f.name.startswith("dr_")}
+SIMULATOR_ONLY_FIELDS = RANDOMIZATION_FIELDS | {"workspace_goal_fraction"}
 EXCLUDED_FIELDS = {"num_envs", "total_steps", "eval_interval", "eval_goals", "eval_seed", "eval_tolerance_mm",
-                   "checkpoint_interval", "out_dir", "progress"} | RANDOMIZATION_FIELDS
+                   "checkpoint_interval", "out_dir", "progress"} | SIMULATOR_ONLY_FIELDS
 # sim_node's default tube set; a run here has no step budget, so the tolerance decay has a fixed length
 FIELD_DEFAULTS = {"tubes": "paper3", "tolerance_decay_steps": 300_000}
 NODE_PARAMETERS = {
@@ -222,11 +224,13 @@ class TrainerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("trainer_node", **kwargs)
         # An override of an undeclared parameter is ignored by rclpy; a dr_* option given here would be silently lost.
-        given = sorted(RANDOMIZATION_FIELDS & set(getattr(self, "_parameter_overrides", {})))
+        given = sorted(SIMULATOR_ONLY_FIELDS & set(getattr(self, "_parameter_overrides", {})))
         if given:
             self.destroy_node()
-            raise ValueError(f"{given[0]}: domain randomisation is an option of the simulated training (python -m ctr_policy.train "
-                             f"--{given[0].replace('_', '-')}); trainer_node trains on the robot on the graph, which cannot be perturbed")
+            what = ("domain randomisation" if given[0] in RANDOMIZATION_FIELDS else "the share of workspace-uniform goals")
+            why = ("which cannot be perturbed" if given[0] in RANDOMIZATION_FIELDS else "whose goals come from its sample_goal service")
+            raise ValueError(f"{given[0]}: {what} is an option of the simulated training (python -m ctr_policy.train "
+                             f"--{given[0].replace('_', '-')}); trainer_node trains on the robot on the graph, {why}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
         declare(self, PARAMETERS)
         # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump` return it.

@@ -1,0 +1,35 @@
+# Issue #10 (workspace goals), 2026-12-22: train with half of the episode goals drawn uniform over the
+# reachable volume (--workspace-goal-fraction 0.5, ctr_sim.goal_sampling) instead of all joint-uniform
+# (the paper's), on the 3 x 256 recipe at 100k steps. The policies trained on joint goals lose 2-5 points
+# on workspace-uniform goals (docs/precision.md). The `h256` cells are those of tubes2_100k (2 tubes) and
+# h256_100k (3 tubes): same keys; copied into this grid's folder, not retrained.
+#   python -m ctr_policy.experiments run experiments/workspace_goals_100k.yaml --workers 2
+#   python -m ctr_policy.experiments report experiments/workspace_goals_100k.yaml --out docs/results/workspace_goals_100k --only cells --goals 1000
+# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
+# copy docs/results/workspace_goals_100k/cells/* into runs/grids/workspace_goals_100k/cells/ first (finished cells are skipped).
+name: workspace_goals_100k
+runs_dir: runs/grids
+base:
+  total_steps: 100000
+  eval_interval: 10000
+  eval_goals: 500
+  checkpoint_interval: 50000
+  target_policy_noise: 0.2
+  policy_delay: 2
+  policy_average_tau: 0.0002
+  action_l2: 0.1
+  hidden_sizes: "256,256,256"
+blocks:
+  ws05:
+    set:
+      workspace_goal_fraction: 0.5
+    vary:
+      tubes: [paper2, paper3]
+      seed: [1, 2, 3]
+  h256:
+    vary:
+      tubes: [paper2, paper3]
+      seed: [1, 2, 3]
+report:
+  eval_seed: 7
+  tolerances_mm: [0.5, 1.0, 2.0]
