@@ -1,0 +1,32 @@
+# Issue #11, 2026-12-22: exploration types 2 and 3 on 2 tubes with 3 x 256 hidden units, the width that
+# lifted type 4 there from 96.7 % to 99.0 % (mean of seeds 1-3, tubes2_100k's h256 block). At 3 x 128
+# (budget100k's `types` block) types 2 and 3 miss the paper's >= 95 %: 94.4 % and 93.1 % (docs/RESULTS.md).
+# The `type4` cells are tubes2_100k's h256 cells (same keys; copied, not retrained).
+#   python -m ctr_policy.experiments run experiments/types_h256_100k.yaml --workers 1
+#   python -m ctr_policy.experiments report experiments/types_h256_100k.yaml --out docs/results/types_h256_100k --only cells --goals 1000
+# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
+# copy docs/results/types_h256_100k/cells/* into runs/grids/types_h256_100k/cells/ first (finished cells are skipped).
+name: types_h256_100k
+runs_dir: runs/grids
+base:
+  total_steps: 100000
+  eval_interval: 10000
+  eval_goals: 500
+  checkpoint_interval: 50000
+  target_policy_noise: 0.2
+  policy_delay: 2
+  policy_average_tau: 0.0002
+  action_l2: 0.1
+  hidden_sizes: "256,256,256"
+  tubes: paper2
+blocks:
+  types:
+    vary:
+      noise_type: [type2, type3]
+      seed: [1, 2, 3]
+  type4:
+    vary:
+      seed: [1, 2, 3]
+report:
+  eval_seed: 7
+  tolerances_mm: [0.5, 1.0, 2.0]
