@@ -10,9 +10,17 @@ The events executor is spun with ``spin_once`` in a loop that ends when the cont
 (Ctrl-C, SIGTERM, ``rclpy.shutdown``). Its own ``spin()`` in this rclpy (7.1.6, Jazzy) stopped
 firing sim_node's timers after the first few calls, while ``spin_once`` keeps them firing
 (checked by ``ctr_sim/test/test_executors.py``).
+
+Before spinning, :func:`spin_node` collects once and freezes the garbage collector's view of every
+object made at start-up (``gc.freeze``: modules, the node, its parameters and messages). Python's
+periodic full collections then scan only what the loop itself created; a full pass over the
+~41 000 start-up objects of a node process took 35 ms on the 2-core machine under load, a stall
+the 1 kHz loop's latency tail would show (``docs/benchmarks.md``, "1 kHz control loop").
 """
 
 from __future__ import annotations
+
+import gc
 
 from ctr_sim.node_parameters import NodeParameter
 
@@ -43,7 +51,9 @@ def spin_node(node) -> None:
     name = node.get_parameter("executor").value
     executor = make_executor(name, context=node.context)
     executor.add_node(node)
-    node.get_logger().info(f"spinning with the {name} executor")
+    gc.collect()
+    gc.freeze()  # start-up objects leave the collector's scans (module docstring)
+    node.get_logger().info(f"spinning with the {name} executor ({gc.get_freeze_count()} start-up objects frozen)")
     try:
         if name == "events":
             while node.context.ok():
