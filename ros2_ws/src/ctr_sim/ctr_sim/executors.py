@@ -13,9 +13,10 @@ firing sim_node's timers after the first few calls, while ``spin_once`` keeps th
 
 Before spinning, :func:`spin_node` collects once and freezes the garbage collector's view of every
 object made at start-up (``gc.freeze``: modules, the node, its parameters and messages). Python's
-periodic full collections then scan only what the loop itself created; a full pass over the
-~41 000 start-up objects of a node process took 35 ms on the 2-core machine under load, a stall
-the 1 kHz loop's latency tail would show (``docs/benchmarks.md``, "1 kHz control loop").
+periodic full collections then scan only what the loop itself created instead of every module,
+tensor and message object of the process: a full pass over them is a stall of tens to hundreds
+of milliseconds, which a 1 kHz loop cannot absorb (``benchmarks/gc_pause.py``; figures in
+``docs/benchmarks.md``, "1 kHz control loop").
 """
 
 from __future__ import annotations
