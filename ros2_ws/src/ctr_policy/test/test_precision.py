@@ -12,7 +12,8 @@ import pytest
 from ctr_policy.evaluation.evaluate import main as evaluate_main
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions, held_out_env, rollout
 from ctr_policy.control.fine_approach import FineApproach, LocalJacobian, FineSettings, PolicyWithFineApproach
-from ctr_policy.evaluation.goal_sampling import voxel_ids, workspace_uniform_goals
+from ctr_policy.evaluation.goal_sampling import workspace_uniform_goals
+from ctr_sim.goal_sampling import occupancy_spread
 from ctr_policy.control.jacobian_controller import JacobianController, extension_constraints, tip_jacobian
 from ctr_sim.env import BatchedCtrReach
 from ctr_sim.limits import StepLimits
@@ -26,14 +27,8 @@ def test_workspace_goals_fill_the_reachable_volume_evenly():
     goals = workspace_uniform_goals(tubes, 10_000, np.random.default_rng(1), pool_size=100_000)
     alpha, beta = sample_joints(tubes, np.random.default_rng(2), 100_000)
     reference = tip_positions(tubes, alpha, beta)
-    joint_goals = reference[:10_000]
-    ids = voxel_ids(np.concatenate([reference, goals, joint_goals]), 0.01)
-    inside = np.bincount(ids[:100_000]) >= 50  # interior voxels: well sampled, not on the ragged boundary
-    spread = {}
-    for name, part in (("workspace", slice(100_000, 110_000)), ("joint", slice(110_000, 120_000))):
-        counts = np.bincount(ids[part], minlength=len(inside))[inside]
-        spread[name] = counts.std() / counts.mean()
-    poisson = 1.0 / math.sqrt(10_000 / inside.sum())
+    spread = {"workspace": occupancy_spread(goals, reference)[0]}
+    spread["joint"], poisson = occupancy_spread(reference[:10_000], reference)
     assert spread["workspace"] < 2.0 * poisson < spread["joint"] / 3.0, spread
     # every goal is a reachable tip: goals come from the pool of valid joints
     assert goals.shape == (10_000, 3) and np.all(np.isfinite(goals))

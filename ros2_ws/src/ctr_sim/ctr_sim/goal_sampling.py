@@ -27,8 +27,8 @@ import numpy as np
 from ctr_sim.kinematics import sample_joints, tip_positions
 from ctr_sim.tubes import TubeSet, resolve_tubes
 
-__all__ = ["DEFAULT_MIN_COUNT", "DEFAULT_POOL_SIZE", "DEFAULT_VOXEL_M", "WorkspaceGoalPool", "voxel_ids", "workspace_uniform_goals",
-           "workspace_weights"]
+__all__ = ["DEFAULT_MIN_COUNT", "DEFAULT_POOL_SIZE", "DEFAULT_VOXEL_M", "WorkspaceGoalPool", "occupancy_spread", "voxel_ids",
+           "workspace_uniform_goals", "workspace_weights"]
 
 DEFAULT_POOL_SIZE = 400_000
 DEFAULT_VOXEL_M = 0.005
@@ -42,6 +42,21 @@ def voxel_ids(points_m: np.ndarray, voxel_m: float) -> np.ndarray:
     flat = np.ravel_multi_index(cells.T, tuple(cells.max(axis=0) + 1))
     _, ids = np.unique(flat, return_inverse=True)
     return ids.reshape(-1)
+
+
+def occupancy_spread(goals_m: np.ndarray, reference_m: np.ndarray, voxel_m: float = 0.01, min_reference: int = 50) -> tuple[float, float]:
+    """How evenly ``goals_m`` fill the reachable volume: ``(spread, poisson)``.
+
+    ``spread`` is the coefficient of variation of the goal counts over the interior voxels of edge
+    ``voxel_m``, those holding at least ``min_reference`` tips of ``reference_m`` (a large
+    joint-uniform sample, so the ragged boundary is left out); ``poisson`` is the coefficient of
+    variation that perfectly uniform goals would show from counting noise alone, 1 / sqrt(mean count).
+    """
+    goals_m, reference_m = np.asarray(goals_m, dtype=float), np.asarray(reference_m, dtype=float)
+    ids = voxel_ids(np.concatenate([reference_m, goals_m]), voxel_m)
+    inside = np.bincount(ids[:len(reference_m)]) >= min_reference
+    counts = np.bincount(ids[len(reference_m):], minlength=len(inside))[inside]
+    return float(counts.std() / counts.mean()), float(1.0 / np.sqrt(len(goals_m) / inside.sum()))
 
 
 def workspace_weights(pool_m: np.ndarray, voxel_m: float = DEFAULT_VOXEL_M, min_count: int = DEFAULT_MIN_COUNT) -> np.ndarray:

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ctr_sim.env import BatchedCtrReach
-from ctr_sim.goal_sampling import WorkspaceGoalPool, voxel_ids, workspace_weights
+from ctr_sim.goal_sampling import WorkspaceGoalPool, occupancy_spread, workspace_weights
 from ctr_sim.kinematics import sample_joints, tip_positions
 from ctr_sim.tubes import resolve_tubes
 
@@ -23,13 +23,8 @@ def test_pool_draws_fill_the_reachable_volume_evenly_and_joint_goals_do_not():
     workspace = pool.draw(np.random.default_rng(5), 10_000)
     alpha, beta = sample_joints(tubes, np.random.default_rng(2), 100_000)
     reference = tip_positions(tubes, alpha, beta)
-    ids = voxel_ids(np.concatenate([reference, workspace, reference[:10_000]]), 0.01)
-    inside = np.bincount(ids[:100_000]) >= 50
-    spread = {}
-    for name, part in (("workspace", slice(100_000, 110_000)), ("joint", slice(110_000, 120_000))):
-        counts = np.bincount(ids[part], minlength=len(inside))[inside]
-        spread[name] = counts.std() / counts.mean()
-    poisson = 1.0 / math.sqrt(10_000 / inside.sum())
+    spread = {"workspace": occupancy_spread(workspace, reference)[0]}
+    spread["joint"], poisson = occupancy_spread(reference[:10_000], reference)
     assert spread["workspace"] < 2.0 * poisson < spread["joint"] / 3.0, spread
 
 
