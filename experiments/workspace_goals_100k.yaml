@@ -26,6 +26,14 @@ blocks:
     vary:
       tubes: [paper2, paper3]
       seed: [1, 2, 3]
+  ws05_128:  # 4 tubes at Table 2's 3 x 128 (the 4-tube recipe already meets >= 99 % at 100k there), against budget100k's
+    # paper4 recipe cells (same options but the goal share; not copied here: docs/results/budget100k/cells)
+    set:
+      workspace_goal_fraction: 0.5
+      hidden_sizes: "128,128,128"
+    vary:
+      tubes: [paper4]
+      seed: [1, 2, 3]
   h256:
     vary:
       tubes: [paper2, paper3]
