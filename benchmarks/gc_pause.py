@@ -28,8 +28,10 @@ def main() -> int:
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID") or os.getpid() % 100 + 1))
-    nodes = [SimNode(context=context), PolicyNode(context=context)]
+    nodes = []
     try:
+        nodes.append(SimNode(context=context))
+        nodes.append(PolicyNode(context=context))
         def passes_ms() -> list[float]:
             out = []
             for _ in range(args.repeats):

@@ -45,6 +45,7 @@ No termination on success by default (the policy learns to stay at the goal; set
 from __future__ import annotations
 
 import math
+import numbers
 
 import gymnasium as gym
 import numpy as np
@@ -103,10 +104,10 @@ class BatchedCtrReach:
         self.tip_m = np.zeros((self.num_envs, 3))
         self.goal_m = np.zeros((self.num_envs, 3))
         self.elapsed_steps = np.zeros(self.num_envs, dtype=np.int64)
-        fraction = float(workspace_goal_fraction)
-        if not (np.isfinite(fraction) and 0.0 <= fraction <= 1.0):
-            raise ValueError(f"workspace_goal_fraction: must be in [0, 1], got {workspace_goal_fraction!r}")
-        self.workspace_goal_fraction = fraction
+        fraction = workspace_goal_fraction
+        if isinstance(fraction, bool) or not isinstance(fraction, numbers.Real) or not (math.isfinite(fraction) and 0.0 <= fraction <= 1.0):
+            raise ValueError(f"workspace_goal_fraction: must be a number in [0, 1], got {workspace_goal_fraction!r}")
+        self.workspace_goal_fraction = fraction = float(fraction)
         # The pool is drawn from its own stream of the seed, so it is the same after a resume; the
         # draws from it use np_random (checkpointed). It is of the nominal tubes.
         self._workspace_pool = (WorkspaceGoalPool(self.tubes, np.random.default_rng(None if seed is None else [seed, WORKSPACE_POOL_STREAM]))

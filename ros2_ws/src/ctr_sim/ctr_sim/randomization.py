@@ -125,6 +125,10 @@ class RandomizedCtrReach(BatchedCtrReach):
         if not isinstance(randomization, DomainRandomization):
             raise ValueError(f"randomization: must be a DomainRandomization, got {type(randomization).__name__}")
         randomization.check_plant(self.tubes, self.max_episode_steps)
+        if self.workspace_goal_fraction > 0.0 and (randomization.curvature_scale_range > 0.0 or randomization.length_offset_m > 0.0):
+            raise ValueError("workspace_goal_fraction: the workspace-goal pool is of the nominal tubes, so with the tube parameters "
+                             "randomised (curvature_scale_range, length_offset_m) its goals may be out of the plant's reach; "
+                             "use one or the other")
         self.randomization = randomization
         # Own generators (saved in training checkpoints, randomization_state).
         self.randomization_generators = {

@@ -216,6 +216,10 @@ def _randomization_problems(c: TrainConfig, tubes, problems: dict[str, str]) -> 
     if "dr_length_offset_mm" not in problems and c.dr_length_offset_mm > bound_mm:
         problems["dr_length_offset_mm"] = (f"must be at most {bound_mm:g} mm for tubes {c.tubes!r} (half the smallest length gap "
                                            f"or curved length), got {c.dr_length_offset_mm!r}")
+    if ("workspace_goal_fraction" not in problems and c.workspace_goal_fraction > 0.0
+            and _is_finite(c.dr_curvature_scale) and _is_finite(c.dr_length_offset_mm) and (c.dr_curvature_scale > 0.0 or c.dr_length_offset_mm > 0.0)):
+        problems["workspace_goal_fraction"] = ("must be 0 with --dr-curvature-scale or --dr-length-offset-mm on: the workspace-goal pool "
+                                               "is of the nominal tubes, whose goals a perturbed plant may not reach")
     if "dr_command_delay_steps" not in problems and "episode_steps" not in problems and c.step_preset in DEFAULT_EPISODE_STEPS:
         episode_steps = c.episode_steps or DEFAULT_EPISODE_STEPS[c.step_preset]
         if c.dr_command_delay_steps >= episode_steps:
