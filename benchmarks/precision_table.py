@@ -1,5 +1,6 @@
 """Markdown tables of docs/precision.md from the evaluation JSONs in docs/precision/ (written by
-benchmarks/precision_runs.sh). Usage: python benchmarks/precision_table.py [SEED]"""
+benchmarks/precision_runs.sh). Usage: python benchmarks/precision_table.py [SEED] [FOLDER]
+(FOLDER: another OUT of precision_runs.sh, e.g. docs/precision/release_2026-12-22)."""
 
 import json
 import sys
@@ -11,12 +12,13 @@ CONTROLLERS = ("policy", "jacobian", "policy_fine")
 
 def main() -> int:
     seed = sys.argv[1] if len(sys.argv) > 1 else "11"
+    folder = Path(sys.argv[2]) if len(sys.argv) > 2 else FOLDER
     print("| tubes | goals | controller | reached @1 mm | reached @0.5 mm | held @1 mm | held @0.5 mm | held @0.25 mm | held @0.1 mm | held median (mm) | held p95 (mm) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for tubes in ("paper2", "paper3", "paper4"):
         for sampler in ("joint", "workspace"):
             for controller in CONTROLLERS:
-                files = sorted(FOLDER.glob(f"{tubes}_seed{seed}_*_{sampler}_{controller}.json"))
+                files = sorted(folder.glob(f"{tubes}_seed{seed}_*_{sampler}_{controller}.json"))
                 if not files:
                     continue
                 r = json.loads(files[0].read_text())
