@@ -117,24 +117,40 @@ def evaluate_cell(cell_dir: Path, tolerances_mm, goals: int, seed: int) -> dict:
     return cached(cell_dir / "report_eval.json", settings, compute)
 
 
+def policy_label(policy) -> str:
+    """What a policy is, from the training config saved in it: exploration type, hidden widths, steps trained,
+    and the share of workspace-uniform training goals when there was one (e.g. "type4, 256x256x256, 100k steps")."""
+    extra = getattr(policy, "extra", None) or {}
+    config = extra.get("config") or {}
+    parts = [str(config.get("noise_type", "?")), str(config.get("hidden_sizes", "?")).replace(",", "x")]
+    steps = extra.get("env_steps")
+    parts.append(f"{round(int(steps) / 1000)}k steps" if steps is not None else "? steps")
+    if float(config.get("workspace_goal_fraction") or 0.0) > 0.0:
+        parts.append(f"{float(config['workspace_goal_fraction']):g} workspace goals")
+    return ", ".join(parts)
+
+
 def evaluate_baselines(out_cache: Path, tube_sets, tolerances_mm, goals: int, seed: int) -> dict:
     """The same evaluation for the baselines beside the grid: the shipped policy of each tube set
-    (type 4, 500k steps, ``ctr_policy/policies``) and the model-based Jacobian controller
-    (:mod:`ctr_policy.control.jacobian_controller`, which knows the kinematics). Cached in ``out_cache``."""
+    (``ctr_policy/policies``, labelled from its own training config) and the model-based Jacobian controller
+    (:mod:`ctr_policy.control.jacobian_controller`, which knows the kinematics). Cached in ``out_cache``,
+    keyed on the sha256 of each shipped policy file (a new release is evaluated anew)."""
     from ctr_policy.control.jacobian_controller import JacobianController
     from ctr_policy.deploy.policy_paths import default_policy_for
+    from ctr_policy.learning.checkpoint_io import sha256_of
     from ctr_sim.limits import StepLimits
     from ctr_sim.tubes import resolve_tubes
 
+    paths = {name: default_policy_for(name) for name in tube_sets}
     settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),
-                "tube_sets": list(tube_sets)}
+                "tube_sets": list(tube_sets), "policy_sha256": {name: sha256_of(path) for name, path in paths.items()}}
 
     def compute() -> dict:
         rows = {}
         for name in tube_sets:
-            path = default_policy_for(name)
+            path = paths[name]
             policy, tubes = _load(path)
-            rows[f"shipped:{name}"] = {"tubes": name, "controller": f"shipped policy ({path.name}, type 4, 500k steps)",
+            rows[f"shipped:{name}"] = {"tubes": name, "controller": f"shipped policy ({path.name}, {policy_label(policy)})",
                                        **evaluate_controller(policy, tubes, "release", tolerances_mm, goals, seed, policy)}
             tubes = resolve_tubes(name)
             jacobian = JacobianController(tubes, StepLimits.preset("release"))

@@ -271,7 +271,7 @@ def table3_best(rows: list[dict], baselines: dict, out: Path) -> list[Path]:
     the shipped policy and the Jacobian baseline; 'beaten' needs a lower mean error and every
     waypoint reached."""
     table, md = [], ["| tubes | shape | paper best: type, mean mm | ours, best grid type: mean (min-max) mm, reached, settled mm | beaten | "
-                     "shipped policy (type 4, 500k): mean mm, reached, settled mm | beaten | Jacobian: mean mm, reached, settled mm |",
+                     "shipped policy: mean mm, reached, settled mm | beaten | Jacobian: mean mm, reached, settled mm |",
                      "|---|---|---|---|---|---|---|---|"]
     for tubes in sorted({r["tubes"] for r in rows}):
         n = int(str(tubes)[-1])
