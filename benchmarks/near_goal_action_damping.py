@@ -18,12 +18,14 @@ import argparse
 
 import numpy as np
 
+from failure_breakdown import CYCLE_RETURN_UM, CYCLE_STEP_MM  # the two-step cycle as failure_breakdown.py counts it (same folder)
+
 from ctr_policy.deploy.policy_io import load_policy
 from ctr_policy.evaluation.rollout import held_out_env, rollout
 from ctr_sim.tubes import tubes_from_dict
 
-CYCLE_RETURN_M = 1e-6
-CYCLE_STEP_M = 1e-4
+CYCLE_RETURN_M = CYCLE_RETURN_UM * 1e-6
+CYCLE_STEP_M = CYCLE_STEP_MM * 1e-3
 
 
 def scaled(act, r0_m: float):
