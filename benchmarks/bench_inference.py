@@ -8,8 +8,9 @@ Paths, all on the same shipped policy file and the same inputs, in one process, 
 * ``torch eager``: :meth:`ctr_policy.deploy.policy_io.Policy.act` (the previous deployed path: torch
   under ``no_grad``, float32) -- the baseline of every ratio;
 * ``torch inference_mode``: the same modules under ``torch.inference_mode()``;
-* ``numpy act_one``: :meth:`ctr_policy.deploy.numpy_policy.NumpyPolicy.act_one`, float64 (what
-  policy_node uses) and float32;
+* ``numpy act_one``: :meth:`ctr_policy.deploy.numpy_policy.NumpyPolicy.act_one`: the compiled
+  kernel (:mod:`ctr_policy.deploy.mlp_kernel`, float64; what policy_node uses where numba is
+  installed), its NumPy calls in float64 (``compiled=False``, the path without numba) and float32;
 * ``numpy act (batch of 1)``: the batched NumPy path;
 * ``onnxruntime``: :class:`ctr_policy.deploy.onnx_policy.OnnxPolicy` (float64 graph);
 * ``control step``: what policy_node runs per command, :func:`ctr_policy.control.controller.policy_increments`
@@ -71,6 +72,7 @@ def sample_states(tubes: str, count: int, seed: int):
 def bench_tubes(tubes: str, calls: int, repeats: int, seed: int) -> dict:
     policy = load_policy(default_policy_for(tubes))
     fast = NumpyPolicy(policy)
+    plain = NumpyPolicy(policy, compiled=False)
     fast32 = NumpyPolicy(policy, np.float32)
     states = sample_states(tubes, 64, seed)
     pairs = [(o, g) for o, g, *_ in states]
@@ -83,7 +85,8 @@ def bench_tubes(tubes: str, calls: int, repeats: int, seed: int) -> dict:
     paths = {
         "torch eager": (lambda o, g: policy.act(o, g), batched),
         "torch inference_mode": (inference_mode, batched),
-        "numpy act_one (float64, deployed)": (fast.act_one, pairs),
+        f"numpy act_one ({fast.inference_path}, deployed)": (fast.act_one, pairs),
+        "numpy act_one (float64 NumPy calls)": (plain.act_one, pairs),
         "numpy act_one (float32)": (fast32.act_one, pairs),
         "numpy act (batch of 1)": (fast.act, batched),
     }
@@ -98,16 +101,27 @@ def bench_tubes(tubes: str, calls: int, repeats: int, seed: int) -> dict:
     control = [(r, e, tip, g) for _, g, r, e, tip in states]
     paths["control step, torch policy"] = (lambda r, e, t, g: policy_increments(policy, r, e, t, g, steps), control)
     paths["control step, numpy policy"] = (lambda r, e, t, g: policy_increments(fast, r, e, t, g, steps), control)
+    paths["control step, numpy calls"] = (lambda r, e, t, g: policy_increments(plain, r, e, t, g, steps), control)
 
     # Same actions on these inputs (the test suite checks many more).
     worst = max(float(np.abs(fast.act_one(o, g) - policy.act(o[None], g[None])[0]).max()) for o, g in pairs)
+    worst_paths = max(float(np.abs(fast.act_one(o, g) - plain.act_one(o, g)).max()) for o, g in pairs)
     results = {}
     for name, (fn, inputs) in paths.items():
         results[name] = per_call_us(fn, inputs, calls, repeats)
     base = results["torch eager"]
     return {"tubes": tubes, "policy": str(default_policy_for(tubes)), "us_per_call": results,
             "ratio_to_torch_eager": {k: v / base for k, v in results.items()},
-            "max_abs_action_difference_numpy_vs_torch_float32": worst}
+            "max_abs_action_difference_numpy_vs_torch_float32": worst,
+            "max_abs_action_difference_deployed_vs_numpy_calls": worst_paths}
+
+
+def _numba_version() -> str:
+    try:
+        import numba
+    except ImportError:
+        return "not installed"
+    return numba.__version__
 
 
 def main() -> int:
@@ -120,7 +134,8 @@ def main() -> int:
     args = parser.parse_args()
     torch.set_num_threads(1)
     load_before = os.getloadavg()
-    report = {"cpu_count": os.cpu_count(), "loadavg_before": load_before, "torch": torch.__version__, "numpy": np.__version__, "runs": []}
+    report = {"cpu_count": os.cpu_count(), "loadavg_before": load_before, "torch": torch.__version__, "numpy": np.__version__,
+              "numba": _numba_version(), "runs": []}
     print(f"policy inference, one observation + goal, one thread; {os.cpu_count()} CPUs, load average {load_before[0]:.2f} "
           f"{load_before[1]:.2f} {load_before[2]:.2f}")
     for tubes in args.tubes.split(","):
@@ -128,9 +143,10 @@ def main() -> int:
         report["runs"].append(run)
         print(f"{tubes} ({run['policy']}):")
         for name, us in run["us_per_call"].items():
-            print(f"  {name:36s} {us:8.2f} us   x{run['ratio_to_torch_eager'][name]:.3f} of torch eager")
+            print(f"  {name:40s} {us:8.2f} us   x{run['ratio_to_torch_eager'][name]:.3f} of torch eager")
         print(f"  max |action difference| numpy (float64) vs torch (float32) on these inputs: "
-              f"{run['max_abs_action_difference_numpy_vs_torch_float32']:.2e}")
+              f"{run['max_abs_action_difference_numpy_vs_torch_float32']:.2e}; deployed vs the NumPy calls: "
+              f"{run['max_abs_action_difference_deployed_vs_numpy_calls']:.2e}")
     report["loadavg_after"] = os.getloadavg()
     print(f"load average after: {report['loadavg_after'][0]:.2f}")
     if args.json:

@@ -34,6 +34,13 @@ blocks:
     vary:
       tubes: [paper4]
       seed: [1, 2, 3]
+  ws05_4t:  # 2026-12-23 session (dated 12-22): 4 tubes at 3 x 256 with F = 0.5. The 3 x 128 candidate (ws05_128 seed 1)
+    # was more precise than the shipped 4-tube policy but its policy alone held 73 % of workspace goals (not shipped)
+    set:
+      workspace_goal_fraction: 0.5
+    vary:
+      tubes: [paper4]
+      seed: [1, 2, 3]
   h256:
     vary:
       tubes: [paper2, paper3]

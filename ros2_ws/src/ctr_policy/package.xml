@@ -29,6 +29,8 @@
        Keys as in ros/rosdistro rosdep/python.yaml: the mcap-ros2-support key is spelled so (no
        python3- prefix) and pip-installs mcap with it; there is no key for mcap alone. The optional
        ONNX path (ctr_policy[onnx]) has python3-onnxruntime-pip; policy_node does not need it.
+       numba (ctr_policy.deploy.mlp_kernel, the compiled one-sample inference) is optional too:
+       requirements/python.txt pins it; without it policy_node runs the NumPy path (same actions).
        Optuna (ctr_policy.experiments and ctr_policy.learning.search, ROS-free tools) has no rosdep key;
        requirements/python.txt pins it with sqlalchemy and psycopg2-binary. -->
   <exec_depend>python3-pytorch-pip</exec_depend>

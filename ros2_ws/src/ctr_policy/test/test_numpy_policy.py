@@ -8,6 +8,7 @@ import torch
 
 from ctr_policy.control.controller import policy_increments, policy_step_sizes
 from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
+from ctr_policy.deploy import mlp_kernel
 from ctr_policy.deploy.numpy_policy import NumpyPolicy, load_numpy_policy
 from ctr_policy.deploy.policy_io import Policy, load_policy, policy_payload
 from ctr_policy.deploy.policy_paths import default_policy_path
@@ -39,11 +40,13 @@ def random_inputs(n_tubes: int, count: int, seed: int):
     return obs, goal.astype(np.float32), rotation, extension, tip
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
 @pytest.mark.parametrize("n_tubes", SHIPPED)
-def test_shipped_policy_matches_torch_to_1e6(n_tubes):
+def test_shipped_policy_matches_torch_to_1e6(n_tubes, compiled):
     path = default_policy_path(n_tubes)
     policy = load_policy(path)
-    fast = load_numpy_policy(path)
+    fast = NumpyPolicy(policy, compiled=compiled)
+    assert fast.inference_path == ("compiled" if compiled else "numpy")
     obs, goal, rotation, extension, tip = random_inputs(n_tubes, 2000, seed=n_tubes)
     reference = torch_float64_actions(policy, obs, goal)
     np.testing.assert_allclose(fast.act(obs, goal), reference, rtol=0, atol=1e-6)
@@ -92,11 +95,44 @@ def test_every_feature_variant_matches_torch(variant):
     policy = Policy(payload)
     reference = torch_float64_actions(policy, obs, goal)
     fast = NumpyPolicy(policy)
+    assert fast.inference_path == ("batched" if "windows" in variant or "layer norm" in variant else "compiled")
     np.testing.assert_allclose(fast.act(obs, goal), reference, rtol=0, atol=1e-6)
     np.testing.assert_allclose(np.stack([fast.act_one(o, g) for o, g in zip(obs, goal)]), reference, rtol=0, atol=1e-6)
+    plain = NumpyPolicy(policy, compiled=False)
+    np.testing.assert_allclose(np.stack([plain.act_one(o, g) for o, g in zip(obs, goal)]), reference, rtol=0, atol=1e-6)
     fast32 = NumpyPolicy(policy, np.float32)
     np.testing.assert_allclose(fast32.act(obs, goal), policy.act(obs, goal), rtol=0, atol=1e-4)
     np.testing.assert_allclose(np.stack([fast32.act_one(o, g) for o, g in zip(obs, goal)]), policy.act(obs, goal), rtol=0, atol=1e-4)
+
+
+def test_the_default_install_runs_the_compiled_kernel_and_it_equals_the_numpy_path():
+    """numba is pinned (requirements/python.txt), so the shipped policies' act_one is the compiled call by
+    default; it computes the NumPy path's float64 numbers (same products, summed in another order)."""
+    assert mlp_kernel.AVAILABLE
+    for n_tubes in SHIPPED:
+        policy = load_policy(default_policy_path(n_tubes))
+        default, plain = NumpyPolicy(policy), NumpyPolicy(policy, compiled=False)
+        assert default.inference_path == "compiled" and plain.inference_path == "numpy"
+        obs, goal, *_ = random_inputs(n_tubes, 500, seed=20 + n_tubes)
+        for o, g in zip(obs, goal):
+            a = default.act_one(o, g)
+            assert a is not default.act_one(o, g)  # a new array per call, as the NumPy path returns
+            np.testing.assert_allclose(a, plain.act_one(o, g), rtol=0, atol=1e-12)
+
+
+def test_the_compiled_kernel_is_refused_where_it_does_not_apply():
+    torch.manual_seed(0)
+    for variant in ("layer norm", "fine delta + extension windows"):
+        agent = DdpgAgent(12, 3, 6, DdpgSettings(hidden_sizes=(16, 16), **VARIANTS[variant]))
+        payload = policy_payload(agent.features, agent.actor, paper_tubes(3).to_dict(), {"step_preset": "release"},
+                                 (16, 16), VARIANTS[variant].get("layer_norm", False))
+        assert NumpyPolicy(Policy(payload)).inference_path == "batched"
+        with pytest.raises(ValueError, match="compiled"):
+            NumpyPolicy(Policy(payload), compiled=True)
+    with pytest.raises(ValueError, match="compiled"):
+        NumpyPolicy(load_policy(default_policy_path(2)), np.float32, compiled=True)
+    with pytest.raises(ValueError, match="linears"):
+        mlp_kernel.MlpKernel(np.zeros((2, 3)), 2, -np.ones(2), np.ones(2), [(np.full((4, 2), 0.1), np.zeros(4))])
 
 
 def test_wrong_sizes_and_dtype_are_refused():

@@ -20,7 +20,9 @@ Two entry points:
   buffers are preallocated, every bias is folded into its weight matrix (the input carries a
   trailing 1), and the normalisers and the fine delta are one matrix-vector product over
   ``[obs, goal, 1]`` followed by their clip and tanh, so one call is about fourteen NumPy
-  operations and allocates only the returned action.
+  operations and allocates only the returned action. Where numba is installed (the default
+  install), the same computation runs as one compiled call (:mod:`ctr_policy.deploy.mlp_kernel`;
+  ``compiled=False`` keeps the NumPy calls; :attr:`NumpyPolicy.inference_path` says which runs).
 
 Precision: inputs are rounded to float32 (what the torch policy receives), then everything is
 computed in float64 by default. The float32 torch actor is itself only accurate to about 2e-5 in
@@ -35,6 +37,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+
+from ctr_policy.deploy import mlp_kernel
 
 __all__ = ["NumpyPolicy", "load_numpy_policy"]
 
@@ -56,10 +60,15 @@ class NumpyPolicy:
     ``extra``, ``source``, ``obs_dim``, ``action_dim``, ``n_tubes``).
     """
 
-    def __init__(self, policy, dtype=np.float64):
+    def __init__(self, policy, dtype=np.float64, compiled: bool | None = None):
         self.dtype = np.dtype(dtype)
         if self.dtype not in (np.float32, np.float64):
             raise ValueError(f"dtype: must be float32 or float64, got {self.dtype}")
+        if compiled and not mlp_kernel.AVAILABLE:
+            raise ValueError("compiled: numba is not installed (pip install -r requirements/python.txt)")
+        if compiled and self.dtype != np.float64:
+            raise ValueError(f"compiled: the compiled kernel computes in float64, not {self.dtype}")
+        self._compiled_requested = compiled
 
         def _np(tensor) -> np.ndarray:
             return tensor.detach().cpu().numpy().astype(self.dtype)
@@ -102,8 +111,16 @@ class NumpyPolicy:
         self._build_single_sample_path()
 
     @classmethod
-    def from_policy(cls, policy, dtype=np.float64) -> "NumpyPolicy":
-        return cls(policy, dtype)
+    def from_policy(cls, policy, dtype=np.float64, compiled: bool | None = None) -> "NumpyPolicy":
+        return cls(policy, dtype, compiled)
+
+    @property
+    def inference_path(self) -> str:
+        """What :meth:`act_one` runs: ``"compiled"`` (:mod:`ctr_policy.deploy.mlp_kernel`), ``"numpy"``
+        (the preallocated NumPy path) or ``"batched"`` (networks with LayerNorm or window inputs)."""
+        if self._kernel is not None:
+            return "compiled"
+        return "numpy" if self._fast else "batched"
 
     @property
     def n_tubes(self) -> int:
@@ -162,7 +179,11 @@ class NumpyPolicy:
         self._obs32 = self._inputs32[:od]
         self._goal32 = self._inputs32[od:]
         self._trig = np.empty(self.n_tubes, dtype=float)
+        self._kernel = None
         if not self._fast:
+            if self._compiled_requested:
+                raise ValueError(f"compiled: policy {self.source} has LayerNorm or extension-window inputs, "
+                                 "which only the batched path computes")
             return
         n = self._norm_dim
         fine = gd if self.fine_delta_scale_m > 0 else 0
@@ -190,6 +211,12 @@ class NumpyPolicy:
         x = self._inputs[0]
         self._normed, self._fine = x[:n], x[n:n + fine]
         self._clip_hi, self._clip_lo = self._clip.copy(), -self._clip
+        use_kernel = self._compiled_requested
+        if use_kernel is None:  # by default wherever it applies: numba installed, float64, the torch actor's float32 weights
+            use_kernel = (mlp_kernel.AVAILABLE and self.dtype == np.float64
+                          and all(np.array_equal(w.astype(np.float32), w) for w, _ in linears))
+        if use_kernel:
+            self._kernel = mlp_kernel.MlpKernel(feature, n, self._clip_lo, self._clip_hi, linears)
 
     def act_one(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The action (2n,) for one observation (3n+3,) and goal (3,), in metres; see the module docstring.
@@ -203,6 +230,8 @@ class NumpyPolicy:
         if obs is not self._obs32:
             self._obs32[:] = obs
         self._goal32[:] = goal
+        if self._kernel is not None:
+            return self._kernel.act(self._inputs32)
         v = self._v
         v[:-1] = self._inputs32
         x = self._inputs[0]

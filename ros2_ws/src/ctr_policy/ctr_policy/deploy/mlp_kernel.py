@@ -1,0 +1,112 @@
+"""A compiled one-sample kernel for :meth:`ctr_policy.deploy.numpy_policy.NumpyPolicy.act_one` (numba).
+
+The same computation as NumpyPolicy's NumPy one-sample path: the affine input features
+``F @ [obs, goal, 1]`` with their clip and tanh, then ``relu(W x + b)`` per hidden layer and
+``tanh(W x + b)`` at the output (the actor mu(s | theta_mu) of the paper's "Policy learning"), in one
+compiled call instead of about fourteen NumPy calls. Two things make it cheaper than BLAS here,
+not only the saved call overhead:
+
+* the weights are kept in float32, as the torch actor holds them, so a 3 x 256 network's weights
+  are half the bytes (about 0.5 MB, against a 512 kB L2 cache per core here); each product
+  is still formed and summed in float64, so the result is the float64 computation of the torch
+  weights, the reference NumpyPolicy matches (``test_numpy_policy.py``);
+* each layer is written as a sum of weight rows scaled by its inputs (the weights stored
+  transposed, one contiguous row per input unit), which vectorises over the output units
+  without reordering any sum, and skips the rows of inputs that the previous ReLU set to zero.
+
+numba is optional: :data:`AVAILABLE` is False where it does not import, and NumpyPolicy then
+uses its NumPy path. Compiled code is cached beside this file (``cache=True``), so only the first
+process on a machine pays the compilation (about a second or two here).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:  # numba is a pinned dependency (requirements/python.txt); without it the NumPy path is used
+    import numba
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    numba = None
+
+__all__ = ["AVAILABLE", "MlpKernel"]
+
+AVAILABLE = numba is not None
+
+if AVAILABLE:
+
+    @numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
+    def _affine(x_in, weight_t, bias, y, relu):
+        """``y = W x + b`` with ``weight_t = W.T`` (float32) and ``x, b, y`` float64; ReLU when ``relu``."""
+        for k in range(y.shape[0]):
+            y[k] = bias[k]
+        for j in range(x_in.shape[0]):
+            xj = x_in[j]
+            if xj != 0.0:
+                row = weight_t[j]
+                for k in range(y.shape[0]):
+                    y[k] += xj * row[k]
+        if relu:
+            for k in range(y.shape[0]):
+                if y[k] < 0.0:
+                    y[k] = 0.0
+
+    @numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
+    def _act(inputs32, features, clip_lo, clip_hi, n_clipped, x0, layers):
+        """The action for float32 inputs ``[obs, goal]``: features then the MLP (see the module docstring)."""
+        n_in = inputs32.shape[0]
+        for i in range(features.shape[0]):
+            s = features[i, n_in]  # the constant column (the trailing 1 of [obs, goal, 1])
+            for j in range(n_in):
+                s += features[i, j] * np.float64(inputs32[j])
+            x0[i] = s
+        for i in range(n_clipped):
+            if x0[i] > clip_hi[i]:
+                x0[i] = clip_hi[i]
+            elif x0[i] < clip_lo[i]:
+                x0[i] = clip_lo[i]
+        for i in range(n_clipped, features.shape[0]):
+            x0[i] = np.tanh(x0[i])
+        x = x0
+        last = len(layers) - 1
+        for i in range(last):
+            weight_t, bias, y = layers[i]
+            _affine(x, weight_t, bias, y, True)
+            x = y
+        weight_t, bias, y = layers[last]
+        _affine(x, weight_t, bias, y, False)
+        action = np.empty(y.shape[0])
+        for k in range(y.shape[0]):
+            action[k] = np.tanh(y[k])
+        return action
+
+
+class MlpKernel:
+    """The compiled one-sample path of a plain MLP actor (Linear and ReLU layers, tanh output).
+
+    ``features`` is NumpyPolicy's affine feature matrix (features x (obs + goal + 1)); the first
+    ``n_clipped`` features are clipped to ``[clip_lo, clip_hi]``, the rest go through tanh.
+    ``linears`` are the actor's ``(weight, bias)`` pairs in order, as float32 or float64 arrays
+    holding float32 values. :meth:`act` takes the float32 ``[obs, goal]`` vector.
+    """
+
+    def __init__(self, features: np.ndarray, n_clipped: int, clip_lo: np.ndarray, clip_hi: np.ndarray,
+                 linears: list[tuple[np.ndarray, np.ndarray]]):
+        if not AVAILABLE:
+            raise RuntimeError("MlpKernel: numba is not installed (pip install -r requirements/python.txt)")
+        for i, (weight, _) in enumerate(linears):
+            if not np.array_equal(weight.astype(np.float32), weight):
+                raise ValueError(f"linears[{i}]: weights must be float32 values (the torch actor's)")
+        self._features = np.ascontiguousarray(features, dtype=np.float64)
+        self._n_clipped = int(n_clipped)
+        self._clip_lo = np.ascontiguousarray(clip_lo, dtype=np.float64)
+        self._clip_hi = np.ascontiguousarray(clip_hi, dtype=np.float64)
+        self._x0 = np.zeros(self._features.shape[0])
+        self._layers = tuple(
+            (np.ascontiguousarray(np.asarray(weight).T, dtype=np.float32), np.ascontiguousarray(bias, dtype=np.float64),
+             np.zeros(np.asarray(weight).shape[0]))
+            for weight, bias in linears)
+        self.act(np.zeros(self._features.shape[1] - 1, dtype=np.float32))  # compile (or load the cache) now
+
+    def act(self, inputs32: np.ndarray) -> np.ndarray:
+        """The action (a new float64 array) for the float32 vector ``[obs, goal]``."""
+        return _act(inputs32, self._features, self._clip_lo, self._clip_hi, self._n_clipped, self._x0, self._layers)
