@@ -230,7 +230,8 @@ class PolicyNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
-            f"policy {path} ({self.n_tubes} tubes, {self._param('tubes')}), control at <= {self._param('control_rate_hz')} Hz, "
+            f"policy {path} ({self.n_tubes} tubes, {self._param('tubes')}; inference: "
+            f"{getattr(self.policy, 'inference_path', type(self.policy).__name__)}), control at <= {self._param('control_rate_hz')} Hz, "
             f"tolerance {self._param('goal_tolerance_m') * 1e3:.3g} mm"
         )
 
