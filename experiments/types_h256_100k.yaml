@@ -3,8 +3,9 @@
 # (budget100k's `types` block) types 2 and 3 miss the paper's >= 95 %: 94.4 % and 93.1 % (docs/RESULTS.md).
 # The `type4` cells are tubes2_100k's h256 cells (same keys; copied, not retrained).
 # 2026-12-22: type 2 seed 1 ran in the worker; type 2 seeds 2 and 3 were started by hand with the command the worker
-# writes into each cell.json (so they could run beside the workspace-goal grid); type 3 was not trained (seed 1 stopped
-# at 40.8k steps, not committed). Results: docs/RESULTS.md, docs/results/types_h256_100k/.
+# writes into each cell.json (so they could run beside the workspace-goal grid); type 3 was trained later that day by two
+# workers of this grid (seed 1 resumed from the checkpoint its first run left at 40.8k steps). Results: docs/RESULTS.md,
+# docs/results/types_h256_100k/.
 #   python -m ctr_policy.experiments run experiments/types_h256_100k.yaml --workers 1
 #   python -m ctr_policy.experiments report experiments/types_h256_100k.yaml --out docs/results/types_h256_100k --only cells --goals 1000
 # From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
