@@ -166,6 +166,27 @@ def test_resume_refuses_an_edited_manifest_naming_it(tmp_path):
     assert resumed(out).env_steps > 0
 
 
+def test_resume_with_other_training_options_is_refused_naming_them(tmp_path):
+    """A resume continues the saved run: another learning option (here the goal stream and the learning rate)
+    would silently change what the rest of the run learns, so it is refused with the fields named and nothing
+    loaded; where and how it runs (out_dir, threads, progress) may change."""
+    import dataclasses
+    import shutil
+
+    out = tmp_path / "run"
+    steps = trainer_with_saves(out).env_steps
+    for change, pattern in (({"workspace_goal_fraction": 0.5}, "workspace_goal_fraction 0.0 -> 0.5"),
+                            ({"learning_rate": 5e-4, "seed": 2}, "learning_rate 0.001 -> 0.0005, seed 1 -> 2")):
+        trainer = Trainer(dataclasses.replace(small_train_config(out), **change))
+        with pytest.raises(CheckpointError, match=f"checkpoint.pt.*other training options.*{pattern}"):
+            trainer.load_checkpoint()
+        assert trainer.env_steps == 0
+    moved = tmp_path / "moved"
+    shutil.copytree(out, moved, symlinks=True)
+    trainer = Trainer(dataclasses.replace(small_train_config(moved), threads=2, progress=True, resume=True))
+    assert trainer.load_checkpoint() and trainer.env_steps == steps
+
+
 def test_legacy_layout_with_replay_ahead_is_refused(tmp_path):
     """The files of two different saves in the earlier flat layout: refused, not silently resumed."""
     out = tmp_path / "run"

@@ -302,6 +302,10 @@ class Trainer:
         if loaded is None:
             return False
         unit, state = loaded
+        mismatch = config_mismatch(state.get("config"), self.config)
+        if mismatch:
+            raise CheckpointError(f"checkpoint {str(unit / 'checkpoint.pt')!r}: written by a run with other training options "
+                                  f"({mismatch}); resume with the saved options (config.json) or use another out_dir")
         replay = load_replay(unit / "replay.npz", self.buffer)
         expected = state.get("replay_episodes_added")  # absent in checkpoints written before the unit layout
         if expected is not None and int(replay["meta"][2]) != int(expected):
@@ -402,6 +406,28 @@ def _sigint_ignored():
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+# TrainConfig fields a resumed run may change: where and how it runs, not what it learns.
+RESUMABLE_CHANGES = ("out_dir", "resume", "threads", "progress")
+
+
+def config_mismatch(saved: dict | None, config: TrainConfig) -> str:
+    """``"field saved -> now"`` for each training option that differs between a checkpoint's config and this run's
+    (those of :data:`RESUMABLE_CHANGES` aside); empty if none does or the checkpoint predates saving its config.
+    A field the checkpoint lacks (added to TrainConfig after it was written) counts as its default, which is
+    what that run used."""
+    if not isinstance(saved, dict):
+        return ""
+    defaults = {f.name: f.default for f in dataclasses.fields(TrainConfig)}
+    current = dataclasses.asdict(config)
+    differing = []
+    for name in sorted((set(saved) | set(current)) - set(RESUMABLE_CHANGES)):
+        was = saved.get(name, defaults.get(name, "(absent)"))
+        now = current.get(name, "(absent)")
+        if was != now:
+            differing.append(f"{name} {was!r} -> {now!r}")
+    return ", ".join(differing)
 
 
 class StepBudgetHooks(TrainingHooks):
