@@ -23,7 +23,7 @@ setup(
     license='MIT',
     # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
     # onnx: the optional ONNX export of the deployed policy (ctr_policy.deploy.onnx_policy; policy_node uses NumPy).
-    extras_require={'test': ['pytest'], 'onnx': ['onnx', 'onnxruntime']},
+    extras_require={'test': ['pytest'], 'onnx': ['onnx', 'onnxruntime'], 'compiled': ['numba']},
     entry_points={
         'console_scripts': [
             'policy_node = ctr_policy.nodes.policy_node:main',

@@ -66,10 +66,13 @@ def test_nan_state_during_a_goal_is_ignored_and_the_goal_ends_with_a_result(grap
 
 
 def test_non_finite_policy_output_is_refused_the_robot_holds_and_the_goal_aborts(graph):
-    # weights corrupted after loading, in the deployed NumPy policy (both of its code paths)
+    # weights corrupted after loading, in the deployed NumPy policy (each of its code paths: batched, NumPy calls and
+    # the compiled kernel's own float32 copy, which is the one that runs)
     deployed = graph.policy.policy
+    assert deployed.inference_path == "compiled"
     deployed._layers[0][1][0][0, 0] = math.nan
     deployed._aug_weights[0][0, 0] = math.nan
+    deployed._kernel._layers[0][0][0, 0] = math.nan
     before = graph.sim.commands_applied
     status, result = graph.client.reach(graph.sampled(), timeout_s=10.0)
     assert status == "aborted" and not result.success
