@@ -56,6 +56,11 @@ _SCALAR_MAX = 8  # up to this many values, one robot's joints take the Python-fl
 _TWO_PI = 2.0 * math.pi
 _CHUNK = 4096  # samples per chunk: keeps ~20 temporaries of 32 KiB each in L2 cache
 
+# Curvatures below this (1/m; a bend radius above 10^6 km) are computed as straight sections: the arc
+# differs from a straight one by less than kappa L^2 / 2 < 1e-9 m per metre, and 1 / kappa (which the
+# arc formulas of Eq. 10 divide by) would overflow for subnormal curvatures (found by test_fuzz_files).
+STRAIGHT_BELOW_PER_M = 1e-9
+
 
 def wrap_angle_rad(alpha: np.ndarray) -> np.ndarray:
     """Wrap angles (rad) to the half-open interval (-pi, pi]."""
@@ -261,7 +266,7 @@ def _tips_chunk(tubes: TubeSet, alpha: np.ndarray, beta: np.ndarray, out: np.nda
         c_a = np.cos(alpha[:, k])
         s_a = np.sin(alpha[:, k])
         kappa = kappas[k]
-        if kappa > 0.0:
+        if kappa > STRAIGHT_BELOW_PER_M:
             theta = curved * kappa
             c_t = np.cos(theta)
             s_t = np.sin(theta)
@@ -326,7 +331,7 @@ def tip_frame(tubes: TubeSet, alpha, beta) -> np.ndarray:
         c_a, s_a = math.cos(a[k]), math.sin(a[k])
         theta = kappa * curved
         c_t, s_t = math.cos(theta), math.sin(theta)
-        if kappa > 0.0:
+        if kappa > STRAIGHT_BELOW_PER_M:
             p_x, p_z = (1.0 - c_t) / kappa, s_t / kappa
         else:
             p_x, p_z = 0.0, curved
@@ -378,7 +383,7 @@ def _section_transform(alpha: np.ndarray, kappa: float, straight_m: np.ndarray, 
     c_a, s_a = np.cos(alpha), np.sin(alpha)
     theta = kappa * curved_m
     c_t, s_t = np.cos(theta), np.sin(theta)
-    if kappa > 0.0:
+    if kappa > STRAIGHT_BELOW_PER_M:
         p_x = (1.0 - c_t) / kappa
         p_z = s_t / kappa
     else:

@@ -19,7 +19,7 @@ def arc_transform(alpha_rad: float, kappa_per_m: float, length_m: float) -> np.n
     ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
     theta = kappa_per_m * length_m
     ct, st = math.cos(theta), math.sin(theta)
-    if kappa_per_m > 0.0:
+    if kappa_per_m > 1e-9:  # as ctr_sim.kinematics.STRAIGHT_BELOW_PER_M: a subnormal curvature overflows 1 / kappa
         px, pz = (1.0 - ct) / kappa_per_m, st / kappa_per_m
     else:
         px, pz = 0.0, length_m

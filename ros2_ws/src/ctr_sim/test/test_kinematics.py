@@ -256,3 +256,13 @@ def test_unreadable_tube_file_names_the_path(tmp_path):
     missing = tmp_path / "nope.yaml"
     with pytest.raises(TubeSetError, match="nope.yaml.*cannot be read"):
         kinematics.load_tubes_yaml(missing)
+
+
+def test_a_subnormal_curvature_is_a_straight_tube_not_nan():
+    """Found by test_fuzz_files: curvature 5e-324 per m made 1 / kappa overflow and the tip NaN."""
+    from ctr_sim.kinematics import Tube, TubeSet, tip_positions
+
+    for kappa in (5e-324, 1e-310, 1e-12):
+        tubes = TubeSet(tubes=(Tube(length_m=0.25, curvature_per_m=kappa, straight_length_m=0.0, name="tube_1"),))
+        tip = tip_positions(tubes, np.array([[0.7]]), np.array([[-0.05]]))
+        np.testing.assert_allclose(tip, [[0.0, 0.0, 0.20]], rtol=0, atol=1e-12)
