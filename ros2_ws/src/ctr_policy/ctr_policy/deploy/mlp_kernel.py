@@ -80,6 +80,11 @@ if AVAILABLE:
         return action
 
 
+def non_float32_weights(linears) -> list[int]:
+    """Indices of the ``(weight, bias)`` pairs whose weights hold values that are not float32 (empty: all are)."""
+    return [i for i, (weight, _) in enumerate(linears) if not np.array_equal(np.asarray(weight).astype(np.float32), weight)]
+
+
 class MlpKernel:
     """The compiled one-sample path of a plain MLP actor (Linear and ReLU layers, tanh output).
 
@@ -93,9 +98,9 @@ class MlpKernel:
                  linears: list[tuple[np.ndarray, np.ndarray]]):
         if not AVAILABLE:
             raise RuntimeError("MlpKernel: numba is not installed (pip install -r requirements/python.txt)")
-        for i, (weight, _) in enumerate(linears):
-            if not np.array_equal(weight.astype(np.float32), weight):
-                raise ValueError(f"linears[{i}]: weights must be float32 values (the torch actor's)")
+        bad = non_float32_weights(linears)
+        if bad:
+            raise ValueError(f"linears[{bad[0]}]: weights must be float32 values (the torch actor's)")
         self._features = np.ascontiguousarray(features, dtype=np.float64)
         self._n_clipped = int(n_clipped)
         self._clip_lo = np.ascontiguousarray(clip_lo, dtype=np.float64)

@@ -214,7 +214,7 @@ class NumpyPolicy:
         use_kernel = self._compiled_requested
         if use_kernel is None:  # by default wherever it applies: numba installed, float64, the torch actor's float32 weights
             use_kernel = (mlp_kernel.AVAILABLE and self.dtype == np.float64
-                          and all(np.array_equal(w.astype(np.float32), w) for w, _ in linears))
+                          and not mlp_kernel.non_float32_weights(linears))
         if use_kernel:
             self._kernel = mlp_kernel.MlpKernel(feature, n, self._clip_lo, self._clip_hi, linears)
 
