@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from ctr_policy.control.controller import (
+    CommandSchedule,
     PathFollower,
     StateGate,
     action_to_joint_delta,
@@ -162,6 +163,42 @@ def test_gate_without_stamps_uses_receipt_order():
     assert gate.ready(0.0) == (False, "unpaired")
     gate.on_tip((0, 0, 0.1), 0.0, 0.0)
     assert gate.ready(0.0)[0]
+
+
+def _commands_in_a_burst(schedule: CommandSchedule, now_s: float) -> int:
+    """Commands sent back to back at ``now_s`` (a caller as fast as fresh states allow)."""
+    sent = 0
+    while schedule.due(now_s) and sent < 1000:
+        schedule.sent(now_s)
+        sent += 1
+    return sent
+
+
+@pytest.mark.parametrize("catch_up_periods", [1, 5, 20])
+def test_command_schedule_makes_up_for_a_stall_up_to_catch_up_periods(catch_up_periods):
+    period = 0.125  # exact in binary, so that slots and times compare exactly
+    schedule = CommandSchedule(period, catch_up_periods, slack_s=0.0)
+    for k in range(100):  # on schedule: one command per period, never two in a slot
+        assert _commands_in_a_burst(schedule, k * period) == 1
+    t = 110 * period  # a 10-period stall: slots 100-109 missed
+    burst = _commands_in_a_burst(schedule, t)
+    # the slot due now plus the missed ones, of which the schedule keeps at most catch_up_periods + 1
+    # (the slot is never left more than catch_up_periods periods behind; 1 was the node's rule before)
+    assert burst == 1 + min(catch_up_periods + 1, 10)
+    assert _commands_in_a_burst(schedule, t) == 0  # and then nothing more until the next slot
+    assert _commands_in_a_burst(schedule, t + period) == 1
+
+
+def test_command_schedule_restarts_and_refuses_bad_settings():
+    schedule = CommandSchedule(0.01)
+    schedule.sent(5.0)
+    assert not schedule.due(5.001)
+    schedule.restart()
+    assert schedule.due(5.001)
+    for period, catch_up, field in ((0.0, 1, "period_s"), (math.nan, 1, "period_s"), (0.01, 0, "catch_up_periods"),
+                                    (0.01, 1.5, "catch_up_periods")):
+        with pytest.raises(ValueError, match=field):
+            CommandSchedule(period, catch_up)
 
 
 def test_path_follower_advances_on_tolerance_or_step_budget():

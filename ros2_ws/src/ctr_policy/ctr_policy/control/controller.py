@@ -18,6 +18,8 @@ Pieces, one per concern:
   ``settle_s``: on a loaded machine sim_node can take longer than ``settle_s`` to apply a
   command, and the settle rule then re-acted on the pre-command state
   (benchmarks/bench_control_loop.py counted 35 of 218 such commands at load 19).
+* :class:`CommandSchedule`: when the next command is due at ``control_rate_hz``, and how much
+  lateness after a stall is made up for (``catch_up_periods``).
 * :class:`PathFollower`: the waypoint schedule used to follow a path (see its docstring).
 
 Times are seconds on one monotonic clock chosen by the caller; positions are metres.
@@ -244,6 +246,45 @@ class StateGate:
         if self._joints is None or self._tip is None:
             return None
         return RobotState(self._joints[0], self._joints[1], self._tip)
+
+
+@dataclass
+class CommandSchedule:
+    """A fixed-rate command schedule: one command per ``period_s`` on average.
+
+    A command is due from ``slack_s`` before its slot (timer jitter). Each sent command moves the
+    slot one period on, so a late command does not delay the ones after it; after a stall the
+    slots left behind are made up for (commands are due at once, as fast as the caller sends them)
+    until the schedule is caught up, but the slot is never left more than ``catch_up_periods``
+    periods behind the time of a command: a longer backlog is dropped. 1, the default, is policy_node's
+    rule before the parameter existed (after a stall at most two missed slots are made up for).
+    """
+
+    period_s: float
+    catch_up_periods: int = 1
+    slack_s: float = 1e-3
+    next_due_s: float = -math.inf
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.period_s) and self.period_s > 0.0):
+            raise ValueError(f"period_s: must be a finite number > 0, got {self.period_s!r}")
+        if int(self.catch_up_periods) != self.catch_up_periods or self.catch_up_periods < 1:
+            raise ValueError(f"catch_up_periods: must be an integer >= 1, got {self.catch_up_periods!r}")
+
+    def due(self, now_s: float) -> bool:
+        """Whether a command may go out at ``now_s``."""
+        return now_s >= self.next_due_s - self.slack_s
+
+    def sent(self, now_s: float) -> None:
+        """A command went out at ``now_s``: the next slot is one period on (never more than the backlog behind now)."""
+        if math.isfinite(self.next_due_s):
+            self.next_due_s = max(self.next_due_s + self.period_s, now_s - self.catch_up_periods * self.period_s)
+        else:
+            self.next_due_s = now_s + self.period_s
+
+    def restart(self) -> None:
+        """A new task: the next command is due at once."""
+        self.next_due_s = -math.inf
 
 
 @dataclass

@@ -70,6 +70,7 @@ from ctr_policy.deploy import policy_validation
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
 from ctr_policy.control.controllers import CONTROLLERS
 from ctr_policy.control.controller import (
+    CommandSchedule,
     PathFollower,
     StateGate,
     check_goal,
@@ -91,6 +92,8 @@ PARAMETERS = {
     "tubes": NodeParameter("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)",
                            "str", read_only=True),
     "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.0, high=2000.0, low_open=True),
+    "catch_up_periods": NodeParameter(1, "command periods of lateness the rate schedule makes up for after a stall, by sending "
+                                      "each command as soon as a newer state arrives; a longer backlog is dropped", "int", low=1, high=1000),
     "goal_tolerance_m": NodeParameter(0.001, "default goal / waypoint tolerance (m); may change at run time", unit="m",
                                       low=0.0, high=0.1, low_open=True),
     "state_timeout_s": NodeParameter(0.5, "no joint_states within this long (s): the state is stale and no command is sent", unit="s",
@@ -225,7 +228,7 @@ class PolicyNode(Node):
                 cancel_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
             )
         self._timer = None
-        self._next_due_s = -math.inf  # earliest time of the next command (the rate schedule)
+        self._schedule = CommandSchedule(1.0 / float(self._param("control_rate_hz")), int(self._param("catch_up_periods")), self.PACING_SLACK_S)
         self._make_timer()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
@@ -250,6 +253,7 @@ class PolicyNode(Node):
         names = {p.name for p in params}
         self.gate.state_timeout_s = float(self._param("state_timeout_s"))
         self.gate.settle_s = float(self._param("settle_s"))
+        self._schedule.catch_up_periods = int(self._param("catch_up_periods"))
         if "workspace_margin_m" in names:
             self.workspace.set_margin(float(self._param("workspace_margin_m")))
         if "control_rate_hz" in names:
@@ -258,7 +262,7 @@ class PolicyNode(Node):
     def _make_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._period_s = 1.0 / float(self._param("control_rate_hz"))
+        self._period_s = self._schedule.period_s = 1.0 / float(self._param("control_rate_hz"))
         # At >= 1 kHz (period <= the pacing slack) no command ever waits for its slot: commands go
         # out on state arrival (_on_tip_pose), and a timer at the control rate would only add one
         # executor wake-up per period (the executor's wait-set rebuild is what limits the loop;
@@ -292,7 +296,7 @@ class PolicyNode(Node):
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
         # A state that arrives after the command was due is acted on at once instead of at the
         # next timer tick, so the loop keeps control_rate_hz under scheduling jitter.
-        if self.task is not None and now >= self._next_due_s - self.PACING_SLACK_S:
+        if self.task is not None and self._schedule.due(now):
             self._control_step()
 
     # --- goals --------------------------------------------------------------------------------
@@ -332,7 +336,7 @@ class PolicyNode(Node):
         if hasattr(self.controller, "reset"):
             self.controller.reset(1)  # stateful controllers (the fine stage) start afresh per goal
         self.gate.reset_commands()
-        self._next_due_s = -math.inf
+        self._schedule.restart()
         self._timer.reset()  # ticks from now on fall on the command schedule
         self._control_step()  # the first command goes out at once when the state allows
 
@@ -431,7 +435,7 @@ class PolicyNode(Node):
         if task is None:
             return
         now = time.monotonic()
-        if now < self._next_due_s - self.PACING_SLACK_S:
+        if not self._schedule.due(now):
             return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
         if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
             self._finish(False, "canceled", canceled=True)
@@ -489,9 +493,7 @@ class PolicyNode(Node):
         msg.extension_delta_m = extension.tolist()
         self._delta_pub.publish(msg)
         self.gate.on_command(now, command_moves_joints(self.tubes, state.rotation_rad, state.extension_m, rotation, extension))
-        # Fixed schedule: a late command does not delay the ones after it (average rate =
-        # control_rate_hz while the loop can keep up); a backlog of over a period is dropped.
-        self._next_due_s = max(self._next_due_s + self._period_s, now - self._period_s) if math.isfinite(self._next_due_s) else now + self._period_s
+        self._schedule.sent(now)  # fixed rate; a backlog of over catch_up_periods periods is dropped (CommandSchedule)
         task.steps += 1
         self.commands_sent += 1
         if task.kind == "path":
