@@ -13,6 +13,9 @@ no model at all. Cases (each on the same held-out start joints of ``--seed``):
 * ``delay K``: commands reach the robot K steps late;
 * ``drop P``: each command lost with probability P (the robot holds still).
 
+Goals are joint-uniform tips of each case's plant, or with ``--goal-sampler workspace`` uniform over
+that plant's reachable volume (:mod:`ctr_policy.evaluation.goal_sampling`; files ``robustness_<tubes>_workspace.*``).
+
 Writes ``robustness_<tubes>.json``, ``robustness_<tubes>.md`` (a table with the command that made
 it) and ``robustness_<tubes>.png`` (held success at the tolerance per case and controller) into
 ``--out``. Example (docs/robustness.md)::
@@ -29,6 +32,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from ctr_policy.evaluation.goal_sampling import GOAL_SAMPLERS
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
 from ctr_sim.tubes import TubeSet, resolve_tubes, scaled_tubes
 
@@ -103,6 +107,8 @@ def main(argv=None) -> int:
     parser.add_argument("--goals", type=int, default=200, help="held-out goals per case")
     parser.add_argument("--seed", type=int, default=11, help="seed of the held-out set (and of noise and drops)")
     parser.add_argument("--tolerance-mm", type=float, default=1.0)
+    parser.add_argument("--goal-sampler", choices=GOAL_SAMPLERS, default="joint",
+                        help="held-out goals: joint-uniform, or uniform over each case's plant's reachable volume (files get a suffix)")
     parser.add_argument("--curvature-scales", type=float, nargs="*", default=[0.8, 0.9, 1.1, 1.2])
     parser.add_argument("--one-tube-scales", type=float, nargs="*", default=[0.8, 1.2])
     parser.add_argument("--length-offsets-mm", type=float, nargs="*", default=[-2.0, 2.0])
@@ -130,6 +136,7 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     label = args.tubes if not args.tubes.endswith((".yaml", ".yml")) else Path(args.tubes).stem
+    label += "" if args.goal_sampler == "joint" else f"_{args.goal_sampler}"
     episode_steps = (policy.env or {}).get("episode_steps") if policy else None
     rows = []
     for case in cases:
@@ -138,7 +145,7 @@ def main(argv=None) -> int:
             started = time.perf_counter()
             controller = make_controller(name, tubes, limits, policy)
             result = evaluate_actions(controller, case["plant"], goals=args.goals, seed=args.seed, tolerance_m=args.tolerance_mm * 1e-3,
-                                      step_preset=preset, episode_steps=episode_steps,
+                                      step_preset=preset, episode_steps=episode_steps, goal_sampler=args.goal_sampler,
                                       disturbance=replace(case["disturbance"], seed=args.seed), stop_rule=stop_rule)
             row["results"][name] = result
             print(f"{case['name']:24s} {name:12s} reached {100 * result['success_rate']:5.1f} %  held {100 * result['held_success_rate']:5.1f} %  "
@@ -147,7 +154,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     command = "python -m ctr_policy.robustness " + " ".join(argv if argv is not None else sys.argv[1:])
-    title = f"{label}: {args.goals} goals of seed {args.seed}, tolerance {args.tolerance_mm:g} mm, stop rule window {args.stop_window} / dwell {args.dwell_steps}"
+    title = f"{label}: {args.goals} {args.goal_sampler}-uniform goals of seed {args.seed}, tolerance {args.tolerance_mm:g} mm, stop rule window {args.stop_window} / dwell {args.dwell_steps}"
     (out / f"robustness_{label}.json").write_text(json.dumps({"command": command, "controllers": args.controllers, "rows": rows}, indent=1))
     (out / f"robustness_{label}.md").write_text(markdown(rows, args.controllers, title, args.tolerance_mm, command))
     png = plot(rows, args.controllers, out / f"robustness_{label}.png", title)
