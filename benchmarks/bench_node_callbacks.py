@@ -14,7 +14,6 @@ cycle; what it leaves out is rclpy's executor and DDS (take, deserialise, wake-u
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import sys
@@ -62,7 +61,7 @@ def main() -> int:
         for _ in range(args.repeats):
             t_policy = t_sim = 0.0
             for _ in range(args.cycles):
-                policy._next_due_s = -math.inf  # no pacing: the cycle runs as fast as the callbacks allow
+                policy._schedule.restart()  # no pacing: the cycle runs as fast as the callbacks allow
                 t0 = time.perf_counter()
                 policy._on_joint_states(sim._joint_msg)
                 policy._on_tip_pose(sim._tip_msg)

@@ -4,6 +4,7 @@ policy_node:
     tubes: paper3
     policy_path: ""
     control_rate_hz: 100.0
+    catch_up_periods: 1           # periods of lateness made up for after a stall (docs/ros_graph.md)
     executor: single_threaded     # or events (rclpy EventsExecutor) for control_rate_hz of 500-1000
     goal_tolerance_m: 0.001
     state_timeout_s: 0.5

@@ -189,14 +189,25 @@ def test_command_schedule_makes_up_for_a_stall_up_to_catch_up_periods(catch_up_p
     assert _commands_in_a_burst(schedule, t + period) == 1
 
 
+def test_command_schedule_with_a_whole_period_of_slack_as_policy_node_at_1_khz():
+    period = 0.125
+    schedule = CommandSchedule(period, 3, slack_s=period)
+    for k in range(20):  # the slack lets a command out one slot early, never two commands per slot on average
+        _commands_in_a_burst(schedule, k * period)
+    assert schedule.next_due_s - 19 * period <= 2 * period
+    # after a 10-period stall: the 3 + 1 kept slots, the one due now and one more from the slack
+    assert _commands_in_a_burst(schedule, 30 * period) == 3 + 1 + 1 + 1
+
+
 def test_command_schedule_restarts_and_refuses_bad_settings():
     schedule = CommandSchedule(0.01)
     schedule.sent(5.0)
     assert not schedule.due(5.001)
     schedule.restart()
     assert schedule.due(5.001)
-    for period, catch_up, field in ((0.0, 1, "period_s"), (math.nan, 1, "period_s"), (0.01, 0, "catch_up_periods"),
-                                    (0.01, 1.5, "catch_up_periods")):
+    for period, catch_up, field in ((0.0, 1, "period_s"), (math.nan, 1, "period_s"), (math.inf, 1, "period_s"),
+                                    (0.01, 0, "catch_up_periods"), (0.01, 1.5, "catch_up_periods"), (0.01, 2.0, "catch_up_periods"),
+                                    (0.01, True, "catch_up_periods"), (0.01, math.inf, "catch_up_periods")):
         with pytest.raises(ValueError, match=field):
             CommandSchedule(period, catch_up)
 

@@ -259,7 +259,7 @@ POLICY_NUMBERS = ("control_rate_hz", "goal_tolerance_m", "state_timeout_s", "wor
 @given(which=st.sampled_from(["sim", "policy"]), data=st.data(), value=values)
 def test_fuzz_parameters(graph, which, data, value):
     node = graph.sim if which == "sim" else graph.policy
-    names = SIM_NUMBERS + ("over_limit_policy", "seed") if which == "sim" else POLICY_NUMBERS + ("path_steps_per_waypoint", "approach_steps")
+    names = SIM_NUMBERS + ("over_limit_policy", "seed") if which == "sim" else POLICY_NUMBERS + ("path_steps_per_waypoint", "approach_steps", "catch_up_periods")
     name = data.draw(st.sampled_from(names))
     old = node.get_parameter(name).value
     try:

@@ -28,6 +28,7 @@ Times are seconds on one monotonic clock chosen by the caller; positions are met
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -256,8 +257,9 @@ class CommandSchedule:
     slot one period on, so a late command does not delay the ones after it; after a stall the
     slots left behind are made up for (commands are due at once, as fast as the caller sends them)
     until the schedule is caught up, but the slot is never left more than ``catch_up_periods``
-    periods behind the time of a command: a longer backlog is dropped. 1, the default, is policy_node's
-    rule before the parameter existed (after a stall at most two missed slots are made up for).
+    periods behind the time of a command: a longer backlog is dropped. So after a long stall
+    ``catch_up_periods + 1`` missed slots are made up for, one more when ``slack_s`` is a whole
+    period (policy_node at 1 kHz). 1, the default, is policy_node's rule before the parameter existed.
     """
 
     period_s: float
@@ -268,7 +270,7 @@ class CommandSchedule:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.period_s) and self.period_s > 0.0):
             raise ValueError(f"period_s: must be a finite number > 0, got {self.period_s!r}")
-        if int(self.catch_up_periods) != self.catch_up_periods or self.catch_up_periods < 1:
+        if isinstance(self.catch_up_periods, bool) or not isinstance(self.catch_up_periods, numbers.Integral) or self.catch_up_periods < 1:
             raise ValueError(f"catch_up_periods: must be an integer >= 1, got {self.catch_up_periods!r}")
 
     def due(self, now_s: float) -> bool:
