@@ -134,6 +134,40 @@ def test_combined_controller_hands_over_at_the_radius_of_its_tube_count(n_tubes,
         assert np.array_equal(actions, marker) == (not fine)
 
 
+def test_the_probe_on_entry_is_for_a_paths_later_goals_only():
+    """2 tubes (probe on entry): a first goal is taken over with the estimate the robot's motions
+    built (no probe: under tip noise its small moves give a poor estimate); the first goal change in
+    fine mode (a path's second waypoint) forgets it and probes, and so does taking over a later goal."""
+    env = BatchedCtrReach("paper2", num_envs=3, seed=4, full_reset=True)
+    env.reset()
+    rng = np.random.default_rng(2)
+    idle = lambda o, g: np.zeros((len(o), 4), np.float32)  # noqa: E731
+
+    def controller_with_a_ready_estimate() -> PolicyWithFineApproach:
+        combined = PolicyWithFineApproach(idle, 2)
+        combined.reset(env.num_envs)
+        combined.fine.observe(env.observe()["observation"])
+        for _ in range(8):  # motions of every joint, as the policy's approach leaves in the window
+            env.apply_actions(rng.uniform(-0.5, 0.5, (env.num_envs, 4)).astype(np.float32))
+            combined.fine.observe(env.observe()["observation"])
+        assert combined.fine.estimate.ready().all() and combined.settings.probe_on_entry
+        return combined
+
+    reach = controller_with_a_ready_estimate()
+    first = env.tip_m + 0.001  # within the 3 mm hand-over
+    reach.act(env.observe()["observation"], first)
+    assert reach.fine_mode.all() and reach.fine.estimate.ready().all(), "a first goal is entered without the probe"
+    reach.act(env.observe()["observation"], first + 0.0005)  # the next waypoint of a path, still in fine mode
+    assert reach.fine_mode.all() and not reach.fine.estimate.ready().any(), "the first goal change in fine mode probes"
+    assert (reach.fine._probe_step == 1).all()
+
+    later = controller_with_a_ready_estimate()
+    later.act(env.observe()["observation"], env.tip_m + 0.05)  # a first goal far away: the policy drives
+    assert not later.fine_mode.any()
+    later.act(env.observe()["observation"], env.tip_m + 0.001)  # a second goal within the hand-over: taken over with the probe
+    assert later.fine_mode.all() and not later.fine.estimate.ready().any()
+
+
 def test_the_stall_watch_of_the_combined_controller_follows_a_moving_goal():
     """On a path (a new goal every few steps) the fine stage stays in control while it closes on
     each waypoint: the best error of the last waypoint is not held against the next one. A robot

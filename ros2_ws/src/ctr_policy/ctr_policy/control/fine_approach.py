@@ -27,7 +27,8 @@ filled by the policy's own approach motions, so no probing); back to the policy 
 ``patience_steps``, counted from the error at which the goal last changed, so a path's next
 waypoint is not judged by the error reached on the last one), for
 ``cooldown_steps``. The hand-over depends on the tube count when no
-settings are given (:func:`combined_settings`: 3 mm for 2 tubes; 1 mm and no probe on entry for 3 and more). The success rule noise cannot end early is the evaluation's
+settings are given (:func:`combined_settings`: 3 mm for 2 tubes, with a probe on entry for a path's
+later waypoints only; 1 mm and no probe on entry for 3 and more). The success rule noise cannot end early is the evaluation's
 :class:`ctr_policy.evaluation.rollout.StopRule` (a filtered tip and a dwell), which applies to any
 controller. Tuning and figures: docs/precision.md.
 """
@@ -76,8 +77,13 @@ class FineSettings:
     """Combined controller: steps the policy keeps control after a stall before the fine stage may
     take over again (its motions also refresh the estimate)."""
     probe_on_entry: bool = True
-    """Combined controller: on taking over, forget the pairs of the policy's (large, far) motions
-    and probe the 2n joints one at a time around the current pose first."""
+    """Combined controller: on taking over a goal that replaced an earlier one since the last reset
+    (a path's next waypoint), forget the pairs of the policy's (large, far) motions and probe the 2n
+    joints one at a time around the current pose first. The first goal after a reset (a reach goal,
+    an evaluation episode) is taken over without the probe: its moves (``probe_action``) are of the
+    size of a 0.25 mm tip noise, and the estimate they give under noise cost 2-4 points of goals held
+    (docs/precision.md, "The 2-tube hand-over under tip noise"), while on a path the probe is what
+    lets the fine stage follow the moving goal."""
 
     def __post_init__(self) -> None:
         if self.window < 1:
@@ -219,6 +225,7 @@ class PolicyWithFineApproach:
         self._since_best = np.zeros(num_envs, dtype=np.int64)
         self._cooldown = np.zeros(num_envs, dtype=np.int64)
         self._goal_m = np.full((num_envs, 3), np.nan)
+        self._goals_seen = np.zeros(num_envs, dtype=np.int64)  # distinct goals since the reset
 
     def act(self, obs: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
         s = self.settings
@@ -233,6 +240,7 @@ class PolicyWithFineApproach:
         # one, while the steps since the last cut keep counting (a stuck robot still stalls).
         moved = np.any(goal != self._goal_m, axis=1)
         self._goal_m = goal.copy()
+        self._goals_seen += moved
         self._best_m = np.where(moved, error, self._best_m)
         improved = error < 0.9 * self._best_m
         self._best_m = np.where(self.fine_mode & improved, error, self._best_m)
@@ -244,9 +252,12 @@ class PolicyWithFineApproach:
         self._best_m = np.where(enter, error, self._best_m)
         self._since_best = np.where(enter, 0, self._since_best)
         self.fine_mode = (self.fine_mode & ~leave) | enter
-        if s.probe_on_entry and enter.any():
-            self.fine.estimate.forget(enter)
-            self.fine._probe_step[enter] = 0
+        # the probe: on taking over a later goal, or on the first goal change in fine mode (a path's second waypoint)
+        later = self._goals_seen >= 2
+        probe = (enter & later) | (self.fine_mode & ~enter & moved & (self._goals_seen == 2)) if s.probe_on_entry else np.zeros_like(enter)
+        if probe.any():  # a path's later waypoint (see FineSettings.probe_on_entry)
+            self.fine.estimate.forget(probe)
+            self.fine._probe_step[probe] = 0
         action = np.asarray(self.policy_act(obs, goal_m), dtype=float).copy()
         if self.fine_mode.any():
             fine = self.fine.command(tip, goal_m)
