@@ -272,3 +272,75 @@ def test_evaluate_command_runs_the_jacobian_without_a_policy(capsys):
     assert "--policy" in capsys.readouterr().err
     assert evaluate_main(["--controller", "jacobian", "--tubes", "paper2", "--drop-rate", "1.5"]) == 2
     assert "drop_rate" in capsys.readouterr().err
+
+
+from hypothesis import given, settings as hypothesis_settings
+from hypothesis import strategies as st
+
+from ctr_policy.control.fine_approach import base_order_violated, base_ordered_step
+from ctr_policy.control.jacobian_controller import damped_least_squares
+
+
+@hypothesis_settings(max_examples=200, deadline=None)
+@given(n_tubes=st.integers(2, 4), seed=st.integers(0, 2**32 - 1), meet=st.integers(0, 3))
+def test_the_fine_stages_step_keeps_the_base_order(n_tubes, seed, meet):
+    """Whatever the estimate and the target, the base-ordered step leaves beta_1 <= ... <= beta_n <= 0
+    (Eq. 4) after the step, and it is the plain damped least squares wherever that already does."""
+    rng = np.random.default_rng(seed)
+    step_m = StepLimits().extension_m
+    beta = np.sort(rng.uniform(-0.03, 0.0, n_tubes))
+    beta[: min(meet, n_tubes)] = beta[min(meet, n_tubes) - 1] if meet else beta[0]  # some bases meet
+    if meet == 3:
+        beta[:] = rng.choice([0.0, beta[-1]])  # all meet, at the carriage's end or not
+    jacobian = rng.normal(scale=1e-4, size=(3, 2 * n_tubes))
+    target = rng.normal(scale=1e-3, size=3)
+    action = base_ordered_step(jacobian, target, beta, step_m, 1e-4)
+    assert not base_order_violated(beta[None], action[None, 1::2], step_m, slack_m=1e-10)[0]
+    plain, _ = damped_least_squares(jacobian[None], target[None], 1e-4)
+    if not base_order_violated(beta[None], plain[:, 1::2], step_m)[0]:
+        np.testing.assert_allclose(action, plain[0], rtol=1e-9, atol=1e-12)
+
+
+def test_the_fine_stage_moves_tubes_whose_bases_meet_as_the_robot_can():
+    """3 tubes with every base at the same extension (Eq. 4 active twice): the fine stage's command
+    is one the robot applies unchanged (its projection onto Eqs. 4-5 moves nothing else), so the
+    estimate's plan is the motion that happens; without the rule it is not."""
+    tubes = paper_tubes(3)
+    env = BatchedCtrReach(tubes, num_envs=64, seed=5, full_reset=True)
+    env.reset()
+    rng = np.random.default_rng(3)
+    common = rng.uniform(-0.06, -0.01, env.num_envs)
+    env.set_joints(rng.uniform(-np.pi, np.pi, (env.num_envs, 3)), np.repeat(common[:, None], 3, axis=1))
+    changed = {}
+    for respect in (True, False):
+        fine = FineApproach(3, settings=FineSettings(respect_base_order=respect))
+        fine.reset(env.num_envs)
+        fine.estimate.jacobian[:] = rng.normal(scale=2e-4, size=fine.estimate.jacobian.shape)
+        fine.estimate.filled[:] = fine.settings.window  # a ready estimate
+        obs = env.observe()["observation"]
+        fine.observe(obs)
+        goal = env.tip_m + rng.normal(scale=1e-3, size=env.tip_m.shape)
+        action = fine.command(env.tip_m, goal)
+        beta = fine._beta_m
+        wanted = beta + action[:, 1::2] * fine.limits.extension_m
+        changed[respect] = int(np.sum(base_order_violated(beta, action[:, 1::2], fine.limits.extension_m, slack_m=1e-10)))
+        assert np.all(np.isfinite(wanted))
+    assert changed[True] == 0 and changed[False] > 10, changed
+
+
+def test_a_stalled_policy_hands_over_within_the_stall_radius():
+    """3 tubes (1 mm hand-over, 2 mm stall radius): a policy that holds still 1.5 mm from the goal
+    is taken over after policy_patience_steps; 2.5 mm away it keeps control; with the stall radius 0
+    (the 2-tube default) it keeps control at 1.5 mm too."""
+    n_tubes = 3
+    env = BatchedCtrReach(f"paper{n_tubes}", num_envs=4, seed=4, full_reset=True)
+    obs = env.reset()["observation"]
+    direction = np.random.default_rng(1).normal(size=env.tip_m.shape)
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    idle = lambda o, g: np.zeros((len(o), 2 * n_tubes), np.float32)  # noqa: E731
+    for distance_m, settings, taken in ((0.0015, None, True), (0.0025, None, False), (0.0015, FineSettings(switch_radius_m=0.001, exit_radius_m=0.002), False)):
+        combined = PolicyWithFineApproach(idle, n_tubes, settings=settings)
+        goal = env.tip_m + distance_m * direction
+        modes = [combined.act(obs, goal) is not None and combined.fine_mode.copy() for _ in range(combined.settings.policy_patience_steps + 1)]
+        assert not np.any(modes[:-1]), "no hand-over before the patience has run out"
+        assert np.all(modes[-1]) == taken and np.any(modes[-1]) == taken, (distance_m, settings)

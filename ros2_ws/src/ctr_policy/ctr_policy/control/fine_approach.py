@@ -16,7 +16,8 @@ so directions the recent motions did not excite keep the previous estimate (the 
 zero, so such directions are simply not used).
 
 Control (:class:`FineApproach`): damped least squares on the estimate, ``a = J^T (J J^T +
-lambda^2 I)^-1 gain e`` with ``e`` the measured error shortened to ``max_error_step_m``, scaled
+lambda^2 I)^-1 gain e`` with ``e`` the measured error shortened to ``max_error_step_m``, restricted
+to steps that keep the tube bases in the order of Eq. 4 (:func:`base_ordered_step`), scaled
 down uniformly to ``max_action``. Before the window holds ``2n`` pairs (a cold start) it probes:
 one joint at a time, ``probe_action`` in alternating directions.
 
@@ -26,7 +27,8 @@ filled by the policy's own approach motions, so no probing); back to the policy 
 ``exit_radius_m`` or when the fine stage stalls (no 10 % cut of its best error in
 ``patience_steps``, counted from the error at which the goal last changed, so a path's next
 waypoint is not judged by the error reached on the last one), for
-``cooldown_steps``. The hand-over depends on the tube count when no
+``cooldown_steps``. A policy that stalls on a goal (no 10 % cut in ``policy_patience_steps``)
+within ``stall_switch_radius_m`` hands over too (3 and more tubes: 2 mm). The hand-over depends on the tube count when no
 settings are given (:func:`combined_settings`: 3 mm for 2 tubes, with a probe on entry for a path's
 later waypoints only; 1 mm and no probe on entry for 3 and more). The success rule noise cannot end early is the evaluation's
 :class:`ctr_policy.evaluation.rollout.StopRule` (a filtered tip and a dwell), which applies to any
@@ -76,6 +78,20 @@ class FineSettings:
     cooldown_steps: int = 10
     """Combined controller: steps the policy keeps control after a stall before the fine stage may
     take over again (its motions also refresh the estimate)."""
+    respect_base_order: bool = True
+    """Solve the damped least squares for a motion the tube bases can make: the extensions keep the
+    base order of Eq. 4 (beta_1 <= ... <= beta_n <= 0) after the step. Joints that would cross are
+    moved together (tied at the neighbour's new position) and the solve repeated on the remaining
+    joints (:func:`base_ordered_step`); without it, a step that pushes a base into its neighbour is
+    changed by the robot's projection into a motion the estimate did not plan. Needs no kinematic
+    model: the joints are the encoders, and the base order is the robot's build."""
+    stall_switch_radius_m: float = 0.0
+    """Combined controller: the fine stage also takes over within this measured error (m) when the
+    policy has not cut its best error on the goal by 10 % for ``policy_patience_steps`` steps (0: off;
+    it only matters beyond ``switch_radius_m``)."""
+    policy_patience_steps: int = 4
+    """Combined controller: steps of the policy without a 10 % cut that count as a stall (see
+    ``stall_switch_radius_m``)."""
     probe_on_entry: bool = True
     """Combined controller: on taking over a goal that replaced an earlier one since the last reset
     (a path's next waypoint), forget the pairs of the policy's (large, far) motions and probe the 2n
@@ -92,6 +108,10 @@ class FineSettings:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0.0):
                 raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
+        if not (np.isfinite(self.stall_switch_radius_m) and self.stall_switch_radius_m >= 0.0):
+            raise ValueError(f"stall_switch_radius_m: must be a finite number >= 0, got {self.stall_switch_radius_m!r}")
+        if self.policy_patience_steps < 1:
+            raise ValueError(f"policy_patience_steps: must be >= 1, got {self.policy_patience_steps!r}")
         if self.patience_steps < 1 or self.cooldown_steps < 0:
             raise ValueError(f"patience_steps must be >= 1 and cooldown_steps >= 0, got {self.patience_steps!r}, {self.cooldown_steps!r}")
         if not self.exit_radius_m >= self.switch_radius_m:
@@ -104,13 +124,76 @@ class FineSettings:
 # defaults) is better; on 3 and 4 tubes a 1 mm one, so that the slower fine stage does not cost the
 # far goals their last steps, and without the probe on entry, whose moves at the 1 mm edge kept a
 # filtered stop rule (window 5, dwell 3) from ending the episode on a true tip within tolerance.
+# The stall hand-over at 2 mm (3 and more tubes) was chosen on the paper's shapes (docs/precision.md,
+# "Where the bases meet"): it is what lets the fine stage take a waypoint the policy cannot close.
 HANDOVER_BY_TUBES = {2: {}}
-HANDOVER_DEFAULT = {"switch_radius_m": 0.001, "exit_radius_m": 0.002, "probe_on_entry": False}
+HANDOVER_DEFAULT = {"switch_radius_m": 0.001, "exit_radius_m": 0.002, "probe_on_entry": False, "stall_switch_radius_m": 0.002}
 
 
 def combined_settings(n_tubes: int) -> FineSettings:
     """The default :class:`FineSettings` of :class:`PolicyWithFineApproach` for ``n_tubes`` tubes."""
     return FineSettings(**HANDOVER_BY_TUBES.get(int(n_tubes), HANDOVER_DEFAULT))
+
+
+def base_order_violated(beta_m: np.ndarray, extension_action: np.ndarray, extension_step_m: float, slack_m: float = 1e-12) -> np.ndarray:
+    """Robots (N,) whose extensions ``beta_m`` (N, n) moved by ``extension_action`` (N, n, units of
+    ``extension_step_m``) would leave the base order of Eq. 4: beta_1 <= ... <= beta_n <= 0."""
+    after = beta_m + extension_action * extension_step_m
+    return np.any(after[:, :-1] > after[:, 1:] + slack_m, axis=1) | (after[:, -1] > slack_m)
+
+
+def base_ordered_step(jacobian: np.ndarray, target_m: np.ndarray, beta_m: np.ndarray, extension_step_m: float,
+                      damping_m: float) -> np.ndarray:
+    """The damped least-squares action (2n,) of one robot for the tip motion ``target_m`` (3,) on the
+    estimate ``jacobian`` (3, 2n), restricted to motions that keep the base order of Eq. 4.
+
+    Active set, grown until the step is feasible (at most n + 1 solves): a pair of tubes whose bases
+    would cross is tied (both end the step at the same extension; the group moves as one joint of
+    the outer tube's column plus the inner tubes' fixed offsets), and an outer tube that would leave
+    its carriage's travel (beta_n > 0) is pinned at 0. The current extensions must satisfy the order
+    (they do: the robot projects every command onto Eqs. 4-5). A constraint once added stays for the
+    step (no release test), so the result is feasible but not always the constrained optimum.
+    """
+    m = jacobian.shape[1]
+    n = m // 2
+    beta = np.asarray(beta_m, dtype=float)
+    tied = np.zeros(n - 1, dtype=bool)  # tied[i]: tube i ends the step at tube i + 1's extension
+    pinned = False  # the group of the outer tube ends the step at 0
+    for _ in range(n + 1):
+        # the extension joint that carries each tube's motion: the outermost tube of its tied group
+        carrier = np.arange(n)
+        for i in range(n - 2, -1, -1):
+            if tied[i]:
+                carrier[i] = carrier[i + 1]
+        basis = np.zeros((m, m))
+        offset = np.zeros(m)
+        columns: dict[int, int] = {}
+        for j in range(m):
+            if j % 2 == 0:  # rotations are free
+                columns.setdefault(j, len(columns))
+                basis[j, columns[j]] = 1.0
+                continue
+            tube = j // 2
+            outer = carrier[tube]
+            if pinned and outer == n - 1:
+                offset[j] = -beta[tube] / extension_step_m
+                continue
+            # a_j = a_outer + (beta_outer - beta_j) / step: the tube ends at the carrier's new extension
+            offset[j] = (beta[outer] - beta[tube]) / extension_step_m
+            key = 2 * outer + 1
+            columns.setdefault(key, len(columns))
+            basis[j, columns[key]] = 1.0
+        basis = basis[:, : len(columns)]
+        reduced, _ = damped_least_squares((jacobian @ basis)[None], (target_m - jacobian @ offset)[None], damping_m)
+        action = basis @ reduced[0] + offset
+        after = beta + action[1::2] * extension_step_m
+        cross = (after[:-1] > after[1:] + 1e-12) & ~tied
+        out = bool(after[-1] > 1e-12) and not pinned
+        if not cross.any() and not out:
+            return action
+        tied |= cross
+        pinned = pinned or out
+    return action
 
 
 class LocalJacobian:
@@ -182,6 +265,7 @@ class FineApproach:
         if self.estimate is None or self.estimate.num_envs != len(alpha):
             self.reset(len(alpha))
         self.estimate.observe(alpha, beta, tip)
+        self._beta_m = np.array(beta, dtype=float)
         return alpha, beta, tip
 
     def command(self, tip_m: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
@@ -190,7 +274,12 @@ class FineApproach:
         error = np.asarray(goal_m, dtype=float) - tip_m
         norm = np.linalg.norm(error, axis=1, keepdims=True)
         error = error * np.minimum(1.0, s.max_error_step_m / np.maximum(norm, 1e-300))
-        action, _ = damped_least_squares(self.estimate.jacobian, s.gain * error, s.damping_m)
+        target = s.gain * error
+        action, _ = damped_least_squares(self.estimate.jacobian, target, s.damping_m)
+        if s.respect_base_order:
+            step_m = self.limits.extension_m
+            for r in np.flatnonzero(base_order_violated(self._beta_m, action[:, 1::2], step_m)):
+                action[r] = base_ordered_step(self.estimate.jacobian[r], target[r], self._beta_m[r], step_m, s.damping_m)
         peak = np.max(np.abs(action), axis=1, keepdims=True)
         action = action * np.minimum(1.0, s.max_action / np.maximum(peak, 1e-300))
         cold = ~self.estimate.ready()
@@ -226,6 +315,8 @@ class PolicyWithFineApproach:
         self._cooldown = np.zeros(num_envs, dtype=np.int64)
         self._goal_m = np.full((num_envs, 3), np.nan)
         self._goals_seen = np.zeros(num_envs, dtype=np.int64)  # distinct goals since the reset
+        self._policy_best_m = np.full(num_envs, np.inf)  # the policy's stall watch (stall_switch_radius_m)
+        self._policy_since_best = np.zeros(num_envs, dtype=np.int64)
 
     def act(self, obs: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
         s = self.settings
@@ -248,7 +339,14 @@ class PolicyWithFineApproach:
         stalled = self.fine_mode & (self._since_best >= s.patience_steps) & (error > s.settled_m)
         leave = self.fine_mode & ((error > s.exit_radius_m) | stalled)
         self._cooldown = np.where(leave, s.cooldown_steps, np.maximum(self._cooldown - 1, 0))
-        enter = ~self.fine_mode & (self._cooldown == 0) & (error <= s.switch_radius_m)
+        # the policy's stall watch: steps on this goal without a 10 % cut of its best error
+        policy_improved = error < 0.9 * self._policy_best_m
+        restart = moved | self.fine_mode | policy_improved
+        self._policy_best_m = np.where(restart, error, self._policy_best_m)
+        self._policy_since_best = np.where(restart, 0, self._policy_since_best + 1)
+        policy_stalled = (self._policy_since_best >= s.policy_patience_steps) & (error <= s.stall_switch_radius_m)
+        # a stalled policy has had the chance the cooldown gives it: its stall ends the cooldown
+        enter = ~self.fine_mode & (((self._cooldown == 0) & (error <= s.switch_radius_m)) | policy_stalled)
         self._best_m = np.where(enter, error, self._best_m)
         self._since_best = np.where(enter, 0, self._since_best)
         self.fine_mode = (self.fine_mode & ~leave) | enter
