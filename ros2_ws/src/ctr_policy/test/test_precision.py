@@ -18,7 +18,7 @@ from ctr_policy.control.jacobian_controller import JacobianController, extension
 from ctr_sim.env import BatchedCtrReach
 from ctr_sim.limits import StepLimits
 from ctr_sim.mdp import goal_errors_m
-from ctr_sim.kinematics import extensions_feasible, paper_tubes, sample_joints, tip_positions
+from ctr_sim.kinematics import extensions_feasible, paper_tubes, project_extensions, sample_joints, tip_positions
 
 
 def test_workspace_goals_fill_the_reachable_volume_evenly():
@@ -300,6 +300,37 @@ def test_the_fine_stages_step_keeps_the_base_order(n_tubes, seed, meet):
     if not base_order_violated(beta[None], plain[:, 1::2], step_m)[0]:
         np.testing.assert_allclose(action, plain[0], rtol=1e-9, atol=1e-12)
 
+    def cost(a):
+        return float(np.sum((jacobian @ a - target) ** 2) + 1e-8 * np.sum(a**2))
+
+    # no worse than two steps that are always feasible: no motion, and the rotations alone
+    rotations_only = np.zeros(2 * n_tubes)
+    rotations_only[0::2] = damped_least_squares(jacobian[None, :, 0::2], target[None], 1e-4)[0][0]
+    assert cost(action) <= min(cost(np.zeros(2 * n_tubes)), cost(rotations_only)) * (1 + 1e-9) + 1e-18
+
+
+def test_bases_that_would_cross_move_together_and_the_outer_base_stops_at_its_carriages_end():
+    """Closed-form cases of base_ordered_step (2 tubes, only one extension moves the tip along x)."""
+    step_m, damping = StepLimits().extension_m, 1e-4
+    gain_m = 1e-3  # tip motion (m) per unit action of the extension that moves it
+    # tube 1's extension moves the tip; its base is 0.2 mm behind tube 2's; the target needs 1 mm
+    jacobian = np.zeros((3, 4))
+    jacobian[0, 1] = gain_m
+    beta = np.array([-0.0102, -0.0100])
+    action = base_ordered_step(jacobian, np.array([1e-3, 0.0, 0.0]), beta, step_m, damping)
+    after = beta + action[1::2] * step_m
+    assert after[0] == pytest.approx(after[1], abs=1e-15), "the pair ends the step at one extension"
+    offset = (beta[1] - beta[0]) / step_m  # a_1 = a_2 + offset: tube 1 catches up with tube 2
+    z = gain_m * (1e-3 - gain_m * offset) / (gain_m**2 + damping**2)  # the damped solve of the tied group
+    np.testing.assert_allclose(action, [0.0, z + offset, 0.0, z], atol=1e-12)
+    # the outer tube's extension moves the tip; its base is 0.1 mm from the carriage's end (0)
+    jacobian = np.zeros((3, 4))
+    jacobian[0, 3] = gain_m
+    beta = np.array([-0.0300, -0.0001])
+    action = base_ordered_step(jacobian, np.array([1e-3, 0.0, 0.0]), beta, step_m, damping)
+    assert beta[1] + action[3] * step_m == pytest.approx(0.0, abs=1e-15), "pinned at the carriage's end"
+    assert action[1] == 0.0 and action[0] == action[2] == 0.0
+
 
 def test_the_fine_stage_moves_tubes_whose_bases_meet_as_the_robot_can():
     """3 tubes with every base at the same extension (Eq. 4 active twice): the fine stage's command
@@ -310,8 +341,10 @@ def test_the_fine_stage_moves_tubes_whose_bases_meet_as_the_robot_can():
     env.reset()
     rng = np.random.default_rng(3)
     common = rng.uniform(-0.06, -0.01, env.num_envs)
-    env.set_joints(rng.uniform(-np.pi, np.pi, (env.num_envs, 3)), np.repeat(common[:, None], 3, axis=1))
-    changed = {}
+    extensions = np.repeat(common[:, None], 3, axis=1)
+    extensions[::2, 0] -= 0.005  # half of the robots: only the middle and the outer base meet
+    env.set_joints(rng.uniform(-np.pi, np.pi, (env.num_envs, 3)), extensions)
+    changed, moved_otherwise = {}, {}
     for respect in (True, False):
         fine = FineApproach(3, settings=FineSettings(respect_base_order=respect))
         fine.reset(env.num_envs)
@@ -324,8 +357,10 @@ def test_the_fine_stage_moves_tubes_whose_bases_meet_as_the_robot_can():
         beta = fine._beta_m
         wanted = beta + action[:, 1::2] * fine.limits.extension_m
         changed[respect] = int(np.sum(base_order_violated(beta, action[:, 1::2], fine.limits.extension_m, slack_m=1e-10)))
-        assert np.all(np.isfinite(wanted))
+        applied = project_extensions(tubes, wanted)  # what the robot makes of the command (Eqs. 4-5)
+        moved_otherwise[respect] = int(np.sum(np.any(np.abs(applied - wanted) > 1e-8, axis=1)))
     assert changed[True] == 0 and changed[False] > 10, changed
+    assert moved_otherwise[True] == 0 and moved_otherwise[False] > 10, moved_otherwise
 
 
 def test_a_stalled_policy_hands_over_within_the_stall_radius():
@@ -344,3 +379,23 @@ def test_a_stalled_policy_hands_over_within_the_stall_radius():
         modes = [combined.act(obs, goal) is not None and combined.fine_mode.copy() for _ in range(combined.settings.policy_patience_steps + 1)]
         assert not np.any(modes[:-1]), "no hand-over before the patience has run out"
         assert np.all(modes[-1]) == taken and np.any(modes[-1]) == taken, (distance_m, settings)
+
+
+def test_a_stalled_policy_does_not_wait_out_the_fine_stages_cooldown():
+    """A robot that cannot move, 0.5 mm from the goal (3 tubes): the fine stage takes over, stalls
+    after patience_steps and hands back; the idle policy stalls too and hands over again after
+    policy_patience_steps, not after the cooldown; with the stall radius 0 it waits the cooldown out."""
+    n_tubes = 3
+    env = BatchedCtrReach(f"paper{n_tubes}", num_envs=2, seed=4, full_reset=True)
+    obs = env.reset()["observation"]
+    idle = lambda o, g: np.zeros((len(o), 2 * n_tubes), np.float32)  # noqa: E731
+    goal = env.tip_m + np.array([5e-4, 0.0, 0.0])
+    no_stall = FineSettings(switch_radius_m=0.001, exit_radius_m=0.002, probe_on_entry=False, stall_switch_radius_m=0.0)
+    for settings in (None, no_stall):
+        combined = PolicyWithFineApproach(idle, n_tubes, settings=settings)
+        modes = "".join(str(int(combined.act(obs, goal) is not None and combined.fine_mode[0])) for _ in range(40))
+        s = combined.settings
+        expected_gap = s.policy_patience_steps if s.stall_switch_radius_m > 0 else s.cooldown_steps
+        assert modes.startswith("1" * s.patience_steps + "0" * expected_gap + "1"), (settings, modes)
+    with pytest.raises(ValueError, match="stall_switch_radius_m"):
+        FineSettings(switch_radius_m=0.001, exit_radius_m=0.002, stall_switch_radius_m=0.003)

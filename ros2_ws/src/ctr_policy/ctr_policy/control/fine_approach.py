@@ -77,18 +77,23 @@ class FineSettings:
     """Combined controller: below this measured error (m) a stall is convergence, not a failure."""
     cooldown_steps: int = 10
     """Combined controller: steps the policy keeps control after a stall before the fine stage may
-    take over again (its motions also refresh the estimate)."""
+    take over again (its motions also refresh the estimate), unless the policy stalls itself first
+    (``stall_switch_radius_m``)."""
     respect_base_order: bool = True
     """Solve the damped least squares for a motion the tube bases can make: the extensions keep the
     base order of Eq. 4 (beta_1 <= ... <= beta_n <= 0) after the step. Joints that would cross are
     moved together (tied at the neighbour's new position) and the solve repeated on the remaining
     joints (:func:`base_ordered_step`); without it, a step that pushes a base into its neighbour is
     changed by the robot's projection into a motion the estimate did not plan. Needs no kinematic
-    model: the joints are the encoders, and the base order is the robot's build."""
+    model: the joints are the encoders, and the base order is the robot's build. Only the order is
+    kept: the other bounds of Eqs. 4-5 (beta_i >= -L_i and the tip order, which need the lengths) are
+    still the robot's projection's, and so are the probing moves of a cold start. The order is
+    checked on the step before it is scaled down to ``max_action``."""
     stall_switch_radius_m: float = 0.0
     """Combined controller: the fine stage also takes over within this measured error (m) when the
-    policy has not cut its best error on the goal by 10 % for ``policy_patience_steps`` steps (0: off;
-    it only matters beyond ``switch_radius_m``)."""
+    policy has not cut its best error on the goal by 10 % for ``policy_patience_steps`` steps, and
+    then also during the ``cooldown_steps`` after a stall of its own (0: off). At most
+    ``exit_radius_m``, or the fine stage would hand back at once."""
     policy_patience_steps: int = 4
     """Combined controller: steps of the policy without a 10 % cut that count as a stall (see
     ``stall_switch_radius_m``)."""
@@ -110,6 +115,8 @@ class FineSettings:
                 raise ValueError(f"{name}: must be a finite number > 0, got {value!r}")
         if not (np.isfinite(self.stall_switch_radius_m) and self.stall_switch_radius_m >= 0.0):
             raise ValueError(f"stall_switch_radius_m: must be a finite number >= 0, got {self.stall_switch_radius_m!r}")
+        if self.stall_switch_radius_m > self.exit_radius_m:
+            raise ValueError(f"stall_switch_radius_m: must be <= exit_radius_m ({self.exit_radius_m}), got {self.stall_switch_radius_m!r}")
         if self.policy_patience_steps < 1:
             raise ValueError(f"policy_patience_steps: must be >= 1, got {self.policy_patience_steps!r}")
         if self.patience_steps < 1 or self.cooldown_steps < 0:
@@ -254,6 +261,7 @@ class FineApproach:
         self.settings = settings or FineSettings()
         self.estimate: LocalJacobian | None = None
         self._probe_step = None
+        self._beta_m: np.ndarray | None = None  # the extensions of the last observe()
 
     def reset(self, num_envs: int) -> None:
         """Forget every estimate (new episodes)."""
@@ -274,6 +282,8 @@ class FineApproach:
         error = np.asarray(goal_m, dtype=float) - tip_m
         norm = np.linalg.norm(error, axis=1, keepdims=True)
         error = error * np.minimum(1.0, s.max_error_step_m / np.maximum(norm, 1e-300))
+        if self._beta_m is None or len(self._beta_m) != len(error):
+            raise RuntimeError("FineApproach.command: call observe() with the robots' observations first")
         target = s.gain * error
         action, _ = damped_least_squares(self.estimate.jacobian, target, s.damping_m)
         if s.respect_base_order:
