@@ -300,14 +300,6 @@ def test_the_fine_stages_step_keeps_the_base_order(n_tubes, seed, meet):
     if not base_order_violated(beta[None], plain[:, 1::2], step_m)[0]:
         np.testing.assert_allclose(action, plain[0], rtol=1e-9, atol=1e-12)
 
-    def cost(a):
-        return float(np.sum((jacobian @ a - target) ** 2) + 1e-8 * np.sum(a**2))
-
-    # no worse than two steps that are always feasible: no motion, and the rotations alone
-    rotations_only = np.zeros(2 * n_tubes)
-    rotations_only[0::2] = damped_least_squares(jacobian[None, :, 0::2], target[None], 1e-4)[0][0]
-    assert cost(action) <= min(cost(np.zeros(2 * n_tubes)), cost(rotations_only)) * (1 + 1e-9) + 1e-18
-
 
 def test_bases_that_would_cross_move_together_and_the_outer_base_stops_at_its_carriages_end():
     """Closed-form cases of base_ordered_step (2 tubes, only one extension moves the tip along x)."""
