@@ -2,6 +2,8 @@
 # #14's learning-curve benchmark, a second seed (2) at 50k / 100k / 150k: SB3 DDPG + HER (Table 2 values) and SB3 TD3 + HER
 # (one run each, evaluated at the three budgets) and our recipe (one run per budget: its schedules follow the budget);
 # 2 tubes, held-out seed 7, 1000 goals (the same goals as run.sh). Run at nice 19 beside a CI run (2026-12-22, tenth session).
+# In that session the SB3 runs were stopped after their 100k evaluation (so no JSON: the figures are in the logs) and our
+# learner's 50k / 100k runs were made by run_seed2_ours.sh instead of this script's last loop.
 # From the repository root, after source scripts/env.sh:
 set -euo pipefail
 O=docs/results/budget300k
