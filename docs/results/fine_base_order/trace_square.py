@@ -10,38 +10,41 @@ import sys
 
 import numpy as np
 
-from ctr_policy.control.controller import PathFollower
 from ctr_policy.control.fine_approach import PolicyWithFineApproach, combined_settings
 from ctr_policy.control.jacobian_controller import joints_from_observation
 from ctr_policy.control.trajectories import shape_waypoints
 from ctr_policy.deploy.policy_io import load_policy
-from ctr_sim.command_validation import default_initial_joints
-from ctr_sim.env import BatchedCtrReach
+from ctr_policy.evaluation.track_shapes import track_offline
 from ctr_sim.limits import StepLimits
 from ctr_sim.tubes import tubes_from_dict
+
+
+class Traced:
+    """The controller, recording what it saw and did at each command."""
+
+    def __init__(self, controller):
+        self.controller, self.steps = controller, []
+
+    def reset(self, num_envs):
+        self.controller.reset(num_envs)
+
+    def act(self, obs, goal):
+        action = self.controller.act(obs, goal)
+        self.steps.append((np.array(goal[0]), np.array(obs[0]), action[0].copy(), bool(self.controller.fine_mode[0])))
+        return action
+
 
 policy = load_policy("ros2_ws/src/ctr_policy/policies/paper3.pt")
 tubes = tubes_from_dict(policy.tubes)
 changes = {} if "--after" in sys.argv else {"respect_base_order": False, "stall_switch_radius_m": 0.0}
-controller = PolicyWithFineApproach(policy.act, 3, StepLimits.preset("release"), dataclasses.replace(combined_settings(3), **changes))
+traced = Traced(PolicyWithFineApproach(policy.act, 3, StepLimits.preset("release"), dataclasses.replace(combined_settings(3), **changes)))
 waypoints = shape_waypoints("square", tubes, z_m=None, n_points=100)
-env = BatchedCtrReach(tubes, num_envs=1, step_preset="release")
-env.set_joints(*default_initial_joints(env.tubes))
-controller.reset(1)
-follower = PathFollower(waypoints, 1e-3, 10, 300)
+follower, _ = track_offline(policy, tubes, waypoints, 1e-3, 10, 300, controller=traced)
 print("waypoint driver error_mm action (rot1 ext1 rot2 ext2 rot3 ext3) beta_mm (tube 1 inner .. 3 outer)")
-while True:
-    follower.update(env.tip_m[0])
-    if follower.done:
-        break
-    env.goal_m[0] = follower.goal_m
-    obs = env.observe()
-    action = controller.act(obs["observation"], obs["desired_goal"])
-    index = len(follower.errors_m)
+for goal, obs, action, fine in traced.steps:
+    index = int(np.argmin(np.linalg.norm(waypoints - goal, axis=1)))  # the waypoint being followed (the goal is float32)
     if 58 <= index <= 68:
-        _, beta, tip = joints_from_observation(obs["observation"], 3)
-        error_mm = np.linalg.norm(follower.goal_m - env.tip_m[0]) * 1e3
-        print(f"{index:3d} {'fine  ' if controller.fine_mode[0] else 'policy'} {error_mm:6.3f} {np.round(action[0], 2)} {np.round(beta[0] * 1e3, 2)}")
-    env.apply_actions(action)
-    follower.count_step()
+        _, beta, tip = joints_from_observation(obs[None], 3)
+        error_mm = np.linalg.norm(goal - tip[0]) * 1e3
+        print(f"{index:3d} {'fine  ' if fine else 'policy'} {error_mm:6.3f} {np.round(action, 2)} {np.round(beta[0] * 1e3, 2)}")
 print("waypoints within 1 mm:", int(np.sum(np.asarray(follower.errors_m) <= 1e-3)), "of", len(waypoints))
