@@ -142,7 +142,12 @@ def combined_settings(n_tubes: int) -> FineSettings:
     return FineSettings(**HANDOVER_BY_TUBES.get(int(n_tubes), HANDOVER_DEFAULT))
 
 
-def base_order_violated(beta_m: np.ndarray, extension_action: np.ndarray, extension_step_m: float, slack_m: float = 1e-12) -> np.ndarray:
+BASE_ORDER_SLACK_M = 1e-12
+"""Extensions within this (m) of their neighbour's (or of 0) count as in order: rounding, not a crossing."""
+
+
+def base_order_violated(beta_m: np.ndarray, extension_action: np.ndarray, extension_step_m: float,
+                        slack_m: float = BASE_ORDER_SLACK_M) -> np.ndarray:
     """Robots (N,) whose extensions ``beta_m`` (N, n) moved by ``extension_action`` (N, n, units of
     ``extension_step_m``) would leave the base order of Eq. 4: beta_1 <= ... <= beta_n <= 0."""
     after = beta_m + extension_action * extension_step_m
@@ -194,8 +199,8 @@ def base_ordered_step(jacobian: np.ndarray, target_m: np.ndarray, beta_m: np.nda
         reduced, _ = damped_least_squares((jacobian @ basis)[None], (target_m - jacobian @ offset)[None], damping_m)
         action = basis @ reduced[0] + offset
         after = beta + action[1::2] * extension_step_m
-        cross = (after[:-1] > after[1:] + 1e-12) & ~tied
-        out = bool(after[-1] > 1e-12) and not pinned
+        cross = (after[:-1] > after[1:] + BASE_ORDER_SLACK_M) & ~tied
+        out = bool(after[-1] > BASE_ORDER_SLACK_M) and not pinned
         if not cross.any() and not out:
             return action
         tied |= cross
