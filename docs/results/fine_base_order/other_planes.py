@@ -12,7 +12,6 @@ with the shipped policies, at 1 mm and 0.1 mm waypoint tolerance, 10 commands pe
 """
 import dataclasses
 
-
 from ctr_policy.control.fine_approach import PolicyWithFineApproach, combined_settings
 from ctr_policy.control.trajectories import SHAPES, paper_plane_z_m, shape_waypoints, tracking_stats_mm
 from ctr_policy.deploy.policy_io import load_policy
