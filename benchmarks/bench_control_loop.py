@@ -163,6 +163,10 @@ def main() -> int:
                         help="executor of this recording process")
     parser.add_argument("--node-source", default="",
                         help="run the nodes' Python packages (ctr_policy, ctr_sim) from this source tree (e.g. an export of an earlier commit)")
+    parser.add_argument("--display", action="store_true",
+                        help="this process also subscribes to what RViz shows (backbone, robot_markers, /tf), so sim_node "
+                             "builds and sends them as with a display open (without it nobody listens and sim_node skips "
+                             "the backbone and the markers)")
     parser.add_argument("--json", default="", help="also write the figures to this JSON file")
     parser.add_argument("--log-dir", default="/tmp/bench_control_loop")
     args = parser.parse_args()
@@ -199,6 +203,17 @@ def main() -> int:
         node = client.node
         node.create_subscription(JointState, "joint_states", raw_states.append, QoSProfile(depth=5000), raw=True)
         node.create_subscription(JointDelta, "joint_delta", raw_commands.append, QoSProfile(depth=5000), raw=True)
+        display_counts = {}
+        if args.display:  # as RViz would: the latched backbone and markers, and the tip frame on /tf (kept raw, counted only)
+            from nav_msgs.msg import Path as PathMsg
+            from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+            from tf2_msgs.msg import TFMessage
+            from visualization_msgs.msg import MarkerArray
+
+            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            for msg_type, topic, qos in ((PathMsg, "backbone", latched), (MarkerArray, "robot_markers", latched), (TFMessage, "/tf", QoSProfile(depth=100))):
+                display_counts[topic] = 0
+                node.create_subscription(msg_type, topic, lambda _raw, t=topic: display_counts.__setitem__(t, display_counts[t] + 1), qos, raw=True)
         if not client.wait_for_server("reach_goal", 60.0) or not client.spin_until(lambda: len(raw_states) > 10, 30.0):
             print("bench_control_loop: nodes did not come up; see", args.log_dir, file=sys.stderr)
             return 1
@@ -206,6 +221,7 @@ def main() -> int:
         goal_m = np.array([goal.x, goal.y, goal.z])
         raw_states.clear()
         raw_commands.clear()
+        display_counts.update({topic: 0 for topic in display_counts})
         cpu_before = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid)}
         t0 = time.time()
         result = client.reach(goal_m, tolerance_m=1e-6, timeout_s=args.seconds, wait_s=args.seconds)
@@ -240,7 +256,7 @@ def main() -> int:
         "tubes": args.tubes, "policy": policy_path, "rate_hz_setting": args.rate_hz, "seconds": args.seconds,
         "cpu_count": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after,
         "cpu_per_command_us": cpu_per_command_us, "cpu_share_of_one_core": {k: (cpu_after[k] - cpu_before[k]) / duration for k in cpu_before},
-        "executor": args.executor, "policy_params": extra, **figures,
+        "executor": args.executor, "policy_params": extra, "display_messages_received": display_counts, **figures,
     }
     lat, pol_lat, gap = figures["latency_state_to_sim_ms"], figures["latency_state_to_command_stamp_ms"], figures["gap_ms"]
     print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}), "
@@ -255,6 +271,8 @@ def main() -> int:
     print(f"  of which state stamp -> command stamp (policy side): p50 {pol_lat['p50']:.3f} / p90 {pol_lat['p90']:.3f} / p99 {pol_lat['p99']:.3f} ms")
     print(f"  CPU per command: policy_node {cpu_per_command_us['policy_node']:.0f} us, sim_node {cpu_per_command_us['sim_node']:.0f} us "
           f"(share of one core: {report['cpu_share_of_one_core']['policy_node']:.2f} / {report['cpu_share_of_one_core']['sim_node']:.2f})")
+    if display_counts:
+        print("  display messages received during the goal: " + ", ".join(f"{topic} {n}" for topic, n in display_counts.items()))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2))
     return 0

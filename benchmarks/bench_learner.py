@@ -10,7 +10,8 @@ target-policy smoothing (noise 0.2, clip 0.5) and an actor + target update every
 update (the recipe of the shipped 2-tube policy).
 
 Prints updates/s of both after a burn-in and the ratio bare/ours (time per update of ours
-divided by bare's; target <= 1.5). Usage: python benchmarks/bench_learner.py [--tubes 4] [--twin-critics] [--td3]
+divided by bare's; issue 14's target: <= 1.0). Usage: python benchmarks/bench_learner.py [--tubes 4] [--twin-critics] [--td3]
+[--hidden 256,256,256]
 """
 
 from __future__ import annotations
@@ -79,11 +80,13 @@ def bare_update_fn(in_dim, act_dim, hidden, batch, twin=False, td3=False, gamma=
     return update
 
 
-def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False):
+def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False, policy_average_tau=0.0, action_l2=1.0):
     env = BatchedCtrReach(n_tubes, num_envs=8, seed=0)
     obs = env.reset()
     t_max = env.max_episode_steps
-    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(hidden_sizes=hidden, twin_critics=twin, target_noise=0.2 if td3 else 0.0, policy_delay=2 if td3 else 1))
+    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(
+        hidden_sizes=hidden, twin_critics=twin, target_noise=0.2 if td3 else 0.0, policy_delay=2 if td3 else 1,
+        policy_average_tau=policy_average_tau, action_l2=action_l2))
     buf = HerReplayBuffer(env.obs_dim, 3, env.action_dim, t_max, 100 * t_max, seed=0)
     rng = np.random.default_rng(0)
     for _ in range(4):  # fill with real episodes
@@ -126,10 +129,16 @@ def main():
                         help="time base: wall clock, or this process's CPU time (for a shared, loaded machine; with --threads 1)")
     parser.add_argument("--twin-critics", action="store_true", help="two critics and a clipped double-Q target on both sides")
     parser.add_argument("--td3", action="store_true", help="also target-policy smoothing and a policy delay of 2 on both sides")
+    parser.add_argument("--hidden", default="128,128,128",
+                        help="hidden layer widths of actor and critics, comma-separated (Table 2: 128,128,128; the shipped policies: 256,256,256)")
+    parser.add_argument("--policy-average-tau", type=float, default=0.0,
+                        help="ours only: the actor weight averaging of the shipped recipes (0.0002); the bare update has none")
+    parser.add_argument("--action-l2", type=float, default=1.0, help="ours only: the actor's action L2 weight (the shipped recipes: 0.1)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    hidden = (128, 128, 128)
-    ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch, args.twin_critics, args.td3)
+    hidden = tuple(int(h) for h in args.hidden.split(","))
+    ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch, args.twin_critics, args.td3,
+                                          args.policy_average_tau, args.action_l2)
     bare = bare_update_fn(in_dim, act_dim, hidden, args.batch, args.twin_critics, args.td3)
     # interleave to share any drift in machine load
     ours_rate, bare_rate = [], []
@@ -139,12 +148,13 @@ def main():
         bare_rate.append(rate(bare, args.seconds / 3, clock))
     o, b = float(np.median(ours_rate)), float(np.median(bare_rate))
     print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden} twin_critics={args.twin_critics} td3={args.td3} "
+          f"policy_average_tau={args.policy_average_tau} action_l2={args.action_l2} "
           f"clock={args.clock} load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     print(f"ours (HER sample + normalise + DDPG update): {o:8.1f} updates/s  ({1e3 / o:.3f} ms/update)")
     print(f"bare torch DDPG update:                      {b:8.1f} updates/s  ({1e3 / b:.3f} ms/update)")
-    print(f"time ratio ours/bare: {b / o:.3f}  (target <= 1.5)")
+    print(f"time ratio ours/bare: {b / o:.3f}  (target <= 1.0)")
     print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o, "twin_critics": args.twin_critics, "td3": args.td3,
-                      "clock": args.clock, "loadavg": os.getloadavg()}))
+                      "hidden": list(hidden), "clock": args.clock, "loadavg": os.getloadavg()}))
 
 
 if __name__ == "__main__":

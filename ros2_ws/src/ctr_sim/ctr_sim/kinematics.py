@@ -364,18 +364,17 @@ def backbone_points(tubes: TubeSet, alpha: np.ndarray, beta: np.ndarray, points_
     n = tubes.n_tubes
     straight, curved = section_lengths_m(tubes, beta)
     frame = np.broadcast_to(np.eye(4, dtype=alpha.dtype), batch_shape + (4, 4)).copy()
-    points = [frame[..., :3, 3].copy()]
+    points = [frame[..., None, :3, 3].copy()]
     fractions = np.arange(1, points_per_section + 1, dtype=alpha.dtype) / points_per_section
     for k in range(n - 1, -1, -1):  # base section (tube n) first
-        length = straight[..., k] + curved[..., k]
-        for f in fractions:
-            s = f * length
-            s_straight = np.minimum(s, straight[..., k])
-            s_curved = s - s_straight
-            local = _section_transform(alpha[..., k], tubes.curvatures_per_m[k], s_straight, s_curved)
-            points.append((frame @ local)[..., :3, 3])
-        frame = frame @ _section_transform(alpha[..., k], tubes.curvatures_per_m[k], straight[..., k], curved[..., k])
-    return np.stack(points, axis=-2)
+        # All points_per_section points of the section in one batched evaluation (a trailing axis).
+        s = fractions * (straight[..., k] + curved[..., k])[..., None]
+        s_straight = np.minimum(s, straight[..., k, None])
+        local = _section_transform(np.broadcast_to(alpha[..., k, None], s.shape), tubes.curvatures_per_m[k], s_straight, s - s_straight)
+        # (frame @ local)[..., :3, 3]: the frame's rotation applied to each local offset, plus its origin.
+        points.append(np.einsum("...ij,...pj->...pi", frame[..., :3, :3], local[..., :3, 3]) + frame[..., None, :3, 3])
+        frame = frame @ local[..., -1, :, :]  # the last point is the section's distal end (fraction 1)
+    return np.concatenate(points, axis=-2)
 
 
 def _section_transform(alpha: np.ndarray, kappa: float, straight_m: np.ndarray, curved_m: np.ndarray) -> np.ndarray:

@@ -96,6 +96,26 @@ def path_msg(stamp, points_xyz: np.ndarray, frame_id: str = BASE_FRAME) -> Path:
     return msg
 
 
+def set_path_points(msg: Path, stamp, points_xyz: np.ndarray) -> Path:
+    """Update a :func:`path_msg` in place to ``points_xyz`` (shape (m, 3), metres) and ``stamp``; returns it.
+
+    Setting the floats of existing poses costs a fraction of building new ones (a PoseStamped,
+    Pose, Point and Quaternion object per point), which matters to a node whose single thread
+    also runs a 1 kHz loop. A path of another length is rebuilt.
+    """
+    points = np.asarray(points_xyz, dtype=float).tolist()
+    if len(msg.poses) != len(points):
+        fresh = path_msg(stamp, np.asarray(points_xyz, dtype=float), msg.header.frame_id)
+        msg.poses = fresh.poses
+        msg.header = fresh.header
+        return msg
+    msg.header.stamp = stamp  # path_msg's poses share the path's header
+    for pose, (x, y, z) in zip(msg.poses, points):
+        position = pose.pose.position
+        position.x, position.y, position.z = x, y, z
+    return msg
+
+
 def stamp_to_s(stamp) -> float:
     """A builtin_interfaces/Time as seconds (float)."""
     return stamp.sec + stamp.nanosec * 1e-9

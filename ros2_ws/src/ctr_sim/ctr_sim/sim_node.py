@@ -8,11 +8,12 @@ Publishes
         (which halves the messages of a 1 kHz loop).
     ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres; the orientation of the tip
         frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
-        same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it.
+        same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it while /tf has a subscriber.
     ``/tf_static`` ``world -> ctr_base`` (parameters ``world_frame``, ``base_xyz_m``,
         ``base_rpy_rad``) and ``robot_markers`` (visualization_msgs/MarkerArray of the tubes, with
         the backbone): :mod:`ctr_sim.visualization`.
-    ``backbone`` (nav_msgs/Path, frame ``ctr_base``) at ``backbone_rate_hz``, transient local.
+    ``backbone`` (nav_msgs/Path, frame ``ctr_base``) at ``backbone_rate_hz`` while it has a subscriber,
+        transient local.
 Subscribes
     ``joint_delta`` (ctr_interfaces/JointDelta, reliable): each message is one increment, applied
         once on receipt: clipped per step (or rejected, ``over_limit_policy``), rotations wrapped to
@@ -70,6 +71,7 @@ from ctr_sim.ros_conversions import (
     path_msg,
     point_msg,
     pose_stamped_msg,
+    set_path_points,
 )
 
 BACKBONE_POINTS_PER_SECTION = 10
@@ -111,6 +113,7 @@ class SimNode(Node):
         self._tip_pub = self.create_publisher(PoseStamped, "tip_pose", state_qos)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._backbone_pub = self.create_publisher(Path, "backbone", latched)
+        self._backbone_msg = None  # built at the first publication, then updated in place
         self.create_subscription(JointDelta, "joint_delta", self._on_joint_delta, QoSProfile(depth=10))
         from ctr_sim.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
@@ -236,12 +239,26 @@ class SimNode(Node):
         self._vis.state(stamp)
 
     def _publish_backbone(self) -> None:
+        """The backbone_rate_hz timer: the backbone Path and the tube markers, each only while it has a subscriber.
+
+        The two cost a few hundred microseconds of this node's single thread when someone
+        listens (one backbone evaluation for both, messages updated in place), nothing when nobody does, so a
+        1 kHz loop without a display loses no command slots to them (docs/benchmarks.md).
+        """
+        backbone_wanted = self._backbone_pub.get_subscription_count() > 0
+        if not backbone_wanted and not self._vis.markers_wanted():
+            return
         points = kinematics.backbone_points(
             self.tubes, self.rotation_rad, self.extension_m, points_per_section=BACKBONE_POINTS_PER_SECTION
         )
         stamp = self.get_clock().now().to_msg()
-        self._backbone_pub.publish(path_msg(stamp, points))
-        self._vis.markers(stamp, self.rotation_rad, self.extension_m)
+        if backbone_wanted:
+            if self._backbone_msg is None:
+                self._backbone_msg = path_msg(stamp, points)
+            else:
+                set_path_points(self._backbone_msg, stamp, points)
+            self._backbone_pub.publish(self._backbone_msg)
+        self._vis.markers(stamp, self.rotation_rad, self.extension_m, points, BACKBONE_POINTS_PER_SECTION)
 
     def _warn(self, text: str) -> None:
         self.last_problem = text

@@ -4,11 +4,11 @@ Frames
     ``world -> ctr_base`` (static, on ``/tf_static``, transient local): where the base plate is,
         from the parameters ``world_frame`` (default ``world``; empty = no static transform),
         ``base_xyz_m`` and ``base_rpy_rad`` (roll, pitch, yaw about fixed x, y, z).
-    ``ctr_base -> ctr_tip`` (on ``/tf`` with every state): the tip frame of the kinematics, the
-        product of the section transforms of Eq. 10 from the base to the tip (Eq. 11 is its
-        translation; z is the backbone tangent at the tip).
+    ``ctr_base -> ctr_tip`` (on ``/tf`` with every state, while /tf has a subscriber): the tip
+        frame of the kinematics, the product of the section transforms of Eq. 10 from the base to
+        the tip (Eq. 11 is its translation; z is the backbone tangent at the tip).
 Markers (``robot_markers``, visualization_msgs/MarkerArray, frame ``ctr_base``, with the backbone
-when the joints changed, at most every 0.5 s)
+when the joints changed, at most every 0.5 s, and only while the topic has a subscriber)
     one LINE_STRIP per tube (namespace ``tubes``, id i = tube i + 1 innermost first) over the part
     in front of the base plate, in its own colour, ``scale.x`` = the tube's ``outer_diameter_m``
     from the tube set. Table 1 of the paper gives no diameters: where the set has none, the
@@ -88,13 +88,16 @@ def tube_diameters_m(tubes: TubeSet) -> list[float]:
     return [t.outer_diameter_m or (1.0e-3 + 0.5e-3 * i) for i, t in enumerate(tubes.tubes)]
 
 
-def tube_polylines_m(tubes: TubeSet, rotation_rad, extension_m, points_per_section: int = 10) -> list[np.ndarray]:
+def tube_polylines_m(tubes: TubeSet, rotation_rad, extension_m, points_per_section: int = 10,
+                     backbone_m: np.ndarray | None = None) -> list[np.ndarray]:
     """For each tube (innermost first) its backbone points (m, (k, 3)) from the base plate to its tip.
 
     Tube i (0-based) runs through the sections n..i+1 of the backbone (the outermost tube ends first).
+    ``backbone_m``: :func:`ctr_sim.kinematics.backbone_points` of these joints at ``points_per_section``,
+    where the caller has it already.
     """
-    points = kinematics.backbone_points(tubes, np.asarray(rotation_rad, float), np.asarray(extension_m, float),
-                                        points_per_section=points_per_section)
+    points = backbone_m if backbone_m is not None else kinematics.backbone_points(
+        tubes, np.asarray(rotation_rad, float), np.asarray(extension_m, float), points_per_section=points_per_section)
     n = tubes.n_tubes
     return [points[: (n - i) * points_per_section + 1] for i in range(n)]
 
@@ -133,12 +136,15 @@ def _point(xyz):
     return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
 
 
-def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str = BASE_FRAME):
-    """visualization_msgs/MarkerArray: a LINE_STRIP per tube (own colour and diameter) and a tip sphere."""
+def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str = BASE_FRAME, lines=None):
+    """visualization_msgs/MarkerArray: a LINE_STRIP per tube (own colour and diameter) and a tip sphere.
+
+    ``lines``: :func:`tube_polylines_m` of these joints, where the caller has them already.
+    """
     from visualization_msgs.msg import Marker, MarkerArray
 
     array = MarkerArray()
-    lines = tube_polylines_m(tubes, rotation_rad, extension_m)
+    lines = lines if lines is not None else tube_polylines_m(tubes, rotation_rad, extension_m)
     for i, (line, diameter) in enumerate(zip(lines, tube_diameters_m(tubes))):
         m = Marker()
         m.header.frame_id = frame_id
@@ -162,6 +168,21 @@ def tube_markers(stamp, tubes: TubeSet, rotation_rad, extension_m, frame_id: str
     tip.color = _colour((0.1, 0.1, 0.1, 1.0))
     array.markers.append(tip)
     return array
+
+
+def set_tube_marker_points(array, stamp, lines) -> None:
+    """Update a :func:`tube_markers` array in place to new ``lines`` (same point counts) and ``stamp``.
+
+    Setting the floats of the existing Points costs a fraction of building the array anew.
+    """
+    *tube_markers_, tip = array.markers
+    for marker, line in zip(tube_markers_, lines):
+        marker.header.stamp = stamp
+        for point, (x, y, z) in zip(marker.points, np.asarray(line, dtype=float).tolist()):
+            point.x, point.y, point.z = x, y, z
+    tip.header.stamp = stamp
+    p = tip.pose.position
+    p.x, p.y, p.z = (float(v) for v in lines[0][-1])
 
 
 def goal_markers(stamp, goal_m=None, path_m=None, frame_id: str = BASE_FRAME, goal_diameter_m: float = 0.003):
@@ -257,20 +278,39 @@ class SimVisualization:
             set_transform(self._tip_tf.transforms[0], tip_matrix, quaternion)
 
     def state(self, stamp) -> None:
-        """Publish the tip transform of the latest :meth:`set_tip`, stamped ``stamp``."""
-        if self._tf_pub is not None and getattr(self, "_tip_tf", None) is not None:
+        """Publish the tip transform of the latest :meth:`set_tip`, stamped ``stamp``, while ``/tf`` has a subscriber.
+
+        /tf is not latched, so a transform sent with no reader is lost anyway; skipping it saves the
+        node about a twentieth of its work per state in a 1 kHz loop without a TF listener.
+        """
+        if (self._tf_pub is not None and getattr(self, "_tip_tf", None) is not None
+                and self._tf_pub.get_subscription_count() > 0):
             self._tip_tf.transforms[0].header.stamp = stamp
             self._tf_pub.publish(self._tip_tf)
 
-    def markers(self, stamp, rotation_rad, extension_m) -> None:
+    def markers_wanted(self) -> bool:
+        """Whether ``robot_markers`` has a subscriber (nothing is built or sent while it has none)."""
+        return self._marker_pub.get_subscription_count() > 0
+
+    def markers(self, stamp, rotation_rad, extension_m, backbone_m: np.ndarray | None = None, points_per_section: int = 10) -> None:
         """Publish the tube markers of the given joints, only when they changed (the topic is latched).
 
         Building the message costs milliseconds (a Python Point per backbone point), so an idle
-        robot does not republish it at backbone_rate_hz.
+        robot does not republish it at backbone_rate_hz, nothing is built while the topic has no
+        subscriber, and after the first array the same one is updated in place. ``backbone_m``:
+        the joints' :func:`ctr_sim.kinematics.backbone_points` at ``points_per_section``, where the caller has it.
         """
         joints = (tuple(np.asarray(rotation_rad, float)), tuple(np.asarray(extension_m, float)))
         now_s = self.node.get_clock().now().nanoseconds * 1e-9
         if joints == getattr(self, "_marker_joints", None) or now_s - getattr(self, "_marker_s", -1e9) < self.MARKER_PERIOD_S:
             return
+        if not self.markers_wanted():
+            return  # the joints are not recorded as shown: the first subscriber gets them at the next call
         self._marker_joints, self._marker_s = joints, now_s
-        self._marker_pub.publish(tube_markers(stamp, self.tubes, rotation_rad, extension_m, self.base_frame))
+        lines = tube_polylines_m(self.tubes, rotation_rad, extension_m, points_per_section, backbone_m)
+        array = getattr(self, "_marker_array", None)
+        if array is None:
+            array = self._marker_array = tube_markers(stamp, self.tubes, rotation_rad, extension_m, self.base_frame, lines)
+        else:
+            set_tube_marker_points(array, stamp, lines)
+        self._marker_pub.publish(array)

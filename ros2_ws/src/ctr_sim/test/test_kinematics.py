@@ -123,6 +123,40 @@ def test_backbone_ends_at_the_tip_and_starts_at_the_base(tubes):
     assert steps.max() <= max(tubes.lengths_m) / 8 + 1e-12
 
 
+def _backbone_reference(tubes, alpha, beta, points_per_section):
+    """Backbone points of one configuration from kinematics_reference's 4x4 transforms, one product per point."""
+    from ctr_sim.kinematics_reference import arc_transform, straight_transform
+
+    n = tubes.n_tubes
+    tip_s = [tubes.tubes[i].length_m + float(beta[i]) for i in range(n)]
+    frame, points = np.eye(4), [np.zeros(3)]
+    for k in range(n - 1, -1, -1):
+        start = tip_s[k + 1] if k + 1 < n else 0.0
+        length = max(tip_s[k] - start, 0.0)
+        straight = min(max(float(beta[k]) + tubes.tubes[k].straight_length_m - start, 0.0), length)
+        for j in range(1, points_per_section + 1):
+            s = length * j / points_per_section
+            s_straight = min(s, straight)
+            local = straight_transform(s_straight) @ arc_transform(float(alpha[k]), tubes.tubes[k].curvature_per_m, s - s_straight)
+            points.append((frame @ local)[:3, 3])
+        frame = frame @ straight_transform(straight) @ arc_transform(float(alpha[k]), tubes.tubes[k].curvature_per_m, length - straight)
+    return np.array(points)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_backbone_points_match_the_per_point_reference(n):
+    """The batched backbone (all points of a section in one evaluation) against one reference product per point."""
+    tubes = kinematics.paper_tubes(n)
+    alpha, beta = kinematics.sample_joints(tubes, np.random.default_rng(40 + n), 20)
+    for points_per_section in (1, 3, 10):
+        batched = kinematics.backbone_points(tubes, alpha, beta, points_per_section=points_per_section)
+        for i in range(len(alpha)):
+            reference = _backbone_reference(tubes, alpha[i], beta[i], points_per_section)
+            np.testing.assert_allclose(batched[i], reference, rtol=0, atol=1e-12)
+            # one robot without a batch axis gives the same points
+            np.testing.assert_allclose(kinematics.backbone_points(tubes, alpha[i], beta[i], points_per_section), batched[i], rtol=0, atol=1e-15)
+
+
 def test_wrong_joint_shape_names_the_argument():
     tubes = kinematics.paper_tubes(3)
     with pytest.raises(ValueError, match="alpha"):

@@ -277,6 +277,29 @@ def test_backbone_ends_at_the_tip(harness):
     assert len(paths[-1].poses) == 1 + 3 * 10 and paths[-1].header.frame_id == "ctr_base"
 
 
+def test_backbone_and_markers_are_built_only_for_a_subscriber_and_follow_the_joints(harness):
+    from visualization_msgs.msg import MarkerArray
+
+    sim = harness.sim
+    sim._publish_backbone()  # the timer's callback, nobody subscribed: nothing is built (it would stall a 1 kHz loop)
+    assert sim._backbone_msg is None and getattr(sim._vis, "_marker_array", None) is None
+    paths, markers = [], []
+    qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    harness.client.create_subscription(PathMsg, "backbone", paths.append, qos)
+    harness.client.create_subscription(MarkerArray, "robot_markers", markers.append, qos)
+    assert spin_until(harness.executor, lambda: paths and markers)
+    harness.send(rotation=[0.05, -0.05, 0.02], extension=[0.0005, 0.0, 0.0])
+    expected = kinematics.backbone_points(TUBES, sim.rotation_rad, sim.extension_m, points_per_section=10)
+
+    def shown(path):
+        return np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in path.poses])
+
+    # the next ticks show the new joints (the messages are updated in place, so each must be a fresh copy)
+    assert spin_until(harness.executor, lambda: np.allclose(shown(paths[-1]), expected, rtol=0, atol=1e-12))
+    np.testing.assert_allclose(shown(paths[-1]), expected, rtol=0, atol=1e-12)
+    assert spin_until(harness.executor, lambda: markers[-1].markers[0].points[-1].z == pytest.approx(expected[-1, 2], abs=1e-12), timeout_s=5.0)
+
+
 # --- the installed executable as its own process (where `ros2 run ctr_sim sim_node` looks) ----------
 def test_installed_executable_over_dds(ros_context):
     exe = installed_executable("ctr_sim", "sim_node")

@@ -56,6 +56,38 @@ def test_each_tube_polyline_ends_at_that_tube_tip():
     np.testing.assert_allclose(lines[1][: len(lines[2])], lines[2])
 
 
+def test_markers_updated_in_place_equal_a_fresh_array():
+    from builtin_interfaces.msg import Time
+
+    tubes = paper_tubes(3)
+    rng = np.random.default_rng(3)
+    (rotation_a, extension_a), (rotation_b, extension_b) = kinematics.sample_joints(tubes, rng), kinematics.sample_joints(tubes, rng)
+    array = vis.tube_markers(Time(sec=1), tubes, rotation_a, extension_a)
+    kept = [id(m) for m in array.markers]
+    vis.set_tube_marker_points(array, Time(sec=2, nanosec=5), vis.tube_polylines_m(tubes, rotation_b, extension_b))
+    fresh = vis.tube_markers(Time(sec=2, nanosec=5), tubes, rotation_b, extension_b)
+    assert [id(m) for m in array.markers] == kept  # the same messages, updated
+    assert array == fresh  # every field: points, tip sphere, stamps, colours, widths
+
+
+def test_path_updated_in_place_equals_a_fresh_path():
+    from builtin_interfaces.msg import Time
+
+    from ctr_sim.ros_conversions import path_msg, set_path_points
+
+    tubes = paper_tubes(2)
+    rng = np.random.default_rng(4)
+    points_a = kinematics.backbone_points(tubes, *kinematics.sample_joints(tubes, rng))
+    points_b = kinematics.backbone_points(tubes, *kinematics.sample_joints(tubes, rng))
+    msg = path_msg(Time(sec=1), points_a)
+    poses = [id(p) for p in msg.poses]
+    assert set_path_points(msg, Time(sec=3), points_b) is msg
+    assert [id(p) for p in msg.poses] == poses and msg == path_msg(Time(sec=3), points_b)
+    assert all(p.header.stamp == Time(sec=3) for p in msg.poses)
+    longer = np.vstack([points_b, points_b[-1:]])  # another length: rebuilt
+    assert set_path_points(msg, Time(sec=4), longer) == path_msg(Time(sec=4), longer)
+
+
 def test_display_diameters_grow_outwards():
     d = vis.tube_diameters_m(paper_tubes(4))
     assert all(b > a for a, b in zip(d, d[1:]))
