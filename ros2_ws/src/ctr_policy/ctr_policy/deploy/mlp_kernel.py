@@ -12,7 +12,10 @@ not only the saved call overhead:
   weights, the reference NumpyPolicy matches (``test_numpy_policy.py``);
 * each layer is written as a sum of weight rows scaled by its inputs (the weights stored
   transposed, one contiguous row per input unit), which vectorises over the output units
-  without reordering any sum, and skips the rows of inputs that the previous ReLU set to zero.
+  without reordering any sum, and skips the rows of inputs that the previous ReLU set to zero;
+  four rows are added per pass over the outputs (in input order, so the same roundings), which
+  cuts the loads and stores of the outputs fourfold (0.72-0.88x the time of one row per pass,
+  actions bit for bit the same: ``docs/bench_runs/2026-12-22c/ab_kernel.py``).
 
 numba is optional: :data:`AVAILABLE` is False where it does not import, and NumpyPolicy then
 uses its NumPy path. Compiled code is cached beside this file (``cache=True``), so only the first
@@ -36,17 +39,36 @@ if AVAILABLE:
 
     @numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
     def _affine(x_in, weight_t, bias, y, relu):
-        """``y = W x + b`` with ``weight_t = W.T`` (float32) and ``x, b, y`` float64; ReLU when ``relu``."""
-        for k in range(y.shape[0]):
+        """``y = W x + b`` with ``weight_t = W.T`` and ``x, b, y`` float64; ReLU when ``relu``.
+
+        The rows of the nonzero inputs are added four at a time, in input order, so each output is
+        the same sequence of float64 roundings as one row at a time (bit for bit), with a quarter of
+        the loads and stores of ``y``.
+        """
+        n_out = y.shape[0]
+        for k in range(n_out):
             y[k] = bias[k]
+        nonzero = np.empty(x_in.shape[0], np.int64)
+        m = 0
         for j in range(x_in.shape[0]):
-            xj = x_in[j]
-            if xj != 0.0:
-                row = weight_t[j]
-                for k in range(y.shape[0]):
-                    y[k] += xj * row[k]
+            if x_in[j] != 0.0:
+                nonzero[m] = j
+                m += 1
+        i = 0
+        while i + 4 <= m:
+            ja, jb, jc, jd = nonzero[i], nonzero[i + 1], nonzero[i + 2], nonzero[i + 3]
+            xa, xb, xc, xd = x_in[ja], x_in[jb], x_in[jc], x_in[jd]
+            ra, rb, rc, rd = weight_t[ja], weight_t[jb], weight_t[jc], weight_t[jd]
+            for k in range(n_out):
+                y[k] = (((y[k] + xa * ra[k]) + xb * rb[k]) + xc * rc[k]) + xd * rd[k]
+            i += 4
+        while i < m:
+            xa, ra = x_in[nonzero[i]], weight_t[nonzero[i]]
+            for k in range(n_out):
+                y[k] += xa * ra[k]
+            i += 1
         if relu:
-            for k in range(y.shape[0]):
+            for k in range(n_out):
                 if y[k] < 0.0:
                     y[k] = 0.0
 
