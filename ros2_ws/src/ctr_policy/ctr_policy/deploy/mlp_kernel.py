@@ -14,8 +14,8 @@ not only the saved call overhead:
   transposed, one contiguous row per input unit), which vectorises over the output units
   without reordering any sum, and skips the rows of inputs that the previous ReLU set to zero;
   four rows are added per pass over the outputs (in input order, so the same roundings), which
-  cuts the loads and stores of the outputs fourfold (0.72-0.88x the time of one row per pass,
-  actions bit for bit the same: ``docs/bench_runs/2026-12-22c/ab_kernel.py``).
+  cuts the loads and stores of the outputs fourfold (actions bit for bit those of one row per
+  pass; timing in ``docs/benchmarks.md``).
 
 numba is optional: :data:`AVAILABLE` is False where it does not import, and NumpyPolicy then
 uses its NumPy path. Compiled code is cached beside this file (``cache=True``), so only the first
