@@ -80,8 +80,7 @@ def main() -> int:
         print("bench_sim_display: the viewer was not matched within 10 s", file=sys.stderr)
         return 1
     figures["tick_with_display_us"] = ticks_us(sim, args.ticks)
-    figures["display_messages_seen"] = dict(received)  # only those taken by spin_once below
-    for _ in range(3):
+    for _ in range(3):  # take what arrived (the figure checks that the viewer really received the display)
         rclpy.spin_once(viewer, timeout_sec=0.1)
     figures["display_messages_seen"] = dict(received)
     figures["loadavg"] = os.getloadavg()
