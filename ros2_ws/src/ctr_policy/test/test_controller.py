@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ctr_policy.control.controller import (
     CommandSchedule,
@@ -61,6 +63,38 @@ def test_action_scaling_follows_eq7_ordering():
         action_to_joint_delta(np.array([math.nan, 0.0]), 0.1, 1e-3)
     with pytest.raises(ValueError, match="2n"):
         action_to_joint_delta(np.zeros(3), 0.1, 1e-3)
+
+
+_SPECIAL_FLOATS = st.sampled_from([0.0, -0.0, 1.0, -1.0, 1.0 + 1e-16, -1.0 - 2e-16, 5e-324, 1e308, -1e308])
+_ACTION_VALUES = st.one_of(st.floats(-3.0, 3.0), _SPECIAL_FLOATS)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 4).flatmap(lambda n: st.lists(_ACTION_VALUES, min_size=2 * n, max_size=2 * n)),
+       st.floats(1e-4, 1.0), st.floats(1e-6, 1e-2))
+def test_action_scaling_is_bit_for_bit_the_numpy_formula(values, rotation_step, extension_step):
+    """The Python-float path of Eq. 7 gives exactly np.clip's increments (signed zeros included)."""
+    action = np.array(values)
+    rotation, extension = action_to_joint_delta(action, rotation_step, extension_step)
+    clipped = np.clip(action, -1.0, 1.0)
+    for got, want in ((rotation, clipped[0::2] * rotation_step), (extension, clipped[1::2] * extension_step)):
+        assert got.dtype == np.float64 and got.tobytes() == want.tobytes()
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from([2, 3, 4]), st.integers(0, 2**32 - 1),
+       st.lists(st.one_of(st.floats(-0.2, 0.2), st.sampled_from([0.0, -0.0, math.nan, math.inf, 1e-18])), min_size=8, max_size=8))
+def test_command_moves_joints_matches_array_equal(n, seed, deltas):
+    """The list comparison decides exactly as np.array_equal of the wrapped and projected joints does."""
+    from ctr_sim import kinematics
+
+    tubes = paper_tubes(n)
+    rotation, extension = sample_joints(tubes, np.random.default_rng(seed))
+    d_rotation, d_extension = np.array(deltas[:n]), np.array(deltas[4:4 + n]) * 0.01
+    new_rotation = kinematics.wrap_angle_rad(rotation + d_rotation)
+    new_extension = kinematics.project_extensions(tubes, extension + d_extension)
+    expected = not (np.array_equal(new_rotation, rotation) and np.array_equal(new_extension, extension))
+    assert command_moves_joints(tubes, rotation, extension, d_rotation, d_extension) == expected
 
 
 class FakePolicy:

@@ -92,10 +92,11 @@ def action_to_joint_delta(action: np.ndarray, rotation_step_rad: float, extensio
     action = np.asarray(action, dtype=float).reshape(-1)
     if action.size % 2:
         raise ValueError(f"action: expected 2n entries (rotation, extension per tube), got {action.size}")
-    if not np.all(np.isfinite(action)):
+    values = action.tolist()  # 2n Python floats: a quarter of the cost of the NumPy calls for one robot
+    if not all(map(math.isfinite, values)):
         raise ValueError("action: must be finite (the policy produced NaN or inf)")
-    action = np.clip(action, -1.0, 1.0)
-    return action[0::2] * rotation_step_rad, action[1::2] * extension_step_m
+    clipped = np.array([-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values])  # np.clip's values, signed zeros kept
+    return clipped[0::2] * rotation_step_rad, clipped[1::2] * extension_step_m
 
 
 def policy_tube_problem(policy, tubes: TubeSet) -> str | None:
@@ -133,7 +134,8 @@ def command_moves_joints(tubes: TubeSet, rotation_rad, extension_m, rotation_del
     extension = np.asarray(extension_m, dtype=float)
     new_rotation = kinematics.wrap_angle_rad(rotation + np.asarray(rotation_delta_rad, dtype=float))
     new_extension = kinematics.project_extensions(tubes, extension + np.asarray(extension_delta_m, dtype=float))
-    return not (np.array_equal(new_rotation, rotation) and np.array_equal(new_extension, extension))
+    # lists of Python floats compare as np.array_equal does (NaN unequal, -0.0 == 0.0), in a fraction of its time
+    return new_rotation.tolist() != rotation.tolist() or new_extension.tolist() != extension.tolist()
 
 
 def policy_increments(policy, rotation_rad, extension_m, tip_m, goal_m, step_sizes: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
