@@ -1,6 +1,7 @@
-"""A/B of the compiled inference kernel: commit 644c636's ``_affine`` (one weight row at a time) against this checkout's
-(four rows per pass over the outputs), same process, interleaved, on 200 states of the held-out goal sampler per shipped
-policy; checks that the actions are bit-identical. Run from the repository root after ``source scripts/env.sh``:
+"""A/B of the compiled inference kernel: commit 644c636's ``MlpKernel`` (one weight row at a time, a tuple of arrays per
+layer) against this checkout's (four rows per pass over the outputs; since 2026-12-22 13:2x also flat weight buffers),
+both built from the same policy data and called through their public ``act``, same process, interleaved, on 200 real
+states per shipped policy; checks that the actions are bit-identical. Run from the repository root after ``source scripts/env.sh``:
 
     python docs/bench_runs/2026-12-22c/ab_kernel.py
 """
@@ -40,17 +41,19 @@ for tubes_name in ("paper2", "paper3", "paper4"):
         policy.act_state(rotation, extension, tip, goal)  # writes the float32 kernel input [obs, goal] in place
         inputs.append(policy._inputs32.copy())
     source = "the Eq. 2 observations of random configurations, random reachable goals"
-    args = (k._features, k._clip_lo, k._clip_hi, k._n_clipped, k._x0, k._layers)
-    same = all(np.array_equal(old_kernel._act(x, *args), new_kernel._act(x, *args)) for x in inputs)
-    times = {"before (644c636)": [], "after": []}
+    data = (k._features, k._n_clipped, k._clip_lo, k._clip_hi,
+            [(weight_t.T, bias) for weight_t, bias, _ in k._layers])  # the actor's (W, b), as NumpyPolicy passes them
+    kernels = {"before (644c636)": old_kernel.MlpKernel(*data), "after": new_kernel.MlpKernel(*data)}
+    same = all(np.array_equal(kernels["before (644c636)"].act(x), kernels["after"].act(x)) for x in inputs)
+    times = {name: [] for name in kernels}
     for _ in range(5):
-        for name, fn in (("before (644c636)", old_kernel._act), ("after", new_kernel._act)):
+        for name, kernel in kernels.items():
             start = time.perf_counter()
             for _ in range(20):
                 for x in inputs:
-                    fn(x, *args)
+                    kernel.act(x)
             times[name].append((time.perf_counter() - start) / (20 * len(inputs)) * 1e6)
-    hidden = [w.shape[1] for w, _, _ in k._layers[:-1]]
+    hidden = [weight_t.shape[1] for weight_t, _, _ in k._layers[:-1]]
     print(f"{tubes_name} (hidden {hidden}, {source}): actions bit-identical {same}; us per call, median of 5 blocks: "
           + ", ".join(f"{name} {np.median(v):.2f}" for name, v in times.items())
           + f"; ratio after/before {np.median(times['after']) / np.median(times['before (644c636)']):.3f}")

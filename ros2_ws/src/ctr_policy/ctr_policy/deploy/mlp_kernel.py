@@ -15,7 +15,9 @@ not only the saved call overhead:
   without reordering any sum, and skips the rows of inputs that the previous ReLU set to zero;
   four rows are added per pass over the outputs (in input order, so the same roundings), which
   cuts the loads and stores of the outputs fourfold (actions bit for bit those of one row per
-  pass; timing in ``docs/benchmarks.md``).
+  pass; timing in ``docs/benchmarks.md``);
+* all layers' weights, biases and outputs sit in three flat buffers, so a call passes ten plain
+  arguments (numba's dispatch of a tuple of arrays per layer cost about twice as much).
 
 numba is optional: :data:`AVAILABLE` is False where it does not import, and NumpyPolicy then
 uses its NumPy path. Compiled code is cached beside this file (``cache=True``), so only the first
@@ -73,8 +75,13 @@ if AVAILABLE:
                     y[k] = 0.0
 
     @numba.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
-    def _act(inputs32, features, clip_lo, clip_hi, n_clipped, x0, layers):
-        """The action for float32 inputs ``[obs, goal]``: features then the MLP (see the module docstring)."""
+    def _act(inputs32, features, clip_lo, clip_hi, n_clipped, x0, weights, biases, outputs, shapes):
+        """The action for float32 inputs ``[obs, goal]``: features then the MLP (see the module docstring).
+
+        Layer i is ``weights[w:w + n_in * n_out]`` (W.T, row-major), ``biases[o:o + n_out]`` and its
+        output ``outputs[o:o + n_out]``, with ``(n_in, n_out, w, o) = shapes[i]``: flat buffers, so that
+        a call passes ten plain arguments (numba's dispatch of a tuple of arrays per layer cost more).
+        """
         n_in = inputs32.shape[0]
         for i in range(features.shape[0]):
             s = features[i, n_in]  # the constant column (the trailing 1 of [obs, goal, 1])
@@ -89,16 +96,15 @@ if AVAILABLE:
         for i in range(n_clipped, features.shape[0]):
             x0[i] = np.tanh(x0[i])
         x = x0
-        last = len(layers) - 1
-        for i in range(last):
-            weight_t, bias, y = layers[i]
-            _affine(x, weight_t, bias, y, True)
+        last = shapes.shape[0] - 1
+        for i in range(last + 1):
+            rows, cols, w, o = shapes[i, 0], shapes[i, 1], shapes[i, 2], shapes[i, 3]
+            y = outputs[o:o + cols]
+            _affine(x, weights[w:w + rows * cols].reshape((rows, cols)), biases[o:o + cols], y, i < last)
             x = y
-        weight_t, bias, y = layers[last]
-        _affine(x, weight_t, bias, y, False)
-        action = np.empty(y.shape[0])
-        for k in range(y.shape[0]):
-            action[k] = np.tanh(y[k])
+        action = np.empty(x.shape[0])
+        for k in range(x.shape[0]):
+            action[k] = np.tanh(x[k])
         return action
 
 
@@ -128,12 +134,24 @@ class MlpKernel:
         self._clip_lo = np.ascontiguousarray(clip_lo, dtype=np.float64)
         self._clip_hi = np.ascontiguousarray(clip_hi, dtype=np.float64)
         self._x0 = np.zeros(self._features.shape[0])
+        shapes = [np.asarray(weight).shape[::-1] for weight, _ in linears]  # (n_in, n_out) per layer
+        w_offsets = np.cumsum([0] + [rows * cols for rows, cols in shapes])
+        o_offsets = np.cumsum([0] + [cols for _, cols in shapes])
+        self._weights = np.empty(int(w_offsets[-1]), dtype=np.float32)
+        self._biases = np.empty(int(o_offsets[-1]))
+        self._outputs = np.zeros(int(o_offsets[-1]))
+        self._shapes = np.array([(rows, cols, w_offsets[i], o_offsets[i]) for i, (rows, cols) in enumerate(shapes)], dtype=np.int64)
+        # Per layer (W.T, b, output): views into the flat buffers the kernel reads.
         self._layers = tuple(
-            (np.ascontiguousarray(np.asarray(weight).T, dtype=np.float32), np.ascontiguousarray(bias, dtype=np.float64),
-             np.zeros(np.asarray(weight).shape[0]))
-            for weight, bias in linears)
+            (self._weights[w_offsets[i]:w_offsets[i + 1]].reshape(rows, cols), self._biases[o_offsets[i]:o_offsets[i + 1]],
+             self._outputs[o_offsets[i]:o_offsets[i + 1]])
+            for i, (rows, cols) in enumerate(shapes))
+        for (weight, bias), (weight_t, bias_view, _) in zip(linears, self._layers):
+            weight_t[...] = np.asarray(weight).T
+            bias_view[...] = bias
         self.act(np.zeros(self._features.shape[1] - 1, dtype=np.float32))  # compile (or load the cache) now
 
     def act(self, inputs32: np.ndarray) -> np.ndarray:
         """The action (a new float64 array) for the float32 vector ``[obs, goal]``."""
-        return _act(inputs32, self._features, self._clip_lo, self._clip_hi, self._n_clipped, self._x0, self._layers)
+        return _act(inputs32, self._features, self._clip_lo, self._clip_hi, self._n_clipped, self._x0,
+                    self._weights, self._biases, self._outputs, self._shapes)
