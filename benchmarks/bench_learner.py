@@ -138,7 +138,7 @@ def main():
     torch.set_num_threads(args.threads)
     hidden = tuple(int(h) for h in args.hidden.split(","))
     ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch, args.twin_critics, args.td3,
-                                          args.policy_average_tau, args.action_l2)
+                                           args.policy_average_tau, args.action_l2)
     bare = bare_update_fn(in_dim, act_dim, hidden, args.batch, args.twin_critics, args.td3)
     # interleave to share any drift in machine load
     ours_rate, bare_rate = [], []
