@@ -241,9 +241,9 @@ class SimNode(Node):
     def _publish_backbone(self) -> None:
         """The backbone_rate_hz timer: the backbone Path and the tube markers, each only while it has a subscriber.
 
-        The two cost a few hundred microseconds of this node's single thread when someone
-        listens (one backbone evaluation for both, messages updated in place), nothing when nobody does, so a
-        1 kHz loop without a display loses no command slots to them (docs/benchmarks.md).
+        With a listener they cost this node's single thread about a millisecond (one backbone
+        evaluation for both, messages updated in place, most of it rclpy's conversion); with none,
+        nothing, so a 1 kHz loop without a display loses no command slots to them (docs/benchmarks.md).
         """
         backbone_wanted = self._backbone_pub.get_subscription_count() > 0
         if not backbone_wanted and not self._vis.markers_wanted():

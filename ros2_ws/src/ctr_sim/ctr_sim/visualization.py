@@ -281,7 +281,7 @@ class SimVisualization:
         """Publish the tip transform of the latest :meth:`set_tip`, stamped ``stamp``, while ``/tf`` has a subscriber.
 
         /tf is not latched, so a transform sent with no reader is lost anyway; skipping it saves the
-        node about a twentieth of its work per state in a 1 kHz loop without a TF listener.
+        node one publication per state in a loop without a TF listener.
         """
         if (self._tf_pub is not None and getattr(self, "_tip_tf", None) is not None
                 and self._tf_pub.get_subscription_count() > 0):
