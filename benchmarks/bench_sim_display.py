@@ -29,15 +29,11 @@ import numpy as np
 
 def ticks_us(sim, ticks: int) -> dict:
     """Median / p90 / max wall time (us) of ``sim._publish_backbone`` over ``ticks`` calls, the joints moved before each."""
-    times = []
-    for _ in range(ticks):
+    def move():
         sim._set_state(sim.rotation_rad + 1e-3, sim.extension_m)
         sim._vis._marker_s = -1e9  # every tick builds the markers too (their 0.5 s throttle cleared)
-        start = time.perf_counter()
-        sim._publish_backbone()
-        times.append(time.perf_counter() - start)
-    us = np.asarray(times) * 1e6
-    return {"median": float(np.median(us)), "p90": float(np.percentile(us, 90)), "max": float(us.max())}
+
+    return ticks_us_of(sim._publish_backbone, ticks, before=move)
 
 
 def main() -> int:
@@ -98,9 +94,12 @@ def main() -> int:
     return 0
 
 
-def ticks_us_of(fn, ticks: int) -> dict:
+def ticks_us_of(fn, ticks: int, before=None) -> dict:
+    """Median / p90 / max wall time (us) of ``fn()`` over ``ticks`` calls; ``before()``, untimed, ahead of each."""
     times = []
     for _ in range(ticks):
+        if before is not None:
+            before()
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
