@@ -5,7 +5,9 @@
 Starts the installed ``sim_node`` (``rate_hz``) and ``policy_node`` (``control_rate_hz``, the
 shipped policy) as their own processes, sends one reach_goal with a tolerance no step meets
 (1 um) so that the policy commands for ``--seconds``, and records, in this third process, every
-``joint_states`` message (serialised, deserialised only afterwards) and every ``joint_delta``.
+``joint_states`` message (serialised, deserialised only afterwards) and every ``joint_delta``;
+with ``--state-topic robot_state`` policy_node takes joints and tip from sim_node's one
+``robot_state`` message instead, and that is what this process records.
 Nothing in the nodes is instrumented; everything is derived from the messages:
 
 * **which state each command was computed from**: the policy is deterministic, so each command
@@ -167,6 +169,9 @@ def main() -> int:
                         help="this process also subscribes to what RViz shows (backbone, robot_markers, /tf), so sim_node "
                              "builds and sends them as with a display open (without it nobody listens and sim_node skips "
                              "the backbone and the markers)")
+    parser.add_argument("--state-topic", choices=("joint_states", "robot_state"), default="joint_states",
+                        help="policy_node's state_topic: joint_states + tip_pose, or both in one robot_state message "
+                             "(this process then records robot_state instead of joint_states)")
     parser.add_argument("--json", default="", help="also write the figures to this JSON file")
     parser.add_argument("--log-dir", default="/tmp/bench_control_loop")
     args = parser.parse_args()
@@ -176,7 +181,7 @@ def main() -> int:
     tubes = resolve_tubes(args.tubes)
     policy = load_numpy_policy(policy_path)
 
-    from ctr_interfaces.msg import JointDelta
+    from ctr_interfaces.msg import JointDelta, RobotState
     from rclpy.qos import QoSProfile
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
@@ -188,7 +193,8 @@ def main() -> int:
     extra = dict(p.split("=", 1) for p in args.policy_param)
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz, "executor": args.executor}, domain_id,
                       Path(args.log_dir) / "sim_node.log", "warn")
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, "executor": args.executor, **extra},
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, "executor": args.executor,
+                                                    **({"state_topic": args.state_topic} if args.state_topic != "joint_states" else {}), **extra},
                       domain_id, Path(args.log_dir) / "policy_node.log", "warn")
     client = GraphClient("bench_control_loop", domain_id=domain_id)
     if args.measure_executor == "events":  # this recording process must keep up with ~3 kHz of messages
@@ -201,7 +207,8 @@ def main() -> int:
     raw_commands: list[bytes] = []
     try:
         node = client.node
-        node.create_subscription(JointState, "joint_states", raw_states.append, QoSProfile(depth=5000), raw=True)
+        state_type = RobotState if args.state_topic == "robot_state" else JointState  # the topic policy_node acts on
+        node.create_subscription(state_type, args.state_topic, raw_states.append, QoSProfile(depth=5000), raw=True)
         node.create_subscription(JointDelta, "joint_delta", raw_commands.append, QoSProfile(depth=5000), raw=True)
         display_counts = {}
         if args.display:  # as RViz would: the latched backbone and markers, and the tip frame on /tf (kept raw, counted only)
@@ -217,7 +224,10 @@ def main() -> int:
         if not client.wait_for_server("reach_goal", 60.0) or not client.spin_until(lambda: len(raw_states) > 10, 30.0):
             print("bench_control_loop: nodes did not come up; see", args.log_dir, file=sys.stderr)
             return 1
-        goal = client.sample_goal().goal.point
+        try:
+            goal = client.sample_goal().goal.point
+        except TimeoutError:  # a response lost at start-up (seen once in ~100 runs here): ask once more
+            goal = client.sample_goal().goal.point
         goal_m = np.array([goal.x, goal.y, goal.z])
         raw_states.clear()
         raw_commands.clear()
@@ -236,8 +246,11 @@ def main() -> int:
 
     states = []
     for raw in raw_states:
-        msg = deserialize_message(raw, JointState)
-        rot, ext = joints_from_joint_state(msg, tubes.n_tubes)
+        msg = deserialize_message(raw, state_type)
+        if state_type is RobotState:
+            rot, ext = np.asarray(msg.rotation_rad), np.asarray(msg.extension_m)
+        else:
+            rot, ext = joints_from_joint_state(msg, tubes.n_tubes)
         states.append((stamp_to_s(msg.header.stamp), rot, ext))
     commands = []
     for raw in raw_commands:
@@ -256,10 +269,10 @@ def main() -> int:
         "tubes": args.tubes, "policy": policy_path, "rate_hz_setting": args.rate_hz, "seconds": args.seconds,
         "cpu_count": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after,
         "cpu_per_command_us": cpu_per_command_us, "cpu_share_of_one_core": {k: (cpu_after[k] - cpu_before[k]) / duration for k in cpu_before},
-        "executor": args.executor, "policy_params": extra, "display_messages_received": display_counts, **figures,
+        "executor": args.executor, "state_topic": args.state_topic, "policy_params": extra, "display_messages_received": display_counts, **figures,
     }
     lat, pol_lat, gap = figures["latency_state_to_sim_ms"], figures["latency_state_to_command_stamp_ms"], figures["gap_ms"]
-    print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}), "
+    print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}, state on {args.state_topic}), "
           f"{os.cpu_count()} CPUs, load average {load_before[0]:.2f} before / {load_after[0]:.2f} after")
     print(f"  achieved rate {figures['rate_hz']:.1f} Hz over {figures['commands']} commands "
           f"(gaps p50 {gap['p50']:.3f} / p99 {gap['p99']:.3f} / max {gap['max']:.3f} ms)")

@@ -42,7 +42,7 @@ def test_tube_configs_are_installed_and_load():
 
 def test_interface_definitions_are_installed():
     share = Path(get_package_share_directory("ctr_interfaces"))
-    for rel in ("msg/JointDelta.msg", "msg/TrainingStep.msg", "srv/ResetRobot.srv", "srv/SetJoints.srv",
+    for rel in ("msg/JointDelta.msg", "msg/RobotState.msg", "msg/TrainingStep.msg", "srv/ResetRobot.srv", "srv/SetJoints.srv",
                 "srv/SampleGoal.srv", "action/ReachGoal.action", "action/FollowPath.action"):
         assert (share / rel).is_file(), rel
     # rosbag2 and ros2 interface look types up through this ament index entry.

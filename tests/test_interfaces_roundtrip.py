@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 
 import pytest
-from geometry_msgs.msg import Point, PointStamped, PoseStamped
+from geometry_msgs.msg import Point, PointStamped, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from rclpy.serialization import deserialize_message, serialize_message
 
 from ctr_interfaces.action import FollowPath, ReachGoal
-from ctr_interfaces.msg import JointDelta, TrainingStep
+from ctr_interfaces.msg import JointDelta, RobotState, TrainingStep
 from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
 
 
@@ -37,6 +37,10 @@ def samples():
     delta = JointDelta(rotation_delta_rad=[0.01, -0.02, math.pi], extension_delta_m=[1e-4, 0.0, -1e-3])
     delta.header.stamp.sec = 7
     yield delta
+    state = RobotState(rotation_rad=[0.1, -math.pi, 3.0], extension_m=[-0.05, -0.03, -0.01],
+                       tip=Pose(position=Point(x=0.01, y=-0.02, z=0.11), orientation=Quaternion(x=0.1, y=0.2, z=0.3, w=0.927)))
+    state.header.stamp.sec, state.header.stamp.nanosec, state.header.frame_id = 8, 999, "ctr_base"
+    yield state
     yield TrainingStep(episode=3, step=49, reward=-1.0, error_m=0.0042, tolerance_m=0.001, is_success=False)
     yield ResetRobot.Request(randomize=True)
     yield ResetRobot.Response(success=True, message="ok", rotation_rad=[0.1, 0.2], extension_m=[-0.1, -0.05],
@@ -80,7 +84,7 @@ def test_units_are_documented_on_every_field():
 
     share = FsPath(get_package_share_directory("ctr_interfaces"))
     files = sorted(share.glob("msg/*.msg")) + sorted(share.glob("srv/*.srv")) + sorted(share.glob("action/*.action"))
-    assert len(files) == 7
+    assert len(files) == 8
     for f in files:
         lines = f.read_text().splitlines()
         for i, line in enumerate(lines):

@@ -11,6 +11,7 @@ find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/JointDelta.msg"
+  "msg/RobotState.msg"
   "msg/TrainingStep.msg"
   "srv/ResetRobot.srv"
   "srv/SetJoints.srv"

@@ -22,7 +22,7 @@ rclpy = pytest.importorskip("rclpy")
 from action_msgs.msg import GoalStatus  # noqa: E402
 from builtin_interfaces.msg import Time  # noqa: E402
 from ctr_interfaces.action import FollowPath, ReachGoal  # noqa: E402
-from ctr_interfaces.msg import JointDelta  # noqa: E402
+from ctr_interfaces.msg import JointDelta, RobotState  # noqa: E402
 from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints  # noqa: E402
 from geometry_msgs.msg import PointStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -126,6 +126,45 @@ def test_fuzz_joint_delta(graph, rotation, extension, stamp):
         np.testing.assert_array_equal(sim.extension_m, before[1])
     assert kinematics.extensions_feasible(sim.tubes, sim.extension_m)
     assert np.all(np.abs(sim.rotation_rad) <= math.pi)
+
+
+# --- robot_state (policy_node's state_topic:=robot_state) ---------------------------------------
+@pytest.fixture(scope="module")
+def state_graph():
+    """policy_node on robot_state with no sim_node: the states it gets are this test's only."""
+    with open_ros_context() as context:
+        g = PolicyGraph(context, sim=False, state_topic="robot_state")
+        g.state_pub = g.publisher(RobotState, "robot_state")
+        yield g
+        g.close()
+
+
+@FUZZ
+@given(rotation=arrays(3.0), extension=arrays(0.1), tip=st.one_of(st.tuples(ANY_FLOAT, ANY_FLOAT, ANY_FLOAT), st.tuples(*[st.floats(-0.2, 0.2)] * 3)))
+def test_fuzz_robot_state(state_graph, rotation, extension, tip):
+    """A RobotState with the wrong number of joints or a non-finite value is ignored with the field
+    named and leaves the node's state as it was; a good one becomes the node's state."""
+    g = state_graph
+    msg = RobotState(rotation_rad=[float(v) for v in rotation], extension_m=[float(v) for v in extension])
+    msg.header.stamp = g.client.node.get_clock().now().to_msg()
+    msg.header.frame_id = "ctr_base"
+    msg.tip.position.x, msg.tip.position.y, msg.tip.position.z = (float(v) for v in tip)
+    bad = len(rotation) != N or len(extension) != N or not all(math.isfinite(v) for v in [*rotation, *extension, *tip])
+    before, ignored = g.policy.gate.state(), g.policy.states_ignored
+    g.state_pub.publish(msg)
+    if bad:
+        assert g.client.spin_until(lambda: g.policy.states_ignored > ignored, 10.0), f"silently accepted: {msg}"
+        after = g.policy.gate.state()
+        assert (after is None) if before is None else (
+            np.array_equal(after.rotation_rad, before.rotation_rad) and np.array_equal(after.extension_m, before.extension_m)
+            and np.array_equal(after.tip_m, before.tip_m))
+    else:
+        def taken():
+            state = g.policy.gate.state()
+            return state is not None and np.array_equal(state.rotation_rad, rotation) and np.array_equal(state.extension_m, extension) \
+                and np.array_equal(state.tip_m, tip)
+        assert g.client.spin_until(taken, 10.0), "a good robot_state was not taken"
+        assert g.policy.states_ignored == ignored
 
 
 # --- goal topic and reach_goal ------------------------------------------------------------------

@@ -45,6 +45,19 @@ def test_reach_goal_action_reaches_a_sampled_goal(graph):
     assert math.dist(tip, (goal.x, goal.y, goal.z)) < 1e-3
 
 
+def test_reach_goal_on_the_one_message_robot_state(stand_in_policy, policy_graph):
+    """state_topic:=robot_state: policy_node acts on sim_node's RobotState alone (joint_states and
+    tip_pose are then not sent at all: nobody subscribes them) and reaches the goal as on the two topics."""
+    g = policy_graph(state_topic="robot_state", **STAND_IN)
+    assert g.sim._joint_pub.get_subscription_count() == 0 == g.sim._tip_pub.get_subscription_count()
+    goal = g.client.sample_goal().goal.point
+    status, result = g.client.reach((goal.x, goal.y, goal.z), timeout_s=20.0)
+    assert status == "succeeded" and result.success, result.message
+    assert g.client.spin_until(lambda: g.sim.commands_applied == g.policy.commands_sent == result.steps == len(g.deltas), 10.0)
+    assert math.dist(g.sim.tip_m, (goal.x, goal.y, goal.z)) < 1e-3
+    assert g.policy.states_ignored == 0
+
+
 def test_goal_topic_is_reached_and_then_the_node_is_quiet(graph):
     goal = graph.client.sample_goal().goal.point
     graph.publish_goal((goal.x, goal.y, goal.z), frame="")  # empty frame = ctr_base

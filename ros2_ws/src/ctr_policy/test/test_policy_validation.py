@@ -123,3 +123,14 @@ def test_a_path_over_the_pose_limit_is_refused_and_one_at_the_limit_is_checked_f
     assert elapsed < 5.0  # one batched pass (the per-pose loop took about 1 ms a pose: 10 s here)
     msg.poses.append(msg.poses[0])
     assert "more than the limit of 10000" in pv.path_points(msg, workspace)[1]
+
+
+@pytest.mark.parametrize("rotation,extension,field", [
+    ([0.0, 0.0], [0.0, 0.0, 0.0], "robot_state.rotation_rad: 2 values, expected 3"),
+    ([0.0, 0.0, 0.0], [], "robot_state.extension_m: 0 values, expected 3"),
+    ([0.0, math.nan, 0.0], [0.0, 0.0, 0.0], "robot_state.rotation_rad[1]: must be finite"),
+    ([0.0, 0.0, 0.0], [0.0, 0.0, -math.inf], "robot_state.extension_m[2]: must be finite"),
+])
+def test_robot_state_problems_name_the_field(rotation, extension, field):
+    assert field in pv.robot_state_problem(rotation, extension, 3)
+    assert pv.robot_state_problem([0.1, -0.2, 3.0], [-0.01, -0.02, -0.03], 3) is None

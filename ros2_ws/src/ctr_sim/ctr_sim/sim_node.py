@@ -9,6 +9,10 @@ Publishes
     ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres; the orientation of the tip
         frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
         same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it while /tf has a subscriber.
+    ``robot_state`` (ctr_interfaces/RobotState): the joints and the tip pose of the two topics above
+        in one message under one stamp, with the same timing (policy_node's ``state_topic:=robot_state``:
+        one message per state instead of two). Each of the three state topics is sent only while it
+        has a subscriber; none is latched, so a new subscriber gets the next state.
     ``/tf_static`` ``world -> ctr_base`` (parameters ``world_frame``, ``base_xyz_m``,
         ``base_rpy_rad``) and ``robot_markers`` (visualization_msgs/MarkerArray of the tubes, with
         the backbone): :mod:`ctr_sim.visualization`.
@@ -40,7 +44,7 @@ from __future__ import annotations
 
 
 import numpy as np
-from ctr_interfaces.msg import JointDelta
+from ctr_interfaces.msg import JointDelta, RobotState
 from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
 from nav_msgs.msg import Path
 from geometry_msgs.msg import PoseStamped
@@ -111,6 +115,7 @@ class SimNode(Node):
         state_qos = qos_profile_sensor_data if self._param("state_qos") == "sensor_data" else QoSProfile(depth=10)
         self._joint_pub = self.create_publisher(JointState, "joint_states", state_qos)
         self._tip_pub = self.create_publisher(PoseStamped, "tip_pose", state_qos)
+        self._robot_state_pub = self.create_publisher(RobotState, "robot_state", state_qos)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._backbone_pub = self.create_publisher(Path, "backbone", latched)
         self._backbone_msg = None  # built at the first publication, then updated in place
@@ -124,6 +129,8 @@ class SimNode(Node):
 
         self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
         self._tip_msg = pose_stamped_msg(None, np.zeros(3))
+        self._robot_state_msg = RobotState()
+        self._robot_state_msg.header.frame_id = self._tip_msg.header.frame_id
         self._set_state(*self._initial_joints())
         self._state_timer = self._backbone_timer = None
         self._command_published_since_tick = False
@@ -217,10 +224,14 @@ class SimNode(Node):
         quaternion = quaternion_xyzw(self.tip_transform)
         # The state messages are built once and updated in place (published synchronously, so a
         # later update never reaches an earlier publication).
-        self._joint_msg.position = self.rotation_rad.tolist() + self.extension_m.tolist()
-        p, q = self._tip_msg.pose.position, self._tip_msg.pose.orientation
-        p.x, p.y, p.z = self.tip_m.tolist()
-        q.x, q.y, q.z, q.w = quaternion
+        rotation, extension, tip = self.rotation_rad.tolist(), self.extension_m.tolist(), self.tip_m.tolist()
+        self._joint_msg.position = rotation + extension
+        for pose in (self._tip_msg.pose, self._robot_state_msg.tip):
+            p, q = pose.position, pose.orientation
+            p.x, p.y, p.z = tip
+            q.x, q.y, q.z, q.w = quaternion
+        self._robot_state_msg.rotation_rad = rotation
+        self._robot_state_msg.extension_m = extension
         self._vis.set_tip(self.tip_transform, quaternion)
 
     def _publish_state_tick(self) -> None:
@@ -231,11 +242,13 @@ class SimNode(Node):
         self._publish_state()
 
     def _publish_state(self) -> None:
+        """The state on each state topic that has a subscriber (one stamp for all), and the tip on /tf."""
         stamp = self.get_clock().now().to_msg()
-        self._joint_msg.header.stamp = stamp
-        self._tip_msg.header.stamp = stamp
-        self._joint_pub.publish(self._joint_msg)
-        self._tip_pub.publish(self._tip_msg)
+        for publisher, msg in ((self._joint_pub, self._joint_msg), (self._tip_pub, self._tip_msg),
+                               (self._robot_state_pub, self._robot_state_msg)):
+            if publisher.get_subscription_count() > 0:  # a message to nobody still costs its conversion
+                msg.header.stamp = stamp
+                publisher.publish(msg)
         self._vis.state(stamp)
 
     def _publish_backbone(self) -> None:

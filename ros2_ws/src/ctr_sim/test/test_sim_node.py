@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from ctr_interfaces.msg import JointDelta
+from ctr_interfaces.msg import JointDelta, RobotState
 from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
@@ -97,6 +97,51 @@ def test_publishes_named_joint_states_and_the_matching_tip(harness):
     assert tip.header.frame_id == "ctr_base"
     expected = kinematics.tip_positions(TUBES, rotation, extension)
     np.testing.assert_allclose([tip.pose.position.x, tip.pose.position.y, tip.pose.position.z], expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("harness", [{"rate_hz": 1.0}], indirect=True)
+def test_robot_state_is_joint_states_and_tip_pose_in_one_message_and_sent_only_to_a_subscriber(harness):
+    sim = harness.sim
+    sent = []
+    real_publish = sim._robot_state_pub.publish
+    sim._robot_state_pub.publish = lambda msg: (sent.append(msg), real_publish(msg))
+    sim._publish_state()  # nobody subscribes robot_state yet: nothing is sent
+    assert sent == []
+    states: list[RobotState] = []
+    harness.client.create_subscription(RobotState, "robot_state", states.append, 10)
+    assert spin_until(harness.executor, lambda: sim._robot_state_pub.get_subscription_count() > 0)
+    harness.joint_states.clear()
+    harness.tips.clear()
+    harness.send([0.02, -0.01, 0.03], [5e-4, 0.0, -2e-4])
+    assert spin_until(harness.executor, lambda: states and harness.joint_states and harness.tips, timeout_s=5.0)
+    assert len(sent) == 1  # the command's own publication
+    state, joints, tip = states[-1], harness.joint_states[-1], harness.tips[-1]
+    assert state.header.stamp == joints.header.stamp == tip.header.stamp  # one state, one stamp
+    assert state.header.frame_id == tip.header.frame_id == "ctr_base"
+    rotation, extension = joints_from_joint_state(joints, 3)
+    np.testing.assert_array_equal(state.rotation_rad, rotation)
+    np.testing.assert_array_equal(state.extension_m, extension)
+    np.testing.assert_array_equal(state.rotation_rad, sim.rotation_rad)
+    assert state.tip == tip.pose  # position and orientation, field by field
+    np.testing.assert_allclose([state.tip.position.x, state.tip.position.y, state.tip.position.z],
+                               kinematics.tip_positions(TUBES, rotation, extension), rtol=0, atol=1e-12)
+
+
+def test_state_topics_without_a_subscriber_are_not_sent(harness):
+    """joint_states and tip_pose go out while subscribed (the harness is), and stop when nobody listens."""
+    sim = harness.sim
+    sent = []
+    for publisher in (sim._joint_pub, sim._tip_pub):
+        real_publish = publisher.publish
+        publisher.publish = lambda msg, real=real_publish: (sent.append(type(msg).__name__), real(msg))
+    sim._publish_state()
+    assert sorted(sent) == ["JointState", "PoseStamped"]
+    for subscription in list(harness.client.subscriptions):
+        harness.client.destroy_subscription(subscription)
+    assert spin_until(harness.executor, lambda: sim._joint_pub.get_subscription_count() == 0 == sim._tip_pub.get_subscription_count())
+    sent.clear()
+    sim._publish_state()
+    assert sent == []
 
 
 @pytest.mark.parametrize("harness", [{"rate_hz": 1.0}], indirect=True)

@@ -100,6 +100,17 @@ def finite_state_problem(field: str, values) -> str | None:
     return None
 
 
+def robot_state_problem(rotation_rad, extension_m, n_tubes: int) -> str | None:
+    """A refusal naming the field when a RobotState's joints are not n finite values each, else None."""
+    for name, values in (("rotation_rad", rotation_rad), ("extension_m", extension_m)):
+        if len(values) != n_tubes:
+            return f"robot_state.{name}: {len(values)} values, expected {n_tubes} (one per tube)"
+        problem = finite_state_problem(f"robot_state.{name}", values)
+        if problem:
+            return problem
+    return None
+
+
 def tolerance_problem(tolerance_m: float, field: str = "tolerance_m") -> str | None:
     """A request's tolerance (m): 0 means the node's ``goal_tolerance_m``; else it must be finite
     and in [MIN_TOLERANCE_M, MAX_TOLERANCE_M]."""

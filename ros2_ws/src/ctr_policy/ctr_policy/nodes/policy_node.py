@@ -6,7 +6,9 @@ The control logic (goal checks, the stale-state gate, action scaling, the path s
 Subscribes
     ``joint_states`` (sensor_msgs/JointState, names ``tube_<i>_rotation`` / ``tube_<i>_extension``)
         and ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``): the robot state, best
-        effort (matches reliable and best-effort publishers).
+        effort (matches reliable and best-effort publishers). With ``state_topic:=robot_state``
+        instead ``robot_state`` (ctr_interfaces/RobotState, sim_node's): both in one message, so one
+        message per state reaches the node instead of two (the fast path of a 1 kHz loop).
     ``goal`` (geometry_msgs/PointStamped, frame ``ctr_base`` or empty, metres): reach this point.
     ``goal_pose`` (geometry_msgs/PoseStamped, RViz's "2D Goal Pose") and ``clicked_point``
         (geometry_msgs/PointStamped, RViz's "Publish Point"): the same, with the same checks; of a
@@ -57,7 +59,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from ctr_interfaces.action import FollowPath, ReachGoal
-from ctr_interfaces.msg import JointDelta
+from ctr_interfaces.msg import JointDelta, RobotState
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
@@ -87,6 +89,8 @@ from ctr_sim.node_parameters import problem as parameter_problem
 from ctr_sim.ros_conversions import joints_from_joint_state, point_msg, stamp_to_s
 from ctr_sim.tubes import TubeSetError, resolve_tubes
 
+STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
+
 PARAMETERS = {
     "policy_path": NodeParameter("", "policy file (.pt); empty = the shipped policy for 'tubes' (read-only)", "str", read_only=True),
     "tubes": NodeParameter("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)",
@@ -110,6 +114,9 @@ PARAMETERS = {
                                 "kinematics), fine or policy+fine (ctr_policy.control.controllers; read-only)", "str",
                                 choices=CONTROLLERS, read_only=True),
     "executor": EXECUTOR_PARAMETER,
+    "state_topic": NodeParameter("joint_states", "where the robot state comes from: joint_states (with tip_pose), or robot_state "
+                                 "(ctr_interfaces/RobotState: joints and tip in one message; read-only)", "str",
+                                 choices=STATE_TOPICS, read_only=True),
     # The robot driver's per-step limits (sim_node's parameters of the same names and defaults): a policy
     # trained with other step sizes would command other increments than it learned, so it is refused.
     "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "the robot's per-command rotation limit (rad), as set on the "
@@ -198,8 +205,11 @@ class PolicyNode(Node):
 
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
         self._delta_msg = JointDelta()
-        self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
-        self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
+        if self._param("state_topic") == "robot_state":
+            self.create_subscription(RobotState, "robot_state", self._on_robot_state, qos_profile_sensor_data)
+        else:
+            self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
+            self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
         # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
         self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header.frame_id, "goal_pose"), QoSProfile(depth=10))
@@ -294,6 +304,25 @@ class PolicyNode(Node):
             return
         now = time.monotonic()
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
+        self._on_state(now)
+
+    def _on_robot_state(self, msg: RobotState) -> None:
+        """joint_states and tip_pose in one message (``state_topic:=robot_state``), with the same checks."""
+        p = msg.tip.position
+        problem = (policy_validation.robot_state_problem(msg.rotation_rad, msg.extension_m, self.n_tubes)
+                   or policy_validation.finite_state_problem("robot_state.tip.position", (p.x, p.y, p.z)))
+        if problem:
+            self.states_ignored += 1
+            self.get_logger().warning(f"robot_state ignored: {problem}", throttle_duration_sec=2.0)
+            return
+        now = time.monotonic()
+        stamp_s = stamp_to_s(msg.header.stamp)
+        self.gate.on_joints(msg.rotation_rad, msg.extension_m, stamp_s, now)
+        self.gate.on_tip((p.x, p.y, p.z), stamp_s, now)
+        self._on_state(now)
+
+    def _on_state(self, now: float) -> None:
+        """A state is complete (its tip arrived): act on it at once if a command is due."""
         # A state that arrives after the command was due is acted on at once instead of at the
         # next timer tick, so the loop keeps control_rate_hz under scheduling jitter.
         if self.task is not None and self._schedule.due(now):
