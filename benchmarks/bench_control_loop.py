@@ -27,7 +27,8 @@ Nothing in the nodes is instrumented; everything is derived from the messages:
 * **achieved rate**: commands per second between the first and last command of the window
   (the first and last 0.5 s dropped), with the gaps between command stamps.
 * **load**: ``os.getloadavg()`` before and after and the CPU count, and the CPU time each node
-  process used per command in the window (from /proc), which shows what limits the rate.
+  process used per command in the window (from /proc), which shows what limits the rate, and the
+  share of a core this recording process used (it shares the machine with the nodes).
 
 All stamps are the nodes' clocks (system time on one machine), so no cross-clock offsets enter.
 Needs ``source scripts/env.sh`` and a built workspace.
@@ -232,11 +233,11 @@ def main() -> int:
         raw_states.clear()
         raw_commands.clear()
         display_counts.update({topic: 0 for topic in display_counts})
-        cpu_before = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid)}
+        cpu_before = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid), "recorder": time.process_time()}
         t0 = time.time()
-        result = client.reach(goal_m, tolerance_m=1e-6, timeout_s=args.seconds, wait_s=args.seconds)
+        _status, result = client.reach(goal_m, tolerance_m=1e-6, timeout_s=args.seconds, wait_s=args.seconds)
         t1 = time.time()
-        cpu_after = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid)}
+        cpu_after = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid), "recorder": time.process_time()}
         client.spin_for(0.2)
     finally:
         client.close()
@@ -283,7 +284,8 @@ def main() -> int:
           f"p99 {lat['p99']:.3f} / max {lat['max']:.3f} ms ({lat['n']} commands checked)")
     print(f"  of which state stamp -> command stamp (policy side): p50 {pol_lat['p50']:.3f} / p90 {pol_lat['p90']:.3f} / p99 {pol_lat['p99']:.3f} ms")
     print(f"  CPU per command: policy_node {cpu_per_command_us['policy_node']:.0f} us, sim_node {cpu_per_command_us['sim_node']:.0f} us "
-          f"(share of one core: {report['cpu_share_of_one_core']['policy_node']:.2f} / {report['cpu_share_of_one_core']['sim_node']:.2f})")
+          f"(share of one core: {report['cpu_share_of_one_core']['policy_node']:.2f} / {report['cpu_share_of_one_core']['sim_node']:.2f}); "
+          f"this recording process {report['cpu_share_of_one_core']['recorder']:.2f} of a core")
     if display_counts:
         print("  display messages received during the goal: " + ", ".join(f"{topic} {n}" for topic, n in display_counts.items()))
     if args.json:
