@@ -160,6 +160,8 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=424242, help="sim_node seed (the sampled goal)")
     parser.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
                         help="extra policy_node parameter (repeatable)")
+    parser.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
+                        help="extra sim_node parameter (repeatable), e.g. state_qos=sensor_data")
     parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded",
                         help="the executor parameter of sim_node and policy_node (ctr_sim.executors)")
     parser.add_argument("--measure-executor", choices=("events", "single_threaded"), default="events",
@@ -183,7 +185,7 @@ def main() -> int:
     policy = load_numpy_policy(policy_path)
 
     from ctr_interfaces.msg import JointDelta, RobotState
-    from rclpy.qos import QoSProfile
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
@@ -192,7 +194,8 @@ def main() -> int:
                                                    + [os.environ.get("PYTHONPATH", "")])
     load_before = os.getloadavg()
     extra = dict(p.split("=", 1) for p in args.policy_param)
-    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz, "executor": args.executor}, domain_id,
+    sim_extra = dict(p.split("=", 1) for p in args.sim_param)
+    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz, "executor": args.executor, **sim_extra}, domain_id,
                       Path(args.log_dir) / "sim_node.log", "warn")
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, "executor": args.executor,
                                                     **({"state_topic": args.state_topic} if args.state_topic != "joint_states" else {}), **extra},
@@ -209,12 +212,14 @@ def main() -> int:
     try:
         node = client.node
         state_type = RobotState if args.state_topic == "robot_state" else JointState  # the topic policy_node acts on
-        node.create_subscription(state_type, args.state_topic, raw_states.append, QoSProfile(depth=5000), raw=True)
+        # best effort, as policy_node subscribes: matches sim_node's reliable (default) and best-effort (state_qos:=sensor_data) states
+        node.create_subscription(state_type, args.state_topic, raw_states.append,
+                                 QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
         node.create_subscription(JointDelta, "joint_delta", raw_commands.append, QoSProfile(depth=5000), raw=True)
         display_counts = {}
         if args.display:  # as RViz would: the latched backbone and markers, and the tip frame on /tf (kept raw, counted only)
             from nav_msgs.msg import Path as PathMsg
-            from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+            from rclpy.qos import DurabilityPolicy
             from tf2_msgs.msg import TFMessage
             from visualization_msgs.msg import MarkerArray
 
@@ -270,7 +275,7 @@ def main() -> int:
         "tubes": args.tubes, "policy": policy_path, "rate_hz_setting": args.rate_hz, "seconds": args.seconds,
         "cpu_count": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after,
         "cpu_per_command_us": cpu_per_command_us, "cpu_share_of_one_core": {k: (cpu_after[k] - cpu_before[k]) / duration for k in cpu_before},
-        "executor": args.executor, "state_topic": args.state_topic, "policy_params": extra, "display_messages_received": display_counts, **figures,
+        "executor": args.executor, "state_topic": args.state_topic, "policy_params": extra, "sim_params": sim_extra, "display_messages_received": display_counts, **figures,
     }
     lat, pol_lat, gap = figures["latency_state_to_sim_ms"], figures["latency_state_to_command_stamp_ms"], figures["gap_ms"]
     print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}, state on {args.state_topic}), "

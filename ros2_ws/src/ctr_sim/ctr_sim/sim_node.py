@@ -3,9 +3,10 @@
 Publishes
     ``joint_states`` (sensor_msgs/JointState): ``tube_<i>_rotation`` (rad) and ``tube_<i>_extension``
         (m), i = 1 innermost, immediately after every applied command and otherwise at ``rate_hz``:
-        a timer tick that follows a command's publication is skipped, so a state is never older
-        than two periods and a command stream at ``rate_hz`` does not double the publications
-        (which halves the messages of a 1 kHz loop).
+        a timer tick within two periods of a command's publication is skipped, so while commands
+        arrive at least every two periods the states go out on the commands only (a closed loop
+        near ``rate_hz`` gets one state per command, not the timer's as well), and a state is never
+        older than three periods; without commands, every tick publishes.
     ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres; the orientation of the tip
         frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
         same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it while /tf has a subscriber.
@@ -133,7 +134,7 @@ class SimNode(Node):
         self._robot_state_msg.header.frame_id = self._tip_msg.header.frame_id
         self._set_state(*self._initial_joints())
         self._state_timer = self._backbone_timer = None
-        self._command_published_since_tick = False
+        self._command_state_ns = None  # node-clock time of the last command's state publication
         self._make_timers()
         self.create_timer(0.05, self._watchdog)
         # On the steady clock: with use_sim_time and no /clock the ROS timers above never fire.
@@ -234,16 +235,23 @@ class SimNode(Node):
         self._robot_state_msg.extension_m = extension
         self._vis.set_tip(self.tip_transform, quaternion)
 
+    STATE_TICK_QUIET_PERIODS = 2  # a tick this many rate_hz periods after a command's state is skipped
+
     def _publish_state_tick(self) -> None:
-        """The rate_hz timer: skipped once when a command's publication came since the last tick."""
-        if self._command_published_since_tick:
-            self._command_published_since_tick = False
-            return
+        """The rate_hz timer: skipped within STATE_TICK_QUIET_PERIODS periods of a command's publication."""
+        if self._command_state_ns is not None:
+            quiet_ns = self.STATE_TICK_QUIET_PERIODS * 1e9 / float(self._param("rate_hz"))
+            if 0 <= self.get_clock().now().nanoseconds - self._command_state_ns < quiet_ns:  # (a clock that went back: publish)
+                return
         self._publish_state()
 
-    def _publish_state(self) -> None:
-        """The state on each state topic that has a subscriber (one stamp for all), and the tip on /tf."""
-        stamp = self.get_clock().now().to_msg()
+    def _publish_state(self, command: bool = False) -> None:
+        """The state on each state topic that has a subscriber (one stamp for all), and the tip on /tf.
+        ``command``: this state answers an applied command (the rate_hz timer stays quiet after it)."""
+        now = self.get_clock().now()
+        if command:
+            self._command_state_ns = now.nanoseconds
+        stamp = now.to_msg()
         for publisher, msg in ((self._joint_pub, self._joint_msg), (self._tip_pub, self._tip_msg),
                                (self._robot_state_pub, self._robot_state_msg)):
             if publisher.get_subscription_count() > 0:  # a message to nobody still costs its conversion
@@ -299,8 +307,7 @@ class SimNode(Node):
         self._holding_logged = False
         self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
         self.commands_applied += 1
-        self._publish_state()
-        self._command_published_since_tick = True
+        self._publish_state(command=True)
 
     def _watchdog(self) -> None:
         if self._holding_logged or self._last_command_s is None or self.command_timeout_s <= 0.0:

@@ -161,24 +161,27 @@ def test_a_delta_is_applied_once_and_published_at_once(harness):
     np.testing.assert_allclose(harness.sim.rotation_rad, rotation)  # applied once, not integrated over time
 
 
-@pytest.mark.parametrize("harness", [{"rate_hz": 1.0}], indirect=True)
-def test_the_timer_skips_one_tick_after_a_commands_publication_and_only_one(harness):
-    """The rate_hz tick after a command's own publication is skipped (a 1 kHz command stream does not
-    double the state messages); the tick after that publishes again, and without commands every tick does."""
-    harness.sim._state_timer.cancel()  # the ticks are this test's calls only
+@pytest.mark.parametrize("harness", [{"rate_hz": 0.5}], indirect=True)
+def test_the_timer_is_quiet_within_two_periods_of_a_commands_state(harness):
+    """While commands arrive at least every two rate_hz periods, the states go out on the commands only
+    (a closed loop near rate_hz gets one state per command, not the timer's as well); two periods after
+    the last command's state the ticks publish again, and without commands every tick does."""
+    sim = harness.sim
+    sim._state_timer.cancel()  # the ticks are this test's calls only (a period is 2 s here)
     published = []
-    original = harness.sim._publish_state
-    harness.sim._publish_state = lambda: (published.append(1), original())
-    harness.sim._publish_state_tick()
-    assert len(published) == 1  # idle: every tick publishes
+    original = sim._publish_state
+    sim._publish_state = lambda command=False: (published.append(command), original(command))
+    sim._publish_state_tick()
+    assert published == [False]  # idle: every tick publishes
     harness.send([0.01, 0.0, 0.0], [0.0, 0.0, 0.0])
-    assert len(published) == 2  # the command's own publication
-    harness.sim._publish_state_tick()
-    assert len(published) == 2  # the tick right after it is skipped ...
-    harness.sim._publish_state_tick()
-    assert len(published) == 3  # ... and only that one
-    harness.sim._publish_state_tick()
-    assert len(published) == 4
+    assert published == [False, True]  # the command's own publication
+    sim._publish_state_tick()
+    sim._publish_state_tick()
+    assert published == [False, True]  # within two periods of it: quiet
+    sim._command_state_ns -= int(2 * 2e9)  # as if two periods had passed since that state
+    sim._publish_state_tick()
+    sim._publish_state_tick()
+    assert published == [False, True, False, False]  # no command for two periods: every tick again
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
