@@ -175,6 +175,9 @@ def main() -> int:
     parser.add_argument("--state-topic", choices=("joint_states", "robot_state"), default="joint_states",
                         help="policy_node's state_topic: joint_states + tip_pose, or both in one robot_state message "
                              "(this process then records robot_state instead of joint_states)")
+    parser.add_argument("--recorder-nice", type=int, default=0,
+                        help="niceness of this recording process once the nodes are started (they keep theirs), so that it "
+                             "takes the cores from them less often")
     parser.add_argument("--json", default="", help="also write the figures to this JSON file")
     parser.add_argument("--log-dir", default="/tmp/bench_control_loop")
     args = parser.parse_args()
@@ -200,6 +203,8 @@ def main() -> int:
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, "executor": args.executor,
                                                     **({"state_topic": args.state_topic} if args.state_topic != "joint_states" else {}), **extra},
                       domain_id, Path(args.log_dir) / "policy_node.log", "warn")
+    if args.recorder_nice:
+        os.nice(args.recorder_nice)  # this process only: the node processes are already started
     client = GraphClient("bench_control_loop", domain_id=domain_id)
     if args.measure_executor == "events":  # this recording process must keep up with ~3 kHz of messages
         from rclpy.experimental import EventsExecutor
@@ -275,7 +280,7 @@ def main() -> int:
         "tubes": args.tubes, "policy": policy_path, "rate_hz_setting": args.rate_hz, "seconds": args.seconds,
         "cpu_count": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after,
         "cpu_per_command_us": cpu_per_command_us, "cpu_share_of_one_core": {k: (cpu_after[k] - cpu_before[k]) / duration for k in cpu_before},
-        "executor": args.executor, "state_topic": args.state_topic, "policy_params": extra, "sim_params": sim_extra, "display_messages_received": display_counts, **figures,
+        "executor": args.executor, "state_topic": args.state_topic, "recorder_nice": args.recorder_nice, "policy_params": extra, "sim_params": sim_extra, "display_messages_received": display_counts, **figures,
     }
     lat, pol_lat, gap = figures["latency_state_to_sim_ms"], figures["latency_state_to_command_stamp_ms"], figures["gap_ms"]
     print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}, state on {args.state_topic}), "
