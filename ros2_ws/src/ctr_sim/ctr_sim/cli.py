@@ -4,7 +4,7 @@
 ``python -m ctr_sim.cli`` is the same robot side for an install of ctr_sim alone:
 
     python -m ctr_sim.cli pub-delta --rotation 0.05,0,0 --extension 0.001,0,0 [--times N --rate-hz R]
-    python -m ctr_sim.cli echo joint_states|tip_pose|backbone [--count N]
+    python -m ctr_sim.cli echo joint_states|tip_pose|robot_state|backbone [--count N]
     python -m ctr_sim.cli reset [--randomize]
     python -m ctr_sim.cli set-joints --rotation=0,0,0 --extension=-0.05,-0.03,-0.01
     python -m ctr_sim.cli sample-goal
@@ -76,7 +76,9 @@ def _echo(node: Node, args) -> int:
     from nav_msgs.msg import Path
     from sensor_msgs.msg import JointState
 
-    types = {"joint_states": JointState, "tip_pose": PoseStamped, "backbone": Path}
+    from ctr_interfaces.msg import RobotState
+
+    types = {"joint_states": JointState, "tip_pose": PoseStamped, "robot_state": RobotState, "backbone": Path}
     received = []
     # State topics: best effort matches both a reliable publisher and sim_node's state_qos:=sensor_data
     # (a reliable subscriber hears nothing from a best-effort one). backbone is latched (transient local).
@@ -172,7 +174,7 @@ def add_sim_commands(sub, skip: tuple[str, ...] = ()) -> None:
     p.add_argument("--rate-hz", type=float, default=10.0, help="publication rate with --times (Hz)")
     p.set_defaults(func=_run(_pub_delta))
     p = parser("echo", "print messages of a sim_node topic (ros2 topic echo; best effort, so it hears either state_qos)")
-    p.add_argument("topic", choices=["joint_states", "tip_pose", "backbone"])
+    p.add_argument("topic", choices=["joint_states", "tip_pose", "robot_state", "backbone"])
     p.add_argument("-n", "--count", type=int, default=1, help="stop after this many messages")
     p.set_defaults(func=_run(_echo))
     p = parser("reset", "call reset_robot (ros2 service call)")

@@ -100,10 +100,11 @@ def test_bad_base_pose_is_refused_with_the_field_named(ros_context):
         SimNode(context=ros_context, parameter_overrides=[Parameter("base_xyz_m", value=[0.0, 1.0])])
 
 
-def test_cli_echo_hears_a_best_effort_sim_node(ros_context):
-    """`python -m ctr_sim.cli echo tip_pose` matches sim_node's state_qos:=sensor_data (best effort)."""
+@pytest.mark.parametrize("topic", ["tip_pose", "robot_state"])
+def test_cli_echo_hears_a_best_effort_sim_node(ros_context, topic):
+    """`python -m ctr_sim.cli echo tip_pose` (or robot_state) matches sim_node's state_qos:=sensor_data (best effort)."""
     sim, client, executor = _graph(ros_context, state_qos="sensor_data")
-    proc = subprocess.Popen([sys.executable, "-m", "ctr_sim.cli", "--wait-s", "60", "echo", "tip_pose", "--count", "2"],
+    proc = subprocess.Popen([sys.executable, "-m", "ctr_sim.cli", "--wait-s", "60", "echo", topic, "--count", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ros_env(ros_context.test_domain_id))
     try:
         spin_until(executor, lambda: proc.poll() is not None, 90.0)  # sim_node serves until the echo has its messages

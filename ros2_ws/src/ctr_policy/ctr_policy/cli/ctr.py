@@ -5,7 +5,7 @@ Subcommands (``ctr <subcommand> --help`` for options)::
     ctr goal X Y Z            reach_goal action: send a goal (m, frame ctr_base), print feedback and result
     ctr follow circle         follow_path action with a paper trajectory (circle|square|triangle)
     ctr sample-goal           sim_node's sample_goal service: a reachable goal (optionally reach it)
-    ctr echo joint_states     print N messages of joint_states, tip_pose or backbone (-n N)
+    ctr echo joint_states     print N messages of joint_states, tip_pose, robot_state or backbone (-n N)
     ctr pub-delta / reset / set-joints / param-set   robot side (ctr_sim.cli): a JointDelta, sim_node's services, a parameter
     ctr goal-pose X Y Z       publish a PoseStamped on goal_pose (RViz's 2D Goal Pose) and wait until the tip is there
     ctr tf ctr_base ctr_tip   print the transform between two frames from /tf and /tf_static (tf2_echo)
