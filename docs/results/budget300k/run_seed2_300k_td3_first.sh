@@ -3,8 +3,10 @@
 # 2026-12-22. The eleventh session's run_seed2_300k.sh was stopped after 150k; this reruns it in the order of what is least known:
 # chain 1 SB3 TD3 + HER (one run evaluated at 50k / 100k / 150k / 300k; the fastest-improving SB3 peer on this seed);
 # chain 2 our recipe at 300k (one run, schedules following that budget), our recipe on seed 3 at 50k, then SB3 DDPG + HER.
-# Both chains at nice 19; benchmarks/paused.sh stops them during the session's timing runs. From the repository root, after
-# source scripts/env.sh:
+# Both chains at nice 19; benchmarks/paused.sh stops them during the session's timing runs. In the twelfth session chain 1
+# got so little CPU (the session's loop benchmarks paused it, and the machine ran slowly) that it had reached only 50k after
+# an hour (2.7 %, as before: deterministic); it was stopped at 15:57 so that chain 2's runs could finish. From the repository
+# root, after source scripts/env.sh:
 set -euo pipefail
 O=docs/results/budget300k
 B="--tubes paper2 --eval-goals 1000 --eval-seed 7"

@@ -58,6 +58,42 @@ def test_reach_goal_on_the_one_message_robot_state(stand_in_policy, policy_graph
     assert g.policy.states_ignored == 0
 
 
+def test_a_state_whose_tip_comes_before_its_joints_is_acted_on_at_once(stand_in_policy, policy_graph):
+    """joint_states and tip_pose are two topics with no order between them: the command goes out on
+    whichever message completes the state, not at the next timer tick (the callbacks are called here
+    directly, so no timer runs in between)."""
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+
+    from ctr_sim import kinematics
+    from ctr_sim.ros_conversions import joint_names
+
+    g = policy_graph(sim=False, control_rate_hz=2000.0, **STAND_IN)
+    tubes = g.policy.tubes
+    rotation, extension = kinematics.sample_joints(tubes, np.random.default_rng(4), 3)
+    goal = kinematics.tip_positions(tubes, rotation[2], extension[2])  # reached by neither state below
+    g.publish_goal(tuple(goal))
+    assert g.client.spin_until(lambda: g.policy.task is not None, 10.0), g.policy.last_refusal
+
+    def messages(k, sec):
+        joints = JointState(name=joint_names(tubes.n_tubes), position=[*rotation[k], *extension[k]])
+        tip = PoseStamped()
+        tip.header.frame_id = "ctr_base"
+        tip.pose.position.x, tip.pose.position.y, tip.pose.position.z = (float(v) for v in kinematics.tip_positions(tubes, rotation[k], extension[k]))
+        joints.header.stamp.sec = tip.header.stamp.sec = sec
+        return joints, tip
+
+    joints, tip = messages(0, 10)
+    g.policy._on_joint_states(joints)
+    g.policy._on_tip_pose(tip)
+    assert g.policy.commands_sent == 1  # joints then tip: sent on the tip
+    joints, tip = messages(1, 11)  # the next state (other joints), its tip first
+    g.policy._on_tip_pose(tip)
+    assert g.policy.commands_sent == 1  # the joints of this state are not here yet
+    g.policy._on_joint_states(joints)
+    assert g.policy.commands_sent == 2  # sent on the joints that completed it
+
+
 def test_goal_topic_is_reached_and_then_the_node_is_quiet(graph):
     goal = graph.client.sample_goal().goal.point
     graph.publish_goal((goal.x, goal.y, goal.z), frame="")  # empty frame = ctr_base

@@ -293,7 +293,9 @@ class PolicyNode(Node):
             self.states_ignored += 1
             self.get_logger().warning(f"joint_states ignored: {problem}", throttle_duration_sec=2.0)
             return
-        self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), time.monotonic())
+        now = time.monotonic()
+        self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), now)
+        self._on_state(now)  # the tip of this state may have come first (two topics: no order between them)
 
     def _on_tip_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
@@ -322,7 +324,8 @@ class PolicyNode(Node):
         self._on_state(now)
 
     def _on_state(self, now: float) -> None:
-        """A state is complete (its tip arrived): act on it at once if a command is due."""
+        """A state message arrived: act on it at once if a command is due (the gate decides whether
+        joints and tip are both newer than the last command)."""
         # A state that arrives after the command was due is acted on at once instead of at the
         # next timer tick, so the loop keeps control_rate_hz under scheduling jitter.
         if self.task is not None and self._schedule.due(now):
