@@ -8,8 +8,8 @@
 [ -n "${CTR_PAUSED:-}" ] || exec bash benchmarks/paused.sh bash "$0" "$@"
 set -euo pipefail
 out=docs/bench_runs/2026-12-22d
-python benchmarks/bench_node_callbacks.py --tubes paper3 --cycles 2000 --repeats 3 2>&1 | grep -v "\[INFO\]\|\[WARN\]" > "$out/final_callbacks.txt"
-echo "in-process cycle (speed of the machine): $(tail -n 1 "$out/final_callbacks.txt")"
+python benchmarks/bench_node_callbacks.py --tubes paper3 --cycles 2000 --repeats 3 2>&1 | grep -v "\[INFO\]\|\[WARN\]" > "$out/final_callbacks_rounds$(echo ${ROUNDS:-1 2 3} | tr -d " ").txt"
+echo "in-process cycle (speed of the machine): $(tail -n 1 "$out/final_callbacks_rounds$(echo ${ROUNDS:-1 2 3} | tr -d " ").txt")"
 run() {  # variant round
   local f="$out/final_$1_$2"
   case $1 in
