@@ -132,6 +132,7 @@ class SimNode(Node):
         self._tip_msg = pose_stamped_msg(None, np.zeros(3))
         self._robot_state_msg = RobotState()
         self._robot_state_msg.header.frame_id = self._tip_msg.header.frame_id
+        self._robot_state_msg.tip = self._tip_msg.pose  # one Pose object for both: the tip is written once
         self._set_state(*self._initial_joints())
         self._state_timer = self._backbone_timer = None
         self._command_state_ns = None  # node-clock time of the last command's state publication
@@ -189,6 +190,7 @@ class SimNode(Node):
             if timer is not None:
                 self.destroy_timer(timer)
         self._state_timer = self.create_timer(1.0 / float(self._param("rate_hz")), self._publish_state_tick)
+        self._state_quiet_ns = self.STATE_TICK_QUIET_PERIODS * 1e9 / float(self._param("rate_hz"))
         rate = float(self._param("backbone_rate_hz"))
         self._backbone_timer = self.create_timer(1.0 / rate, self._publish_backbone) if rate > 0 else None
 
@@ -225,12 +227,11 @@ class SimNode(Node):
         quaternion = quaternion_xyzw(self.tip_transform)
         # The state messages are built once and updated in place (published synchronously, so a
         # later update never reaches an earlier publication).
-        rotation, extension, tip = self.rotation_rad.tolist(), self.extension_m.tolist(), self.tip_m.tolist()
+        rotation, extension = self.rotation_rad.tolist(), self.extension_m.tolist()
         self._joint_msg.position = rotation + extension
-        for pose in (self._tip_msg.pose, self._robot_state_msg.tip):
-            p, q = pose.position, pose.orientation
-            p.x, p.y, p.z = tip
-            q.x, q.y, q.z, q.w = quaternion
+        p, q = self._tip_msg.pose.position, self._tip_msg.pose.orientation  # also robot_state's tip (one object)
+        p.x, p.y, p.z = self.tip_m.tolist()
+        q.x, q.y, q.z, q.w = quaternion
         self._robot_state_msg.rotation_rad = rotation
         self._robot_state_msg.extension_m = extension
         self._vis.set_tip(self.tip_transform, quaternion)
@@ -239,9 +240,8 @@ class SimNode(Node):
 
     def _publish_state_tick(self) -> None:
         """The rate_hz timer: skipped within STATE_TICK_QUIET_PERIODS periods of a command's publication."""
-        if self._command_state_ns is not None:
-            quiet_ns = self.STATE_TICK_QUIET_PERIODS * 1e9 / float(self._param("rate_hz"))
-            if 0 <= self.get_clock().now().nanoseconds - self._command_state_ns < quiet_ns:  # (a clock that went back: publish)
+        if self._command_state_ns is not None:  # (a clock that went back: publish)
+            if 0 <= self.get_clock().now().nanoseconds - self._command_state_ns < self._state_quiet_ns:
                 return
         self._publish_state()
 

@@ -290,8 +290,7 @@ class PolicyNode(Node):
         problem = (policy_validation.finite_state_problem("joint_states.position (rotation)", rotation)
                    or policy_validation.finite_state_problem("joint_states.position (extension)", extension))
         if problem:
-            self.states_ignored += 1
-            self.get_logger().warning(f"joint_states ignored: {problem}", throttle_duration_sec=2.0)
+            self._ignore_state("joint_states", problem)
             return
         now = time.monotonic()
         self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), now)
@@ -301,8 +300,7 @@ class PolicyNode(Node):
         p = msg.pose.position
         problem = policy_validation.finite_state_problem("tip_pose.pose.position", (p.x, p.y, p.z))
         if problem:
-            self.states_ignored += 1
-            self.get_logger().warning(f"tip_pose ignored: {problem}", throttle_duration_sec=2.0)
+            self._ignore_state("tip_pose", problem)
             return
         now = time.monotonic()
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
@@ -314,14 +312,18 @@ class PolicyNode(Node):
         problem = (policy_validation.robot_state_problem(msg.rotation_rad, msg.extension_m, self.n_tubes)
                    or policy_validation.finite_state_problem("robot_state.tip.position", (p.x, p.y, p.z)))
         if problem:
-            self.states_ignored += 1
-            self.get_logger().warning(f"robot_state ignored: {problem}", throttle_duration_sec=2.0)
+            self._ignore_state("robot_state", problem)
             return
         now = time.monotonic()
         stamp_s = stamp_to_s(msg.header.stamp)
         self.gate.on_joints(msg.rotation_rad, msg.extension_m, stamp_s, now)
         self.gate.on_tip((p.x, p.y, p.z), stamp_s, now)
         self._on_state(now)
+
+    def _ignore_state(self, topic: str, problem: str) -> None:
+        """A state message that failed its checks: counted and logged (throttled), nothing else."""
+        self.states_ignored += 1
+        self.get_logger().warning(f"{topic} ignored: {problem}", throttle_duration_sec=2.0)
 
     def _on_state(self, now: float) -> None:
         """A state message arrived: act on it at once if a command is due (the gate decides whether
