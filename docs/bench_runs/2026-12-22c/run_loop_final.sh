@@ -4,7 +4,7 @@
 #   bash docs/bench_runs/2026-12-22c/run_loop_final.sh
 [ -n "${CTR_PAUSED:-}" ] || exec bash benchmarks/paused.sh bash "$0" "$@"
 set -euo pipefail
-out=docs/bench_runs/2026-12-22c
+out=${OUT:-docs/bench_runs/2026-12-22c}  # OUT: another folder for a rerun
 python benchmarks/bench_node_callbacks.py --tubes paper3 --cycles 2000 --repeats 3 2>&1 | grep -v "\[INFO\]\|\[WARN\]" > "$out/final_callbacks.txt"
 echo "in-process cycle: $(tail -1 "$out/final_callbacks.txt")"
 for i in 1 2 3; do
