@@ -104,6 +104,32 @@ def test_goal_topic_is_reached_and_then_the_node_is_quiet(graph):
     assert len(graph.deltas) == sent  # goal done: no more commands
 
 
+def test_the_command_timer_ticks_at_the_control_rate_only_while_a_goal_is_active(stand_in_policy, policy_graph):
+    """The timer's ticks are the command slots, at control_rate_hz also at 1 kHz (it ran at 100 Hz
+    there before, so a 1 kHz loop sent bursts on state arrival), and an idle node has no ticks at all:
+    cancelled between goals, also across a control_rate_hz change."""
+    g = policy_graph(control_rate_hz=1000.0, **STAND_IN)
+    timer = g.policy._timer
+    assert timer.is_canceled()  # idle from the start
+    goal = g.client.sample_goal().goal.point
+    g.policy.set_parameters(params(goal_tolerance_m=1e-7))  # never reached: the goal stays active
+    g.publish_goal((goal.x, goal.y, goal.z))
+    assert g.client.spin_until(lambda: g.policy.commands_sent > 5, 10.0), g.policy.last_refusal
+    assert not g.policy._timer.is_canceled() and g.policy._timer.timer_period_ns == 1_000_000
+    assert g.policy.set_parameters(params(control_rate_hz=500.0))[0].successful  # while active: a new timer, running
+    assert not g.policy._timer.is_canceled() and g.policy._timer.timer_period_ns == 2_000_000
+    g.publish_goal((math.nan, 0.0, 0.1))  # refused: the active goal goes on
+    assert g.policy.task is not None
+    g.policy._finish(False, "ended by the test")
+    assert g.policy._timer.is_canceled()
+    assert g.policy.set_parameters(params(control_rate_hz=1000.0))[0].successful  # while idle: stays cancelled
+    assert g.policy._timer.is_canceled()
+    sent = g.policy.commands_sent
+    g.publish_goal((goal.x, goal.y, goal.z))
+    assert g.client.spin_until(lambda: g.policy.commands_sent > sent + 5, 10.0)
+    assert not g.policy._timer.is_canceled() and g.policy._timer.timer_period_ns == 1_000_000
+
+
 @pytest.mark.parametrize("xyz,frame,field", [
     ((math.nan, 0.0, 0.1), "ctr_base", "goal.point.x"),
     ((0.01, 0.0, 0.1), "world", "goal.header.frame_id"),

@@ -148,7 +148,6 @@ class PolicyNode(Node):
 
     FEEDBACK_PERIOD_S = 0.05
     PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
-    HOUSEKEEPING_PERIOD_S = 0.01  # timer period when the slack makes pacing a no-op (see _make_timer)
     RESULT_KEEP_S = 60
     REQUEST_QUEUE_DEPTH = 1000
     REFUSAL_LOG_PERIOD_S = 1.0
@@ -273,12 +272,15 @@ class PolicyNode(Node):
         if self._timer is not None:
             self.destroy_timer(self._timer)
         self._period_s = self._schedule.period_s = 1.0 / float(self._param("control_rate_hz"))
-        # At >= 1 kHz (period <= the pacing slack) no command ever waits for its slot: commands go
-        # out on state arrival (_on_tip_pose), and a timer at the control rate would only add one
-        # executor wake-up per period (the executor's wait-set rebuild is what limits the loop;
-        # docs/benchmarks.md). The timer then only retries waiting states and ends timed-out goals.
-        period = self._period_s if self._period_s > self.PACING_SLACK_S else self.HOUSEKEEPING_PERIOD_S
-        self._timer = self.create_timer(period, self._control_step)
+        # The timer ticks at the control rate while a goal or path is active (cancelled in between:
+        # an idle node does not wake). Its ticks are the command slots: against a simulator that
+        # answers a command within a fraction of a period, a 1 kHz loop then sends one command per
+        # tick from the state that answered the one before, instead of bursts on state arrival with
+        # gaps between them (docs/benchmarks.md, 2026-12-24). A state that comes after its slot is
+        # acted on at once (_on_state).
+        self._timer = self.create_timer(self._period_s, self._control_step)
+        if self.task is None:
+            self._timer.cancel()
 
     # --- state --------------------------------------------------------------------------------
     def _on_joint_states(self, msg: JointState) -> None:
@@ -457,6 +459,7 @@ class PolicyNode(Node):
         task, self.task = self.task, None
         if task is None:
             return
+        self._timer.cancel()  # no ticks until the next goal (_start resets it)
         result = self._result(task, success, message)
         self.last_outcome = message
         self.get_logger().info(f"{task.kind} {'succeeded' if success else 'ended'}: {message} ({task.steps} commands)")
