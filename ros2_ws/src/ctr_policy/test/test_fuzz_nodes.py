@@ -167,6 +167,64 @@ def test_fuzz_robot_state(state_graph, rotation, extension, tip):
         assert g.policy.states_ignored == ignored
 
 
+# --- joint_states (policy_node's default state_topic) -------------------------------------------
+JOINT_NAMES = [f"tube_{i}_rotation" for i in range(1, N + 1)] + [f"tube_{i}_extension" for i in range(1, N + 1)]
+
+
+@pytest.fixture(scope="module")
+def joints_graph():
+    """policy_node on joint_states + tip_pose with no sim_node: the states it gets are this test's only."""
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+
+    with open_ros_context() as context:
+        g = PolicyGraph(context, sim=False)
+        g.joint_pub = g.publisher(JointState, "joint_states")
+        tip = PoseStamped()
+        tip.pose.position.x, tip.pose.position.z = 0.01, 0.1
+        g.publisher(PoseStamped, "tip_pose").publish(tip)
+        assert g.client.spin_until(lambda: g.policy.gate._tip is not None, 10.0)
+        yield g
+        g.close()
+
+
+@FUZZ
+@given(names=st.one_of(st.permutations(JOINT_NAMES),
+                       st.lists(st.sampled_from(JOINT_NAMES + ["tube_4_rotation", "", "x" * 300]), max_size=9)),
+       values=st.lists(st.one_of(ANY_FLOAT, st.floats(-0.05, 0.05)), max_size=9), pad=st.booleans())
+def test_fuzz_joint_states(joints_graph, names, values, pad):
+    """A JointState that lacks a joint, whose position list does not match its names, or with a
+    non-finite value of a joint is ignored and counted, with the field named in the log, and the
+    node's joints stay as they were; a good one (names in any order, extra names allowed) becomes
+    the node's joints."""
+    from sensor_msgs.msg import JointState
+
+    g = joints_graph
+    names = list(names)
+    position = [float(v) for v in values]
+    if pad:  # mostly a position per name, so that good messages are frequent
+        position = (position + [0.01] * len(names))[:len(names)]
+    msg = JointState(name=names, position=position)
+    msg.header.stamp = g.client.node.get_clock().now().to_msg()
+    index = {name: i for i, name in enumerate(names)}  # a repeated name: its last entry, as a dict would
+    bad = len(position) != len(names) or any(n not in index for n in JOINT_NAMES) or not all(
+        math.isfinite(position[index[n]]) for n in JOINT_NAMES)
+    before, ignored = g.policy.gate._joints, g.policy.states_ignored
+    g.joint_pub.publish(msg)
+    if bad:
+        assert g.client.spin_until(lambda: g.policy.states_ignored > ignored, 10.0), f"silently accepted: {msg}"
+        after = g.policy.gate._joints
+        assert (after is None) if before is None else all(np.array_equal(a, b) for a, b in zip(after, before))
+    else:
+        expected = np.array([position[index[n]] for n in JOINT_NAMES])
+
+        def taken():
+            joints = g.policy.gate._joints
+            return joints is not None and np.array_equal(np.concatenate(joints), expected)
+        assert g.client.spin_until(taken, 10.0), "a good joint_states was not taken"
+        assert g.policy.states_ignored == ignored
+
+
 # --- goal topic and reach_goal ------------------------------------------------------------------
 def point_strategy(graph_tips):
     return st.one_of(

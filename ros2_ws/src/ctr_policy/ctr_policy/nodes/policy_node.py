@@ -286,8 +286,8 @@ class PolicyNode(Node):
     def _on_joint_states(self, msg: JointState) -> None:
         try:
             rotation, extension = joints_from_joint_state(msg, self.n_tubes)
-        except ValueError as exc:
-            self.get_logger().warning(f"joint_states ignored: {exc}", throttle_duration_sec=2.0)
+        except ValueError as exc:  # a missing joint, or a position list that does not match the names
+            self._ignore_state("joint_states", str(exc))
             return
         problem = (policy_validation.finite_state_problem("joint_states.position (rotation)", rotation)
                    or policy_validation.finite_state_problem("joint_states.position (extension)", extension))
