@@ -4,7 +4,7 @@
 #   source scripts/env.sh && bash docs/bench_runs/2026-12-22c/run_learner_h256.sh
 [ -n "${CTR_PAUSED:-}" ] || exec bash benchmarks/paused.sh bash "$0" "$@"
 set -euo pipefail
-out=docs/bench_runs/2026-12-22c
+out=${OUT:-docs/bench_runs/2026-12-22c}  # OUT=dir for another folder
 for i in 1 2 3 4 5; do
   python benchmarks/bench_learner.py --seconds 9 --clock cpu --twin-critics --td3 --tubes 3 --hidden 256,256,256 \
     --policy-average-tau 0.0002 --action-l2 0.1 > "$out/learner_h256_$i.txt" 2>&1

@@ -4,10 +4,10 @@
 # 3 tubes, no display; the session's training runs paused. From the repository root:
 #   rm -rf /tmp/ab_before && mkdir -p /tmp/ab_before && git archive 660278b ros2_ws/src | tar -x -C /tmp/ab_before
 #   source scripts/env.sh && export PYTHONPATH=$PWD/ros2_ws/src/ctr_policy:$PWD/ros2_ws/src/ctr_sim:$PYTHONPATH
-#   bash docs/bench_runs/2026-12-22d/run_loop_final_ab.sh            (ROUNDS="4 5" for more)
+#   bash docs/bench_runs/2026-12-22d/run_loop_final_ab.sh            (ROUNDS="4 5" for more; OUT=dir for another folder)
 [ -n "${CTR_PAUSED:-}" ] || exec bash benchmarks/paused.sh bash "$0" "$@"
 set -euo pipefail
-out=docs/bench_runs/2026-12-22d
+out=${OUT:-docs/bench_runs/2026-12-22d}
 python benchmarks/bench_node_callbacks.py --tubes paper3 --cycles 2000 --repeats 3 2>&1 | grep -v "\[INFO\]\|\[WARN\]" > "$out/final_callbacks_rounds$(echo ${ROUNDS:-1 2 3} | tr -d " ").txt"
 echo "in-process cycle (speed of the machine): $(tail -n 1 "$out/final_callbacks_rounds$(echo ${ROUNDS:-1 2 3} | tr -d " ").txt")"
 run() {  # variant round
