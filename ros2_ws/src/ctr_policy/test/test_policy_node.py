@@ -118,8 +118,10 @@ def test_the_command_timer_ticks_at_the_control_rate_only_while_a_goal_is_active
     assert not g.policy._timer.is_canceled() and g.policy._timer.timer_period_ns == 1_000_000
     assert g.policy.set_parameters(params(control_rate_hz=500.0))[0].successful  # while active: a new timer, running
     assert not g.policy._timer.is_canceled() and g.policy._timer.timer_period_ns == 2_000_000
-    g.publish_goal((math.nan, 0.0, 0.1))  # refused: the active goal goes on
-    assert g.policy.task is not None
+    refused = g.policy.refusals
+    g.publish_goal((math.nan, 0.0, 0.1))  # refused: the active goal and its ticks go on
+    assert g.client.spin_until(lambda: g.policy.refusals > refused, 10.0)
+    assert g.policy.task is not None and not g.policy._timer.is_canceled()
     g.policy._finish(False, "ended by the test")
     assert g.policy._timer.is_canceled()
     assert g.policy.set_parameters(params(control_rate_hz=1000.0))[0].successful  # while idle: stays cancelled
