@@ -125,12 +125,13 @@ def test_a_path_over_the_pose_limit_is_refused_and_one_at_the_limit_is_checked_f
     assert "more than the limit of 10000" in pv.path_points(msg, workspace)[1]
 
 
-@pytest.mark.parametrize("rotation,extension,field", [
-    ([0.0, 0.0], [0.0, 0.0, 0.0], "robot_state.rotation_rad: 2 values, expected 3"),
-    ([0.0, 0.0, 0.0], [], "robot_state.extension_m: 0 values, expected 3"),
-    ([0.0, math.nan, 0.0], [0.0, 0.0, 0.0], "robot_state.rotation_rad[1]: must be finite"),
-    ([0.0, 0.0, 0.0], [0.0, 0.0, -math.inf], "robot_state.extension_m[2]: must be finite"),
+@pytest.mark.parametrize("rotation,extension,tip,field", [
+    ([0.0, 0.0], [0.0, 0.0, 0.0], (0.0, 0.0, 0.1), "robot_state.rotation_rad: 2 values, expected 3"),
+    ([0.0, 0.0, 0.0], [], (0.0, 0.0, 0.1), "robot_state.extension_m: 0 values, expected 3"),
+    ([0.0, math.nan, 0.0], [0.0, 0.0, 0.0], (0.0, 0.0, 0.1), "robot_state.rotation_rad[1]: must be finite"),
+    ([0.0, 0.0, 0.0], [0.0, 0.0, -math.inf], (0.0, 0.0, 0.1), "robot_state.extension_m[2]: must be finite"),
+    ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0], (0.0, math.nan, 0.1), "robot_state.tip.position[1]: must be finite"),
 ])
-def test_robot_state_problems_name_the_field(rotation, extension, field):
-    assert field in pv.robot_state_problem(rotation, extension, 3)
-    assert pv.robot_state_problem([0.1, -0.2, 3.0], [-0.01, -0.02, -0.03], 3) is None
+def test_robot_state_problems_name_the_field(rotation, extension, tip, field):
+    assert field in pv.robot_state_problem(rotation, extension, tip, 3)
+    assert pv.robot_state_problem([0.1, -0.2, 3.0], [-0.01, -0.02, -0.03], (0.01, 0.0, 0.1), 3) is None

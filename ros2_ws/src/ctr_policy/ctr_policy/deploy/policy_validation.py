@@ -100,15 +100,16 @@ def finite_state_problem(field: str, values) -> str | None:
     return None
 
 
-def robot_state_problem(rotation_rad, extension_m, n_tubes: int) -> str | None:
-    """A refusal naming the field when a RobotState's joints are not n finite values each, else None."""
+def robot_state_problem(rotation_rad, extension_m, tip_xyz_m, n_tubes: int) -> str | None:
+    """A refusal naming the field when a RobotState's joints are not n finite values each or its tip
+    position (x, y, z in m) is not finite, else None."""
     for name, values in (("rotation_rad", rotation_rad), ("extension_m", extension_m)):
         if len(values) != n_tubes:
             return f"robot_state.{name}: {len(values)} values, expected {n_tubes} (one per tube)"
         problem = finite_state_problem(f"robot_state.{name}", values)
         if problem:
             return problem
-    return None
+    return finite_state_problem("robot_state.tip.position", tip_xyz_m)
 
 
 def tolerance_problem(tolerance_m: float, field: str = "tolerance_m") -> str | None:

@@ -311,15 +311,15 @@ class PolicyNode(Node):
     def _on_robot_state(self, msg: RobotState) -> None:
         """joint_states and tip_pose in one message (``state_topic:=robot_state``), with the same checks."""
         p = msg.tip.position
-        problem = (policy_validation.robot_state_problem(msg.rotation_rad, msg.extension_m, self.n_tubes)
-                   or policy_validation.finite_state_problem("robot_state.tip.position", (p.x, p.y, p.z)))
+        tip_m = (p.x, p.y, p.z)
+        problem = policy_validation.robot_state_problem(msg.rotation_rad, msg.extension_m, tip_m, self.n_tubes)
         if problem:
             self._ignore_state("robot_state", problem)
             return
         now = time.monotonic()
         stamp_s = stamp_to_s(msg.header.stamp)
         self.gate.on_joints(msg.rotation_rad, msg.extension_m, stamp_s, now)
-        self.gate.on_tip((p.x, p.y, p.z), stamp_s, now)
+        self.gate.on_tip(tip_m, stamp_s, now)
         self._on_state(now)
 
     def _ignore_state(self, topic: str, problem: str) -> None:
