@@ -30,7 +30,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from ctr_policy.deploy import policy_validation as pv  # noqa: E402
 from ctr_policy.testing.policy_graph import PolicyGraph  # noqa: E402
 from ctr_sim import kinematics  # noqa: E402
-from ctr_sim.ros_conversions import path_msg  # noqa: E402
+from ctr_sim.ros_conversions import joint_names, path_msg  # noqa: E402
 from ctr_sim.testing import open_ros_context  # noqa: E402
 
 pytestmark = pytest.mark.timeout(300)
@@ -168,7 +168,7 @@ def test_fuzz_robot_state(state_graph, rotation, extension, tip):
 
 
 # --- joint_states (policy_node's default state_topic) -------------------------------------------
-JOINT_NAMES = [f"tube_{i}_rotation" for i in range(1, N + 1)] + [f"tube_{i}_extension" for i in range(1, N + 1)]
+JOINT_NAMES = joint_names(N)  # rotations, then extensions
 
 
 @pytest.fixture(scope="module")
