@@ -26,6 +26,9 @@ Nothing in the nodes is instrumented; everything is derived from the messages:
   The policy-side part (state stamp -> command stamp) is printed too.
 * **achieved rate**: commands per second between the first and last command of the window
   (the first and last 0.5 s dropped), with the gaps between command stamps.
+* **under load**: ``--cpu-hogs N`` runs N busy Python processes (normal priority) for the whole
+  goal, as a training run or a build beside the loop would; ``--realtime-priority P`` starts both
+  nodes with ``realtime_priority:=P`` (SCHED_FIFO, :mod:`ctr_sim.realtime`).
 * **load**: ``os.getloadavg()`` before and after and the CPU count, and the CPU time each node
   process used per command in the window (from /proc), which shows what limits the rate, and the
   share of a core this recording process used (it shares the machine with the nodes).
@@ -39,6 +42,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -71,6 +75,23 @@ def group_cpu_s(pgid: int) -> float:
         if int(fields[2]) == pgid:  # fields after the name: state ppid pgrp ...
             total += int(fields[11]) + int(fields[12])
     return total / CLK_TCK
+
+
+def group_fifo_threads(pgid: int) -> tuple[int, int]:
+    """(threads on SCHED_FIFO, all threads) of the processes in process group ``pgid``: did realtime_priority take?"""
+    fifo = total = 0
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            if int(Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[2]) != pgid:
+                continue
+            for tid in os.listdir(f"/proc/{entry}/task"):
+                fifo += os.sched_getscheduler(int(tid)) == os.SCHED_FIFO
+                total += 1
+        except (OSError, ValueError):  # a process or thread that ended meanwhile
+            continue
+    return fifo, total
 
 
 def percentiles_ms(values_s) -> dict:
@@ -178,6 +199,10 @@ def main() -> int:
     parser.add_argument("--recorder-nice", type=int, default=0,
                         help="niceness of this recording process once the nodes are started (they keep theirs), so that it "
                              "takes the cores from them less often")
+    parser.add_argument("--realtime-priority", type=int, default=0,
+                        help="realtime_priority of both nodes (SCHED_FIFO 1-99; 0 = the default, normal scheduling)")
+    parser.add_argument("--cpu-hogs", type=int, default=0,
+                        help="this many busy processes (normal priority) compete for the cores during the goal")
     parser.add_argument("--json", default="", help="also write the figures to this JSON file")
     parser.add_argument("--log-dir", default="/tmp/bench_control_loop")
     args = parser.parse_args()
@@ -198,6 +223,8 @@ def main() -> int:
     load_before = os.getloadavg()
     extra = dict(p.split("=", 1) for p in args.policy_param)
     sim_extra = dict(p.split("=", 1) for p in args.sim_param)
+    if args.realtime_priority:
+        extra["realtime_priority"] = sim_extra["realtime_priority"] = args.realtime_priority
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "seed": args.seed, "rate_hz": args.rate_hz, "executor": args.executor, **sim_extra}, domain_id,
                       Path(args.log_dir) / "sim_node.log", "warn")
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy_path, "control_rate_hz": args.rate_hz, "executor": args.executor,
@@ -243,11 +270,18 @@ def main() -> int:
         raw_states.clear()
         raw_commands.clear()
         display_counts.update({topic: 0 for topic in display_counts})
+        hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.cpu_hogs)]
         cpu_before = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid), "recorder": time.process_time()}
         t0 = time.time()
-        _status, result = client.reach(goal_m, tolerance_m=1e-6, timeout_s=args.seconds, wait_s=args.seconds)
+        try:
+            _status, result = client.reach(goal_m, tolerance_m=1e-6, timeout_s=args.seconds, wait_s=args.seconds)
+        finally:
+            for hog in hogs:
+                hog.kill()
+                hog.wait()
         t1 = time.time()
         cpu_after = {"sim_node": group_cpu_s(sim.pid), "policy_node": group_cpu_s(pol.pid), "recorder": time.process_time()}
+        fifo_threads = {"sim_node": group_fifo_threads(sim.pid), "policy_node": group_fifo_threads(pol.pid)}
         client.spin_for(0.2)
     finally:
         client.close()
@@ -280,11 +314,13 @@ def main() -> int:
         "tubes": args.tubes, "policy": policy_path, "rate_hz_setting": args.rate_hz, "seconds": args.seconds,
         "cpu_count": os.cpu_count(), "loadavg_before": load_before, "loadavg_after": load_after,
         "cpu_per_command_us": cpu_per_command_us, "cpu_share_of_one_core": {k: (cpu_after[k] - cpu_before[k]) / duration for k in cpu_before},
-        "executor": args.executor, "state_topic": args.state_topic, "recorder_nice": args.recorder_nice, "policy_params": extra, "sim_params": sim_extra, "display_messages_received": display_counts, **figures,
+        "executor": args.executor, "state_topic": args.state_topic, "recorder_nice": args.recorder_nice,
+        "realtime_priority": args.realtime_priority, "cpu_hogs": args.cpu_hogs,
+        "fifo_threads_of_all": fifo_threads, "policy_params": extra, "sim_params": sim_extra, "display_messages_received": display_counts, **figures,
     }
     lat, pol_lat, gap = figures["latency_state_to_sim_ms"], figures["latency_state_to_command_stamp_ms"], figures["gap_ms"]
-    print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}, state on {args.state_topic}), "
-          f"{os.cpu_count()} CPUs, load average {load_before[0]:.2f} before / {load_after[0]:.2f} after")
+    print(f"closed loop sim_node rate_hz {args.rate_hz:g} <-> policy_node control_rate_hz {args.rate_hz:g} ({args.tubes}, {Path(policy_path).name}, executor {args.executor}, state on {args.state_topic}, "
+          f"realtime_priority {args.realtime_priority}, {args.cpu_hogs} CPU hogs), {os.cpu_count()} CPUs, load average {load_before[0]:.2f} before / {load_after[0]:.2f} after")
     print(f"  achieved rate {figures['rate_hz']:.1f} Hz over {figures['commands']} commands "
           f"(gaps p50 {gap['p50']:.3f} / p99 {gap['p99']:.3f} / max {gap['max']:.3f} ms)")
     sg = figures["stale_gap_to_previous_command_ms"]
@@ -296,6 +332,7 @@ def main() -> int:
     print(f"  CPU per command: policy_node {cpu_per_command_us['policy_node']:.0f} us, sim_node {cpu_per_command_us['sim_node']:.0f} us "
           f"(share of one core: {report['cpu_share_of_one_core']['policy_node']:.2f} / {report['cpu_share_of_one_core']['sim_node']:.2f}); "
           f"this recording process {report['cpu_share_of_one_core']['recorder']:.2f} of a core")
+    print("  threads on SCHED_FIFO: " + ", ".join(f"{k} {f} of {n}" for k, (f, n) in fifo_threads.items()))
     if display_counts:
         print("  display messages received during the goal: " + ", ".join(f"{topic} {n}" for topic, n in display_counts.items()))
     if args.json:

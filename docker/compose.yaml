@@ -4,6 +4,9 @@
 # sim_node's network namespace (network_mode: service:sim), so the two see each other over the
 # loopback interface and nothing is sent on any other interface. The network itself is internal.
 # For nodes on several hosts set ROS_AUTOMATIC_DISCOVERY_RANGE: SUBNET and read docs/security.md.
+# For a 1 kHz loop beside other load (both nodes' realtime_priority, SCHED_FIFO) give both services
+#   cap_add: [SYS_NICE]
+# and add `-p realtime_priority:=50` to their commands; without the capability the nodes say so and run as before.
 name: ctr
 
 x-ros: &ros

@@ -6,6 +6,7 @@ policy_node:
     control_rate_hz: 100.0
     catch_up_periods: 1           # periods of lateness made up for after a stall (docs/ros_graph.md)
     executor: single_threaded     # or events (rclpy EventsExecutor) for control_rate_hz of 500-1000
+    realtime_priority: 0          # 1-99: SCHED_FIFO for every thread (1 kHz beside other load; needs CAP_SYS_NICE)
     state_topic: joint_states     # joint_states + tip_pose; robot_state: sim_node's both-in-one message (1 kHz loops)
     goal_tolerance_m: 0.001
     state_timeout_s: 0.5

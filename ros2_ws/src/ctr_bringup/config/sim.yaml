@@ -12,6 +12,7 @@ sim_node:
     seed: 0
     state_qos: reliable
     executor: single_threaded     # or events (rclpy EventsExecutor) for rate_hz of 500-1000
+    realtime_priority: 0          # 1-99: SCHED_FIFO for every thread (1 kHz beside other load; needs CAP_SYS_NICE)
     world_frame: world            # static TF world -> ctr_base
     base_xyz_m: [0.0, 0.0, 0.0]
     base_rpy_rad: [0.0, 0.0, 0.0]

@@ -98,6 +98,9 @@ def test_every_node_declares_from_its_table_with_ranges_where_bounds_are_closed(
             assert d.description
             if spec.kind == "float" and spec.low is not None and spec.high is not None:
                 assert d.floating_point_range, name
+    # what spin_node reads (ctr_sim.executors) is one definition in both robot-loop nodes
+    for name in ("executor", "realtime_priority"):
+        assert sim_node.PARAMETERS[name] is policy_node.PARAMETERS[name], name
     # trainer_node's training parameters are TrainConfig's fields with TrainConfig's rules
     gamma = trainer_node.PARAMETERS["gamma"]
     assert gamma.default == TrainConfig().gamma and gamma.read_only

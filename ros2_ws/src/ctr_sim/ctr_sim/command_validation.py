@@ -27,6 +27,7 @@ import numpy as np
 from ctr_sim.kinematics import TubeSet, extensions_feasible, project_extensions, wrap_angle_rad
 from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.executors import EXECUTOR_PARAMETER
+from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.node_parameters import NodeParameter, problem
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
@@ -190,6 +191,7 @@ SIM_NODE_PARAMETERS = {
     "state_qos": NodeParameter("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", "str",
                                choices=("reliable", "sensor_data"), read_only=True),
     "executor": EXECUTOR_PARAMETER,
+    "realtime_priority": REALTIME_PRIORITY_PARAMETER,
 }
 
 

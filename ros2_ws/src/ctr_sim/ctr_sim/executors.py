@@ -17,6 +17,9 @@ periodic full collections then scan only what the loop itself created instead of
 tensor and message object of the process: a full pass over them is a stall of tens to hundreds
 of milliseconds, which a 1 kHz loop cannot absorb (``benchmarks/gc_pause.py``; figures in
 ``docs/benchmarks.md``, "1 kHz control loop").
+
+Then, if the node declares ``realtime_priority`` above 0, every thread of its process goes on
+SCHED_FIFO (:mod:`ctr_sim.realtime`; a refusal is logged and changes nothing).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from __future__ import annotations
 import gc
 
 from ctr_sim.node_parameters import NodeParameter
+from ctr_sim.realtime import apply_realtime_priority, process_thread_ids
 
 EXECUTORS = ("single_threaded", "events")
 
@@ -55,6 +59,13 @@ def spin_node(node) -> None:
     gc.collect()
     gc.freeze()  # start-up objects leave the collector's scans (module docstring)
     node.get_logger().info(f"spinning with the {name} executor ({gc.get_freeze_count()} start-up objects frozen)")
+    priority = node.get_parameter("realtime_priority").value if node.has_parameter("realtime_priority") else 0
+    if priority:
+        refused = apply_realtime_priority(priority)
+        if refused:
+            node.get_logger().warning(refused)
+        else:
+            node.get_logger().info(f"realtime_priority: SCHED_FIFO priority {priority} on all {len(process_thread_ids())} threads")
     try:
         if name == "events":
             while node.context.ok():

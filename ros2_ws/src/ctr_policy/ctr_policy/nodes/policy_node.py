@@ -49,6 +49,8 @@ the EventsExecutor was a busy loop costing a whole core. The goal's status is th
 while it runs (feedback is published as usual) and becomes EXECUTING and final in one step.
 Which one is the ``executor`` parameter (:mod:`ctr_sim.executors`): rclpy's Python
 SingleThreadedExecutor by default, or its C++ EventsExecutor for control rates of 500 Hz-1 kHz.
+With ``realtime_priority`` above 0 every thread of the node runs on SCHED_FIFO once it spins
+(:mod:`ctr_sim.realtime`), so other busy processes no longer delay the control step.
 """
 
 from __future__ import annotations
@@ -83,6 +85,7 @@ from ctr_policy.control.controller import (
     policy_tube_problem,
 )
 from ctr_sim.executors import EXECUTOR_PARAMETER
+from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.node_parameters import NodeParameter, declare, help_rows
 from ctr_sim.node_parameters import problem as parameter_problem
@@ -114,6 +117,7 @@ PARAMETERS = {
                                 "kinematics), fine or policy+fine (ctr_policy.control.controllers; read-only)", "str",
                                 choices=CONTROLLERS, read_only=True),
     "executor": EXECUTOR_PARAMETER,
+    "realtime_priority": REALTIME_PRIORITY_PARAMETER,
     "state_topic": NodeParameter("joint_states", "where the robot state comes from: joint_states (with tip_pose), or robot_state "
                                  "(ctr_interfaces/RobotState: joints and tip in one message; read-only)", "str",
                                  choices=STATE_TOPICS, read_only=True),
