@@ -9,8 +9,9 @@ clipped double Q, the trainer's default). ``--td3`` adds TD3's other two parts o
 target-policy smoothing (noise 0.2, clip 0.5) and an actor + target update every second critic
 update (the recipe of the shipped 2-tube policy).
 
-Prints updates/s of both after a burn-in and the ratio bare/ours (time per update of ours
-divided by bare's; issue 14's target: <= 1.0). Usage: python benchmarks/bench_learner.py [--tubes 4] [--twin-critics] [--td3]
+Prints updates/s of both after a burn-in and the time ratio ours/bare (time per update of ours
+divided by bare's; issue 14's target: <= 1.0): the median over ``--blocks`` alternating pairs of
+timed blocks, with its quartiles and range. Usage: python benchmarks/bench_learner.py [--tubes 4] [--twin-critics] [--td3]
 [--hidden 256,256,256]
 """
 
@@ -104,13 +105,13 @@ def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False, policy_average
     return (lambda: agent.update(buf.sample(batch, 1e-3))), agent.features.dim, env.action_dim
 
 
-def rate(fn, seconds, clock=time.perf_counter):
-    """Calls per second of ``fn`` over ``seconds`` of ``clock`` after 50 warm-up calls.
+def rate(fn, seconds, clock=time.perf_counter, warmup=50):
+    """Calls per second of ``fn`` over ``seconds`` of ``clock`` after ``warmup`` warm-up calls.
 
     With ``clock=time.process_time`` (``--clock cpu``) the time is this process's CPU time: on a
     shared machine other jobs then lengthen neither side's figure (one torch and one BLAS thread).
     """
-    for _ in range(50):
+    for _ in range(warmup):
         fn()
     count, start = 0, clock()
     while clock() - start < seconds:
@@ -133,6 +134,9 @@ def main():
                         help="hidden layer widths of actor and critics, comma-separated (Table 2: 128,128,128; the shipped policies: 256,256,256)")
     parser.add_argument("--policy-average-tau", type=float, default=0.0,
                         help="ours only: the actor weight averaging of the shipped recipes (0.0002); the bare update has none")
+    parser.add_argument("--blocks", type=int, default=20,
+                        help="alternating timed blocks of each side (--seconds split among them); the ratio is the median of "
+                             "the blocks' pairwise ratios, so a drift in machine speed shared by a pair cancels")
     parser.add_argument("--action-l2", type=float, default=1.0, help="ours only: the actor's action L2 weight (the shipped recipes: 0.1)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -140,20 +144,26 @@ def main():
     ours, in_dim, act_dim = ours_update_fn(args.tubes, hidden, args.batch, args.twin_critics, args.td3,
                                            args.policy_average_tau, args.action_l2)
     bare = bare_update_fn(in_dim, act_dim, hidden, args.batch, args.twin_critics, args.td3)
-    # interleave to share any drift in machine load
+    # interleave to share any drift in machine load: one warm-up each, then alternating blocks
     ours_rate, bare_rate = [], []
     clock = time.process_time if args.clock == "cpu" else time.perf_counter
-    for _ in range(3):
-        ours_rate.append(rate(ours, args.seconds / 3, clock))
-        bare_rate.append(rate(bare, args.seconds / 3, clock))
+    for _ in range(50):
+        ours()
+        bare()
+    for _ in range(args.blocks):
+        ours_rate.append(rate(ours, args.seconds / args.blocks, clock, warmup=2))
+        bare_rate.append(rate(bare, args.seconds / args.blocks, clock, warmup=2))
     o, b = float(np.median(ours_rate)), float(np.median(bare_rate))
+    pair_ratios = np.array(bare_rate) / np.array(ours_rate)  # time ratio ours/bare of each pair of blocks
     print(f"tubes={args.tubes} batch={args.batch} threads={args.threads} hidden={hidden} twin_critics={args.twin_critics} td3={args.td3} "
           f"policy_average_tau={args.policy_average_tau} action_l2={args.action_l2} "
           f"clock={args.clock} load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     print(f"ours (HER sample + normalise + DDPG update): {o:8.1f} updates/s  ({1e3 / o:.3f} ms/update)")
     print(f"bare torch DDPG update:                      {b:8.1f} updates/s  ({1e3 / b:.3f} ms/update)")
-    print(f"time ratio ours/bare: {b / o:.3f}  (target <= 1.0)")
-    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": b / o, "twin_critics": args.twin_critics, "td3": args.td3,
+    print(f"time ratio ours/bare: {np.median(pair_ratios):.3f}  (target <= 1.0; median of {args.blocks} block pairs, "
+          f"quartiles {np.percentile(pair_ratios, 25):.3f}-{np.percentile(pair_ratios, 75):.3f}, range {pair_ratios.min():.3f}-{pair_ratios.max():.3f})")
+    print(json.dumps({"ours_updates_per_s": o, "bare_updates_per_s": b, "time_ratio": float(np.median(pair_ratios)),
+                      "time_ratio_of_medians": b / o, "block_pair_ratios": pair_ratios.tolist(), "twin_critics": args.twin_critics, "td3": args.td3,
                       "hidden": list(hidden), "clock": args.clock, "loadavg": os.getloadavg()}))
 
 
