@@ -153,11 +153,7 @@ def test_sim_node_without_the_privilege_warns_and_runs_as_before(domain_id, tmp_
     assert proc.returncode == 0, log_path.read_text()
 
 
-def test_sim_node_refuses_an_out_of_range_priority(domain_id):
-    result = subprocess.run([str(installed_executable("ctr_sim", "sim_node")), "--ros-args", "-p", "realtime_priority:=100"],
-                            env=ros_env(domain_id), capture_output=True, text=True, timeout=60)
-    assert result.returncode == 2
-    assert "realtime_priority" in result.stdout + result.stderr
+# an out-of-range value at start-up: test_sim_node.py, test_installed_executable_refuses_a_bad_configuration
 
 
 if __name__ == "__main__":

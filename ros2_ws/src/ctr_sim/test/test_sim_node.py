@@ -394,11 +394,12 @@ def test_installed_executable_over_dds(ros_context):
     assert "2 tubes" in out, out
 
 
-def test_installed_executable_refuses_a_bad_configuration(domain_id):
-    result = subprocess.run([str(installed_executable("ctr_sim", "sim_node")), "--ros-args", "-p", "over_limit_policy:=sometimes"],
+@pytest.mark.parametrize("setting", ["over_limit_policy:=sometimes", "realtime_priority:=100"])
+def test_installed_executable_refuses_a_bad_configuration(domain_id, setting):
+    result = subprocess.run([str(installed_executable("ctr_sim", "sim_node")), "--ros-args", "-p", setting],
                             env=ros_env(domain_id), capture_output=True, text=True, timeout=30)
     assert result.returncode == 2
-    assert "over_limit_policy" in result.stdout + result.stderr
+    assert setting.split(":=")[0] in result.stdout + result.stderr
 
 
 if __name__ == "__main__":
