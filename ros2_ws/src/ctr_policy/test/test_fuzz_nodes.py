@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 rclpy = pytest.importorskip("rclpy")
@@ -36,7 +36,8 @@ from ctr_sim.testing import open_ros_context  # noqa: E402
 pytestmark = pytest.mark.timeout(300)
 FUZZ = settings(max_examples=20, deadline=None, suppress_health_check=list(HealthCheck))
 N = 3
-FRAMES = st.one_of(st.sampled_from(["ctr_base", "", "world", "CTR_BASE", "x" * 5000]), st.text(max_size=12))
+FRAMES = st.one_of(st.sampled_from(["ctr_base", "", "world", "CTR_BASE", "x" * 5000, "\x00", "ctr_base\x00x", "x\x00ctr_base"]),
+                   st.text(max_size=12))  # a NUL ends a ROS string in transit: see received_string
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
 
 
@@ -237,8 +238,14 @@ def point_strategy(graph_tips):
 TIPS = kinematics.tip_positions(kinematics.paper_tubes(3), *kinematics.sample_joints(kinematics.paper_tubes(3), np.random.default_rng(5), 500))
 
 
+def received_string(text: str) -> str:
+    """What a node receives of a string field: ROS strings are C strings, so a NUL ends them in
+    transit ('ctr_base\\x00x' arrives as 'ctr_base', '\\x00' as '')."""
+    return text.split("\x00", 1)[0]
+
+
 def expected_goal_field(graph, frame, xyz) -> str | None:
-    if frame not in ("ctr_base", ""):
+    if received_string(frame) not in ("ctr_base", ""):
         return "header.frame_id"
     for axis, v in zip("xyz", xyz):
         if not math.isfinite(v):
@@ -250,6 +257,8 @@ def expected_goal_field(graph, frame, xyz) -> str | None:
 
 @FUZZ
 @given(frame=FRAMES, xyz=point_strategy(TIPS))
+@example(frame="\x00", xyz=(0.0, 0.0, 1.0))  # arrives as '': refused for the workspace, not the frame
+@example(frame="ctr_base\x00x", xyz=tuple(float(v) for v in TIPS[0]))  # arrives as 'ctr_base': accepted
 def test_fuzz_goal_topic(graph, frame, xyz):
     stop_task(graph)
     msg = PointStamped()
