@@ -84,6 +84,10 @@ def main(argv=None) -> int:
     parser.add_argument("--path-every", type=int, default=10, help="every k-th request is a follow_path circle (0: never)")
     parser.add_argument("--sample-s", type=float, default=10.0, help="memory sampling period (s)")
     parser.add_argument("--warmup-s", type=float, default=120.0, help="memory samples before this are not fitted (s)")
+    parser.add_argument("--realtime-priority", type=int, default=0,
+                        help="realtime_priority of both nodes (SCHED_FIFO 1-99, ctr_sim.realtime; 0 = normal scheduling)")
+    parser.add_argument("--control-rate-hz", type=float, default=0.0, help="policy_node control_rate_hz (0: its default)")
+    parser.add_argument("--executor", default="", help="executor parameter of both nodes (empty: their default)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     parser.add_argument("--log-dir", type=Path, default=Path("runs/soak"), help="node logs")
     args = parser.parse_args(argv)
@@ -100,9 +104,12 @@ def main(argv=None) -> int:
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
     duration_s = args.minutes * 60.0
     args.log_dir.mkdir(parents=True, exist_ok=True)
-    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "rate_hz": args.rate_hz, "seed": 5},
+    both = {**({"realtime_priority": args.realtime_priority} if args.realtime_priority else {}),
+            **({"executor": args.executor} if args.executor else {})}
+    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "rate_hz": args.rate_hz, "seed": 5, **both},
                       domain_id=domain_id, log_path=args.log_dir / "sim_node.log", log_level="warn")
-    policy = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes}, domain_id=domain_id,
+    policy_params = {"tubes": args.tubes, **both, **({"control_rate_hz": args.control_rate_hz} if args.control_rate_hz else {})}
+    policy = NodeProcess("ctr_policy", "policy_node", policy_params, domain_id=domain_id,
                          log_path=args.log_dir / "policy_node.log", log_level="warn")
     client = GraphClient("soak_client", domain_id=domain_id)
     state_gaps_ms = array("d")  # 8 bytes a gap: 14 MB for 30 min at 1 kHz
@@ -174,7 +181,7 @@ def main(argv=None) -> int:
         elapsed_s = time.monotonic() - start
         result = {
             "command": "python benchmarks/soak.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-            "tubes": args.tubes, "rate_hz": args.rate_hz, "minutes_requested": args.minutes,
+            "tubes": args.tubes, "rate_hz": args.rate_hz, "minutes_requested": args.minutes, "policy_node_parameters": policy_params,
             "elapsed_s": elapsed_s, "goals": goals_done, "outcomes": outcomes,
             "commands": commands_total, "command_rate_hz_while_active": commands_total / max(active_time_s, 1e-9),
             "command_gaps_within_goals": gap_stats_ms(command_gaps_ms),
