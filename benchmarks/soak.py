@@ -7,7 +7,10 @@ policy of ``--tubes``) as two processes, and from this process sends one ``reach
 other, each to a goal from ``sample_goal`` (every ``--path-every``-th request is a short circle
 through ``follow_path``), until the time is up. Meanwhile it records:
 
-* the command rate: ``joint_delta`` messages per second while a goal is active, and their gaps;
+* the command rate: ``joint_delta`` messages per second while a goal is active, and their gaps,
+  both as this client receives them (its own share of the cores shows in them) and between the
+  header stamps policy_node sends them with (the node's own timing); a command stamped before the
+  current goal began belongs to the goal before it and is only counted (``late_commands_of_a_previous_goal``);
 * the state stream: ``joint_states`` inter-arrival gaps (median, p99, p99.9, max, count > 10 ms);
 * each node's resident memory (RSS of its process tree, from /proc) every ``--sample-s`` seconds:
   first and last sample after a warm-up of ``--warmup-s``, and the least-squares growth in kB per
@@ -116,6 +119,9 @@ def main(argv=None) -> int:
     last_state = {"t": None}
     goal_commands: list[float] = []
     command_gaps_ms: list[float] = []
+    command_stamp_gaps_ms: list[float] = []  # between the header stamps policy_node gave them (its send times)
+    last_command_stamp = {"s": None}
+    goal_start = {"wall_s": 0.0, "late": 0}  # system time of the current goal's start; commands stamped before it
     active = {"on": False}
 
     def on_state(_msg) -> None:
@@ -124,11 +130,17 @@ def main(argv=None) -> int:
             state_gaps_ms.append((now - last_state["t"]) * 1e3)
         last_state["t"] = now
 
-    def on_delta(_msg) -> None:
+    def on_delta(msg) -> None:
         now = time.monotonic()
+        stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if stamp_s < goal_start["wall_s"]:  # sent for the goal before, received after it ended (this client fell behind)
+            goal_start["late"] += 1
+            return
         if active["on"] and goal_commands:
             command_gaps_ms.append((now - goal_commands[-1]) * 1e3)
+            command_stamp_gaps_ms.append((stamp_s - last_command_stamp["s"]) * 1e3)
         goal_commands.append(now)
+        last_command_stamp["s"] = stamp_s
 
     client.node.create_subscription(JointState, "joint_states", on_state, qos_profile_sensor_data)
     client.node.create_subscription(JointDelta, "joint_delta", on_delta, 100)
@@ -154,6 +166,7 @@ def main(argv=None) -> int:
                 next_sample += args.sample_s
             request += 1
             goal_commands.clear()
+            goal_start["wall_s"] = time.time()  # the nodes stamp with system time, on this machine
             active["on"] = True
             t0 = time.monotonic()
             try:
@@ -184,7 +197,9 @@ def main(argv=None) -> int:
             "tubes": args.tubes, "rate_hz": args.rate_hz, "minutes_requested": args.minutes, "policy_node_parameters": policy_params,
             "elapsed_s": elapsed_s, "goals": goals_done, "outcomes": outcomes,
             "commands": commands_total, "command_rate_hz_while_active": commands_total / max(active_time_s, 1e-9),
-            "command_gaps_within_goals": gap_stats_ms(command_gaps_ms),
+            "command_gaps_within_goals": gap_stats_ms(command_gaps_ms),  # as this client received them
+            "command_stamp_gaps_within_goals": gap_stats_ms(command_stamp_gaps_ms),  # as policy_node sent them
+            "late_commands_of_a_previous_goal": goal_start["late"],
             "joint_states_gaps": gap_stats_ms(state_gaps_ms),
             "joint_states_rate_hz": len(state_gaps_ms) / elapsed_s,
             "memory": {name: growth(samples, args.warmup_s) for name, samples in memory.items()},
