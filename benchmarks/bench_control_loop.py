@@ -57,14 +57,16 @@ from ctr_policy.testing.processes import NodeProcess
 from ctr_sim import kinematics
 from ctr_sim.command_validation import validate_joint_delta
 from ctr_sim.ros_conversions import joints_from_joint_state, stamp_to_s
+from ctr_sim.realtime import thread_policies
 from ctr_sim.tubes import resolve_tubes
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
-def group_cpu_s(pgid: int) -> float:
-    """User + system CPU seconds of every process in process group ``pgid`` (the node and its re-exec)."""
-    total = 0
+def group_stats(pgid: int) -> dict[int, list[str]]:
+    """``{pid: fields of /proc/<pid>/stat after the name}`` of every process in process group ``pgid``
+    (the node and its re-exec); a process that ends meanwhile is left out."""
+    stats = {}
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
             continue
@@ -73,25 +75,24 @@ def group_cpu_s(pgid: int) -> float:
         except OSError:
             continue
         if int(fields[2]) == pgid:  # fields after the name: state ppid pgrp ...
-            total += int(fields[11]) + int(fields[12])
-    return total / CLK_TCK
+            stats[int(entry)] = fields
+    return stats
+
+
+def group_cpu_s(pgid: int) -> float:
+    """User + system CPU seconds of every process in process group ``pgid``."""
+    return sum(int(fields[11]) + int(fields[12]) for fields in group_stats(pgid).values()) / CLK_TCK
 
 
 def group_fifo_threads(pgid: int) -> tuple[int, int]:
     """(threads on SCHED_FIFO, all threads) of the processes in process group ``pgid``: did realtime_priority take?"""
-    fifo = total = 0
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
+    policies = {}
+    for pid in group_stats(pgid):
         try:
-            if int(Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[2]) != pgid:
-                continue
-            for tid in os.listdir(f"/proc/{entry}/task"):
-                fifo += os.sched_getscheduler(int(tid)) == os.SCHED_FIFO
-                total += 1
-        except (OSError, ValueError):  # a process or thread that ended meanwhile
+            policies.update(thread_policies([int(tid) for tid in os.listdir(f"/proc/{pid}/task")]))
+        except OSError:  # the process ended meanwhile
             continue
-    return fifo, total
+    return sum(policy == os.SCHED_FIFO for policy, _ in policies.values()), len(policies)
 
 
 def percentiles_ms(values_s) -> dict:

@@ -102,6 +102,7 @@ def main(argv=None) -> int:
     from ctr_policy.nodes.graph_client import GraphClient
     from ctr_policy.testing.processes import NodeProcess
     from ctr_policy.control.trajectories import circle
+    from ctr_sim.ros_conversions import stamp_to_s
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
@@ -132,7 +133,7 @@ def main(argv=None) -> int:
 
     def on_delta(msg) -> None:
         now = time.monotonic()
-        stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        stamp_s = stamp_to_s(msg.header.stamp)
         if stamp_s < goal_start["wall_s"]:  # sent for the goal before, received after it ended (this client fell behind)
             goal_start["late"] += 1
             return

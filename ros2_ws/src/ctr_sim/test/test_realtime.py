@@ -95,14 +95,7 @@ def test_sim_node_declares_it():  # policy_node's table: ctr_policy/test/test_po
 def _node_threads(root_pid: int) -> dict[int, tuple[int, int]]:
     """Scheduling of every thread of ``root_pid`` and its children (the executable may re-execute Python)."""
     pids = [root_pid] + [int(e) for e in os.listdir("/proc") if e.isdigit() and _parent(int(e)) == root_pid]
-    policies = {}
-    for pid in pids:
-        for tid in map(int, os.listdir(f"/proc/{pid}/task")):
-            try:
-                policies[tid] = (os.sched_getscheduler(tid), os.sched_getparam(tid).sched_priority)
-            except ProcessLookupError:
-                pass
-    return policies
+    return thread_policies([int(tid) for pid in pids for tid in os.listdir(f"/proc/{pid}/task")])
 
 
 def _parent(pid: int) -> int | None:
