@@ -5,7 +5,9 @@ Importing the package registers the Gymnasium ids (when gymnasium is installed),
 (registration only names the entry points; the environment module is imported by ``make``):
 
 * ``CtrReach{2,3,4}Tube-v0``: the release step preset (5 deg, 1 mm per step), 150-step episodes;
-* ``CtrReach{2,3,4}TubePaper-v0``: the paper's step preset (5 deg, 0.1 mm), 1100-step episodes.
+* ``CtrReach{2,3,4}TubePaper-v0``: the paper's step preset (5 deg, 0.1 mm), 1100-step episodes;
+* ``CtrReach{2,3,4}TubeCosserat-v0``: the release preset on the torsionally compliant Cosserat
+  plant (:mod:`ctr_sim.cosserat`) with the presets' tube mechanics.
 
 ``spec.max_episode_steps`` is the episode length (``gymnasium.make`` adds its TimeLimit; the
 environment also truncates at its own ``max_episode_steps``, so change both together:
@@ -23,6 +25,7 @@ def gym_ids() -> dict[str, dict]:
     for n in (2, 3, 4):
         ids[f"CtrReach{n}Tube-v0"] = {"tubes": n, "step_preset": "release"}
         ids[f"CtrReach{n}TubePaper-v0"] = {"tubes": n, "step_preset": "paper"}
+        ids[f"CtrReach{n}TubeCosserat-v0"] = {"tubes": n, "step_preset": "release", "plant": "cosserat"}
     return ids
 
 

@@ -54,6 +54,7 @@ from ctr_sim.goal_sampling import WorkspaceGoalPool
 from ctr_sim.kinematics import project_extensions, sample_joints, tip_positions, wrap_angle_rad
 from ctr_sim.limits import DEFAULT_EPISODE_STEPS, StepLimits
 from ctr_sim.mdp import goal_errors_m, joint_observation, sparse_reward
+from ctr_sim.plants import DOMINANT_STIFFNESS, check_plant_name, make_plant
 from ctr_sim.tubes import TubeSet, resolve_tubes
 
 WORKSPACE_POOL_STREAM = 20_201_023  # the seed's stream of the workspace-goal pool (ctr_sim.randomization has ..021, ..022)
@@ -67,7 +68,9 @@ class BatchedCtrReach:
 
     ``tubes`` is the model a policy is trained for and saved with; ``plant_tubes`` the robot that
     moves and that goals are drawn from (the same here; :class:`ctr_sim.randomization.RandomizedCtrReach`
-    perturbs it).
+    perturbs it). ``plant`` names the kinematic model of the robot (:mod:`ctr_sim.plants`:
+    ``dominant_stiffness``, the paper's, or ``cosserat``); ``plant_tubes`` may carry different
+    mechanics than ``tubes`` (a manufactured robot that is not its own model).
     """
 
     def __init__(
@@ -81,8 +84,16 @@ class BatchedCtrReach:
         terminate_on_success: bool = False,
         seed: int | None = None,
         workspace_goal_fraction: float = 0.0,
+        plant: str = DOMINANT_STIFFNESS,
+        plant_tubes: TubeSet | str | int | None = None,
     ) -> None:
         self.tubes = resolve_tubes(tubes)
+        self.plant = check_plant_name(plant)
+        self._fixed_plant_tubes = None if plant_tubes is None else resolve_tubes(plant_tubes)
+        if self._fixed_plant_tubes is not None and self._fixed_plant_tubes.n_tubes != self.tubes.n_tubes:
+            raise ValueError(f"plant_tubes: {self._fixed_plant_tubes.n_tubes} tubes, the model has {self.tubes.n_tubes}")
+        self._plant_model = None
+        self._plant_tracker = None
         self.n_tubes = self.tubes.n_tubes
         if num_envs < 1:
             raise ValueError(f"num_envs: must be >= 1, got {num_envs}")
@@ -116,7 +127,23 @@ class BatchedCtrReach:
     @property
     def plant_tubes(self) -> TubeSet:
         """The tube set that the kinematics of this env's robots use (Eqs. 4-5, 10-11)."""
-        return self.tubes
+        return self.tubes if self._fixed_plant_tubes is None else self._fixed_plant_tubes
+
+    @property
+    def plant_model(self):
+        """The kinematic model (:func:`ctr_sim.plants.make_plant`) of ``plant`` on ``plant_tubes``,
+        rebuilt when ``plant_tubes`` changes (domain randomisation draws a new plant per reset)."""
+        tubes = self.plant_tubes
+        if self._plant_model is None or self._plant_model.tubes is not tubes:
+            self._plant_model = make_plant(tubes, self.plant)
+            self._plant_tracker = self._plant_model.tracker()
+        return self._plant_model
+
+    @property
+    def plant_tracker(self):
+        """The plant's step-to-step state (the Cosserat warm start): ``tips(alpha, beta)``."""
+        self.plant_model  # noqa: B018 - rebuilds the tracker with the model
+        return self._plant_tracker
 
     def seed(self, seed: int | None) -> None:
         """Reseed the generator that draws joints and goals."""
@@ -127,7 +154,7 @@ class BatchedCtrReach:
         ``workspace_goal_fraction`` f > 0, each goal is instead a workspace-uniform one
         (:mod:`ctr_sim.goal_sampling`) with probability f."""
         alpha, beta = sample_joints(self.plant_tubes, self.np_random, count)
-        goals = tip_positions(self.plant_tubes, alpha, beta)
+        goals = tip_positions(self.plant_tubes, alpha, beta) if self.plant == DOMINANT_STIFFNESS else self.plant_model.tip_positions(alpha, beta)
         if self._workspace_pool is not None:
             workspace = self.np_random.random(count) < self.workspace_goal_fraction
             goals[workspace] = self._workspace_pool.draw(self.np_random, int(np.count_nonzero(workspace)))
@@ -139,7 +166,12 @@ class BatchedCtrReach:
         beta = np.broadcast_to(np.asarray(beta_m, dtype=float), (self.num_envs, self.n_tubes))
         self.alpha_rad = wrap_angle_rad(alpha.copy())
         self.beta_m = project_extensions(self.plant_tubes, beta)
-        self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
+        if self.plant == DOMINANT_STIFFNESS:
+            self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
+        else:
+            tracker = self.plant_tracker
+            tracker.forget()  # a teleport: no warm start from the old joints
+            self.tip_m = tracker.tips(self.alpha_rad, self.beta_m)
 
     def reset(self, goals_m: np.ndarray | None = None, full: bool | None = None) -> dict[str, np.ndarray]:
         """Start new episodes: new goals, and new joints on the first reset or when ``full``."""
@@ -181,7 +213,10 @@ class BatchedCtrReach:
         delta = np.clip(actions, -1.0, 1.0) * self._action_scale
         self.alpha_rad = wrap_angle_rad(self.alpha_rad + delta[:, 0::2])
         self.beta_m = project_extensions(self.plant_tubes, self.beta_m + delta[:, 1::2])
-        self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
+        if self.plant == DOMINANT_STIFFNESS:
+            self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
+        else:
+            self.tip_m = self.plant_tracker.tips(self.alpha_rad, self.beta_m)  # warm-started from the last step
 
     def step(self, actions: np.ndarray):
         """One step of every robot: ``(obs, reward, terminated, truncated, info)`` arrays."""
@@ -215,6 +250,7 @@ class CtrReachEnv(gym.Env):
         goal_tolerance_m: float = 1.0e-3,
         full_reset: bool = False,
         terminate_on_success: bool = False,
+        plant: str = DOMINANT_STIFFNESS,
     ) -> None:
         super().__init__()
         self._batch = BatchedCtrReach(
@@ -225,6 +261,7 @@ class CtrReachEnv(gym.Env):
             goal_tolerance_m=goal_tolerance_m,
             full_reset=full_reset,
             terminate_on_success=terminate_on_success,
+            plant=plant,
         )
         self.tubes = self._batch.tubes
         n = self.tubes.n_tubes

@@ -68,21 +68,31 @@ def workspace_weights(pool_m: np.ndarray, voxel_m: float = DEFAULT_VOXEL_M, min_
     return np.where(counts[ids] >= min_count, 1.0 / counts[ids], 0.0)
 
 
-def _joint_uniform_pool(tubes: TubeSet, rng: np.random.Generator, pool_size: int) -> np.ndarray:
+def _joint_uniform_pool(tubes: TubeSet, rng: np.random.Generator, pool_size: int, tips_fn=None) -> np.ndarray:
     alpha, beta = sample_joints(tubes, rng, pool_size)
-    return tip_positions(tubes, alpha, beta)
+    return tip_positions(tubes, alpha, beta) if tips_fn is None else tips_fn(alpha, beta)
 
 
-def workspace_uniform_goals(tubes: TubeSet | str, count: int, rng: np.random.Generator, pool_size: int = DEFAULT_POOL_SIZE,
-                            voxel_m: float = DEFAULT_VOXEL_M, min_count: int = DEFAULT_MIN_COUNT) -> np.ndarray:
-    """``count`` distinct goals (m, (count, 3)) uniform over the reachable volume (see the module docstring)."""
+# Pool of the workspace sampler on a plant whose tips cost a solve each (the Cosserat model,
+# ~0.3 ms a tip): a tenth of the default, so a 1000-goal draw takes seconds rather than minutes.
+SOLVED_PLANT_POOL_SIZE = 40_000
+
+
+def workspace_uniform_goals(tubes: TubeSet | str, count: int, rng: np.random.Generator, pool_size: int | None = None,
+                            voxel_m: float = DEFAULT_VOXEL_M, min_count: int = DEFAULT_MIN_COUNT, tips_fn=None) -> np.ndarray:
+    """``count`` distinct goals (m, (count, 3)) uniform over the reachable volume (see the module docstring).
+
+    ``tips_fn(alpha, beta)`` gives the plant's tips (default: the dominant-stiffness model of
+    ``tubes``); with one, the pool defaults to :data:`SOLVED_PLANT_POOL_SIZE`."""
     tubes = resolve_tubes(tubes)
     if count < 1:
         raise ValueError(f"count: must be >= 1, got {count!r}")
     if not (np.isfinite(voxel_m) and voxel_m > 0.0):
         raise ValueError(f"voxel_m: must be a finite edge length > 0 m, got {voxel_m!r}")
+    if pool_size is None:
+        pool_size = DEFAULT_POOL_SIZE if tips_fn is None else SOLVED_PLANT_POOL_SIZE
     pool_size = max(int(pool_size), 4 * count)
-    pool = _joint_uniform_pool(tubes, rng, pool_size)
+    pool = _joint_uniform_pool(tubes, rng, pool_size, tips_fn)
     weight = workspace_weights(pool, voxel_m, min_count)
     if np.count_nonzero(weight) < count:
         raise ValueError(f"count: {count} goals asked for but only {np.count_nonzero(weight)} pool tips are usable; raise pool_size")

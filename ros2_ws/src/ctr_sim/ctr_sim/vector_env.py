@@ -24,9 +24,10 @@ class CtrReachVectorEnv(VectorEnv):
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 1, tubes="paper2", step_preset: str = "release", max_episode_steps: int | None = None,
-                 goal_tolerance_m: float = 1.0e-3, full_reset: bool = False, terminate_on_success: bool = False) -> None:
+                 goal_tolerance_m: float = 1.0e-3, full_reset: bool = False, terminate_on_success: bool = False,
+                 plant: str = "dominant_stiffness") -> None:
         kwargs = dict(step_preset=step_preset, max_episode_steps=max_episode_steps, goal_tolerance_m=goal_tolerance_m,
-                      full_reset=full_reset, terminate_on_success=terminate_on_success)
+                      full_reset=full_reset, terminate_on_success=terminate_on_success, plant=plant)
         self.batch = BatchedCtrReach(tubes, num_envs=num_envs, **kwargs)
         single = CtrReachEnv(tubes, **kwargs)
         self.num_envs = self.batch.num_envs

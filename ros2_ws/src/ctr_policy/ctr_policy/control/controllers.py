@@ -2,6 +2,8 @@
 
 * ``policy``: the learned DDPG + HER policy (needs a policy file).
 * ``jacobian``: damped least squares on the nominal kinematics (:mod:`ctr_policy.control.jacobian_controller`).
+* ``jacobian-cosserat``: the same on the Cosserat model with nominal parameters (:mod:`ctr_sim.cosserat`;
+  the tubes need mechanics): the strongest model-based baseline a user could build.
 * ``fine``: the model-free local-Jacobian controller on its own, from a cold start
   (:mod:`ctr_policy.control.fine_approach`).
 * ``policy+fine``: the policy far from the goal, the model-free fine stage near it.
@@ -15,7 +17,7 @@ from ctr_policy.control.fine_approach import FineApproach, FineSettings, PolicyW
 from ctr_policy.control.jacobian_controller import JacobianController, JacobianSettings
 from ctr_sim.limits import StepLimits
 
-CONTROLLERS = ("policy", "jacobian", "fine", "policy+fine")
+CONTROLLERS = ("policy", "jacobian", "fine", "policy+fine", "jacobian-cosserat")
 NEEDS_POLICY = ("policy", "policy+fine")
 
 
@@ -43,6 +45,8 @@ def make_controller(name: str, tubes, limits: StepLimits, policy=None, jacobian_
         return as_controller(policy.act)
     if name == "jacobian":
         return JacobianController(tubes, limits, jacobian_settings)
+    if name == "jacobian-cosserat":
+        return JacobianController(tubes, limits, jacobian_settings, model="cosserat")
     n_tubes = tubes.n_tubes
     if name == "fine":
         return FineApproach(n_tubes, limits, fine_settings)

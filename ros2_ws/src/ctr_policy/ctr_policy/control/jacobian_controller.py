@@ -70,14 +70,19 @@ def extension_constraints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tip_jacobian(tubes: TubeSet, alpha_rad: np.ndarray, beta_m: np.ndarray, rotation_step_m: float = 1e-6,
-                 extension_step_m: float = 1e-7) -> np.ndarray:
+                 extension_step_m: float = 1e-7, cosserat_tracker=None) -> np.ndarray:
     """d tip / d q (m per rad or m per m), shape (N, 3, 2n), columns in the order of Eq. 7.
 
-    Forward differences of Eq. 11 in float64 (one batched kinematics call of N * 2n samples).
+    Forward differences of Eq. 11 in float64 (one batched kinematics call of N * 2n samples). With
+    ``cosserat_tracker`` (:class:`ctr_sim.cosserat.CosseratTracker`) the model is the Cosserat one:
+    the base solve is warm-started from the tracker's last solution and every shifted solve from the
+    base's, so all 2n + 1 tips lie on one branch.
     """
     alpha = np.asarray(alpha_rad, dtype=float)
     beta = np.asarray(beta_m, dtype=float)
     count, n = alpha.shape
+    if cosserat_tracker is not None:
+        return _cosserat_jacobian(cosserat_tracker, alpha, beta, rotation_step_m, extension_step_m)
     base = tip_positions(tubes, alpha, beta)
     steps = np.tile([rotation_step_m, extension_step_m], n)
     a = np.broadcast_to(alpha, (2 * n, count, n)).copy()
@@ -87,6 +92,20 @@ def tip_jacobian(tubes: TubeSet, alpha_rad: np.ndarray, beta_m: np.ndarray, rota
         b[2 * j + 1, :, j] += extension_step_m
     shifted = tip_positions(tubes, a.reshape(-1, n), b.reshape(-1, n)).reshape(2 * n, count, 3)
     return np.transpose((shifted - base[None]) / steps[:, None, None], (1, 2, 0))
+
+
+def _cosserat_jacobian(tracker, alpha, beta, rotation_step_m, extension_step_m) -> np.ndarray:
+    count, n = alpha.shape
+    solution = tracker.solve(alpha, beta)
+    steps = np.tile([rotation_step_m, extension_step_m], n)
+    a = np.broadcast_to(alpha, (2 * n, count, n)).copy()
+    b = np.broadcast_to(beta, (2 * n, count, n)).copy()
+    for j in range(n):
+        a[2 * j, :, j] += rotation_step_m
+        b[2 * j + 1, :, j] += extension_step_m
+    guess = np.broadcast_to(solution.base_torsion_per_m, (2 * n, count, n)).reshape(-1, n)
+    shifted = tracker.model.solve(a.reshape(-1, n), b.reshape(-1, n), guess).tips_m.reshape(2 * n, count, 3)
+    return np.transpose((shifted - solution.tips_m[None]) / steps[:, None, None], (1, 2, 0))
 
 
 def damped_least_squares(jacobian: np.ndarray, error: np.ndarray, damping: float) -> tuple[np.ndarray, np.ndarray]:
@@ -137,16 +156,27 @@ class JacobianController:
         settings: gains, see :class:`JacobianSettings`.
     """
 
-    def __init__(self, tubes, limits: StepLimits | None = None, settings: JacobianSettings | None = None):
+    def __init__(self, tubes, limits: StepLimits | None = None, settings: JacobianSettings | None = None,
+                 model: str = "dominant_stiffness"):
         self.tubes = resolve_tubes(tubes)
         self.n_tubes = self.tubes.n_tubes
         self.limits = limits or StepLimits()
         self.settings = settings or JacobianSettings()
         self._scale = self.limits.scale(self.n_tubes)
         self._g, self._h = extension_constraints(self.tubes)
+        self.model = model
+        self._tracker = None
+        if model == "cosserat":  # the strongest model-based baseline: the Cosserat model, nominal parameters
+            from ctr_sim.plants import make_plant
+
+            self._tracker = make_plant(self.tubes, "cosserat").tracker()
+        elif model != "dominant_stiffness":
+            raise ValueError(f"model: must be 'dominant_stiffness' or 'cosserat', got {model!r}")
 
     def reset(self, num_envs: int) -> None:
-        """No state between steps (present for the controller protocol of the evaluation)."""
+        """Forget the Cosserat model's warm start (no other state between steps)."""
+        if self._tracker is not None:
+            self._tracker.forget()
 
     def act(self, obs: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
         """Actions (N, 2n) in [-1, 1] for observations (N, 3n + 3) and goals (N, 3), in metres."""
@@ -155,7 +185,7 @@ class JacobianController:
         error = np.asarray(goal_m, dtype=float) - tip
         norm = np.linalg.norm(error, axis=1, keepdims=True)
         error = error * np.minimum(1.0, s.max_error_step_m / np.maximum(norm, 1e-300))
-        jac = tip_jacobian(self.tubes, alpha, beta) * self._scale[None, None, :]
+        jac = tip_jacobian(self.tubes, alpha, beta, cosserat_tracker=self._tracker) * self._scale[None, None, :]
         # null-space direction z: away from extension constraints closer than the margin
         slack = self._h[None] - beta @ self._g.T  # (N, rows), m
         push = np.maximum(0.0, s.limit_margin_m - slack)  # m of violation of the margin

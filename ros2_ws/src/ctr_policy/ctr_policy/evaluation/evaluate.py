@@ -9,9 +9,12 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 from ctr_policy.control.controllers import CONTROLLERS, NEEDS_POLICY, make_controller
 from ctr_policy.evaluation.goal_sampling import GOAL_SAMPLERS
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
+from ctr_sim.plants import PLANTS, manufactured_tubes, with_preset_mechanics
 
 
 def main(argv=None) -> int:
@@ -32,6 +35,13 @@ def main(argv=None) -> int:
     parser.add_argument("--tip-noise-mm", type=float, default=0.0, help="Gaussian noise (mm, per axis) on the tip the controller sees")
     parser.add_argument("--command-delay-steps", type=int, default=0, help="steps between computing a command and its reaching the robot")
     parser.add_argument("--drop-rate", type=float, default=0.0, help="probability that a command is lost")
+    parser.add_argument("--plant", choices=PLANTS, default="dominant_stiffness",
+                        help="the robot's kinematic model (the controller keeps its own: the policy's training plant, the Jacobian's nominal model)")
+    parser.add_argument("--manufacturing-error", type=float, default=0.0,
+                        help="fraction f: each tube's diameters, E, G and curvature times its own U[1-f, 1+f] draw (a robot as built; the cosserat plant)")
+    parser.add_argument("--plant-seed", type=int, default=0, help="seed of the --manufacturing-error draw (one robot per seed)")
+    parser.add_argument("--joint-noise-deg", type=float, default=0.0, help="Gaussian encoder noise (deg) on the rotations the controller sees")
+    parser.add_argument("--deadband", type=float, default=0.0, help="actuator dead band as a fraction of the step limit (smaller commands move nothing)")
     parser.add_argument("--stop-window", type=int, default=1, help="stop rule: mean of this many measured tips (1: the last one)")
     parser.add_argument("--dwell-steps", type=int, default=1, help="stop rule: consecutive steps the filtered tip must be within tolerance")
     args = parser.parse_args(argv)
@@ -51,7 +61,14 @@ def main(argv=None) -> int:
         else:
             print("error: --tubes: needed when no --policy is given", file=sys.stderr)
             return 2
-        disturbance = Disturbance(args.tip_noise_mm * 1e-3, args.command_delay_steps, args.drop_rate, seed=args.seed)
+        disturbance = Disturbance(args.tip_noise_mm * 1e-3, args.command_delay_steps, args.drop_rate, seed=args.seed,
+                                  joint_noise_rad=float(np.radians(args.joint_noise_deg)), deadband=args.deadband)
+        if args.plant == "cosserat":
+            tubes = with_preset_mechanics(tubes)
+        if args.manufacturing_error:
+            if args.plant != "cosserat":
+                raise ValueError("--manufacturing-error: perturbs diameters and moduli, which only the cosserat plant uses (add --plant cosserat)")
+            tubes = manufactured_tubes(tubes, args.manufacturing_error, args.plant_seed)
         stop_rule = StopRule(args.stop_window, args.dwell_steps)
         step_preset = args.step_preset or (policy.env.get("step_preset", "release") if policy else "release")
         limits = StepLimits.preset(step_preset)
@@ -78,7 +95,11 @@ def main(argv=None) -> int:
         goal_sampler=args.goal_sampler,
         disturbance=disturbance,
         stop_rule=stop_rule,
+        plant=args.plant,
     )
+    if args.manufacturing_error:
+        result["manufacturing_error"] = float(args.manufacturing_error)
+        result["plant_seed"] = int(args.plant_seed)
     if policy is not None:
         result["policy"] = str(args.policy)
     result["controller"] = args.controller

@@ -23,12 +23,13 @@ __all__ = ["DEFAULT_MIN_COUNT", "DEFAULT_POOL_SIZE", "DEFAULT_VOXEL_M", "GOAL_SA
 GOAL_SAMPLERS = ("joint", "workspace")
 
 
-def sample_goals(sampler: str, tubes, count: int, rng: np.random.Generator) -> np.ndarray:
-    """Goals (m) from the named sampler (``joint`` or ``workspace``)."""
+def sample_goals(sampler: str, tubes, count: int, rng: np.random.Generator, tips_fn=None) -> np.ndarray:
+    """Goals (m) from the named sampler (``joint`` or ``workspace``); ``tips_fn(alpha, beta)`` gives
+    the plant's tips (default: the dominant-stiffness model of ``tubes``)."""
     if sampler == "joint":
         tubes = resolve_tubes(tubes)
         alpha, beta = sample_joints(tubes, rng, count)
-        return tip_positions(tubes, alpha, beta)
+        return tip_positions(tubes, alpha, beta) if tips_fn is None else tips_fn(alpha, beta)
     if sampler == "workspace":
-        return workspace_uniform_goals(tubes, count, rng)
+        return workspace_uniform_goals(tubes, count, rng, tips_fn=tips_fn)
     raise ValueError(f"goal_sampler: must be one of {list(GOAL_SAMPLERS)}, got {sampler!r}")

@@ -25,17 +25,23 @@ from ctr_sim.env import BatchedCtrReach
 from ctr_sim.mdp import goal_errors_m
 
 
-def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: int | None, goal_sampler: str = "joint") -> BatchedCtrReach:
+def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: int | None, goal_sampler: str = "joint",
+                 plant: str = "dominant_stiffness") -> BatchedCtrReach:
     """A batched env holding the held-out start joints and goals of ``seed``.
 
     ``goal_sampler="joint"`` keeps the env's own joint-uniform goals; ``"workspace"`` replaces them
     with goals uniform over the reachable volume (:mod:`ctr_policy.evaluation.goal_sampling`) drawn from a
-    generator of their own, so the start joints are the same for both samplers.
+    generator of their own, so the start joints are the same for both samplers. ``plant`` is the
+    robot's kinematic model (:mod:`ctr_sim.plants`); goals are tips of that plant, so every goal is
+    reachable by the robot being scored (workspace goals on the Cosserat plant: the rejection sampler
+    of :mod:`ctr_sim.goal_sampling` on the plant's own tips).
     """
-    env = BatchedCtrReach(tubes, num_envs=goals, step_preset=step_preset, max_episode_steps=episode_steps, seed=seed, full_reset=True)
+    env = BatchedCtrReach(tubes, num_envs=goals, step_preset=step_preset, max_episode_steps=episode_steps, seed=seed, full_reset=True,
+                          plant=plant)
     env.reset()
     if goal_sampler != "joint":
-        env.goal_m = sample_goals(goal_sampler, env.tubes, goals, np.random.default_rng([seed, 2]))
+        env.goal_m = sample_goals(goal_sampler, env.tubes, goals, np.random.default_rng([seed, 2]),
+                                  **({} if plant == "dominant_stiffness" else {"tips_fn": env.plant_model.tip_positions}))
     return env
 
 
@@ -50,12 +56,18 @@ class Disturbance:
             first K steps apply nothing).
         drop_rate: probability that a command is lost (the robot holds still that step).
         seed: seed of the noise and drop draws (apart from the held-out set's).
+        joint_noise_rad: standard deviation (rad) of Gaussian encoder noise on the rotations the
+            controller sees (the observation's cos / sin alpha_i); the robot moves from its true joints.
+        deadband: actuator dead band as a fraction of the step limit: a command entry with
+            |a| < deadband moves nothing (a stick-slip actuator, or backlash taken up by small reversals).
     """
 
     tip_noise_m: float = 0.0
     command_delay_steps: int = 0
     drop_rate: float = 0.0
     seed: int = 0
+    joint_noise_rad: float = 0.0
+    deadband: float = 0.0
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.tip_noise_m) and self.tip_noise_m >= 0.0):
@@ -64,6 +76,10 @@ class Disturbance:
             raise ValueError(f"command_delay_steps: must be >= 0, got {self.command_delay_steps!r}")
         if not 0.0 <= self.drop_rate < 1.0:
             raise ValueError(f"drop_rate: must lie in [0, 1), got {self.drop_rate!r}")
+        if not (np.isfinite(self.joint_noise_rad) and 0.0 <= self.joint_noise_rad <= np.pi):
+            raise ValueError(f"joint_noise_rad: must be a finite standard deviation in [0, pi] rad, got {self.joint_noise_rad!r}")
+        if not (np.isfinite(self.deadband) and 0.0 <= self.deadband < 1.0):
+            raise ValueError(f"deadband: must lie in [0, 1) (a fraction of the step limit), got {self.deadband!r}")
 
 
 @dataclass(frozen=True)
@@ -95,6 +111,7 @@ def evaluate_actions(
     goal_sampler: str = "joint",
     disturbance: Disturbance | None = None,
     stop_rule: StopRule | None = None,
+    plant: str = "dominant_stiffness",
 ) -> dict:
     """Run a controller on the held-out set; success rates and final-error statistics (mm).
 
@@ -106,9 +123,9 @@ def evaluate_actions(
     disturbance = disturbance or Disturbance()
     stop_rule = stop_rule or StopRule()
     controller = as_controller(act)
-    stop_error_mm, steps_to_stop = rollout(controller, held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler), tolerance_m,
-                                           stop_on_success=True, disturbance=disturbance, stop_rule=stop_rule)
-    env = held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler)
+    stop_error_mm, steps_to_stop = rollout(controller, held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler, plant),
+                                           tolerance_m, stop_on_success=True, disturbance=disturbance, stop_rule=stop_rule)
+    env = held_out_env(tubes, goals, seed, step_preset, episode_steps, goal_sampler, plant)
     held_error_mm, _ = rollout(controller, env, tolerance_m, stop_on_success=False, disturbance=disturbance)
     reached = stop_error_mm <= tolerance_m * 1e3
     # Eq. 9 summed over the paper's episode (it ends at the first success): -1 for every command
@@ -136,6 +153,8 @@ def evaluate_actions(
         "tip_noise_mm": float(disturbance.tip_noise_m * 1e3),
         "command_delay_steps": int(disturbance.command_delay_steps),
         "drop_rate": float(disturbance.drop_rate),
+        **({"plant": plant, "joint_noise_deg": float(np.degrees(disturbance.joint_noise_rad)), "deadband": float(disturbance.deadband)}
+           if (plant != "dominant_stiffness" or disturbance.joint_noise_rad or disturbance.deadband) else {}),
         "stop_window": int(stop_rule.window),
         "stop_dwell_steps": int(stop_rule.dwell_steps),
         "mean_return": float(np.mean(returns)),
@@ -187,6 +206,10 @@ def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool
             tip_path_m.append(env.tip_m.copy())
         if measured is not env.tip_m:
             obs["observation"][:, -3:] = measured
+        if disturbance.joint_noise_rad > 0.0:
+            seen = env.alpha_rad + rng.normal(0.0, disturbance.joint_noise_rad, env.alpha_rad.shape)
+            obs["observation"][:, 0 : 3 * env.n_tubes : 3] = np.cos(seen)
+            obs["observation"][:, 1 : 3 * env.n_tubes : 3] = np.sin(seen)
         action = controller.act(obs["observation"], obs["desired_goal"])
         action[stopped] = 0.0  # a stopped episode: the robot holds still
         if disturbance.drop_rate > 0.0:
@@ -195,6 +218,8 @@ def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool
             pending.append(action)
             action = pending.popleft()
             action[stopped] = 0.0
+        if disturbance.deadband > 0.0:
+            action = np.where(np.abs(action) < disturbance.deadband, 0.0, action)
         obs, *_ = env.step(action)
     if stop_on_success:
         newly = ~stopped & within(measure())
