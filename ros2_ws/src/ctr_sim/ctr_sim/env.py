@@ -121,7 +121,9 @@ class BatchedCtrReach:
         self.workspace_goal_fraction = fraction = float(fraction)
         # The pool is drawn from its own stream of the seed, so it is the same after a resume; the
         # draws from it use np_random (checkpointed). It is of the nominal tubes.
-        self._workspace_pool = (WorkspaceGoalPool(self.tubes, np.random.default_rng(None if seed is None else [seed, WORKSPACE_POOL_STREAM]))
+        self._workspace_pool = (WorkspaceGoalPool(self.tubes, np.random.default_rng(None if seed is None else [seed, WORKSPACE_POOL_STREAM]),
+                                                  **({} if self.plant == DOMINANT_STIFFNESS else
+                                                     {"tips_fn": make_plant(self.tubes, self.plant).tip_positions}))
                                 if fraction > 0.0 else None)
 
     @property

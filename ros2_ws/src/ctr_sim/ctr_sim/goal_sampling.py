@@ -111,12 +111,14 @@ class WorkspaceGoalPool:
     the caller's generator, so a training env's goal stream stays in the generator it checkpoints.
     """
 
-    def __init__(self, tubes: TubeSet | str, pool_rng: np.random.Generator, pool_size: int = DEFAULT_POOL_SIZE,
-                 voxel_m: float = DEFAULT_VOXEL_M, min_count: int = DEFAULT_MIN_COUNT) -> None:
+    def __init__(self, tubes: TubeSet | str, pool_rng: np.random.Generator, pool_size: int | None = None,
+                 voxel_m: float = DEFAULT_VOXEL_M, min_count: int = DEFAULT_MIN_COUNT, tips_fn=None) -> None:
         self.tubes = resolve_tubes(tubes)
+        if pool_size is None:  # a plant whose tips cost a solve each gets the smaller pool
+            pool_size = DEFAULT_POOL_SIZE if tips_fn is None else SOLVED_PLANT_POOL_SIZE
         if int(pool_size) < 1:
             raise ValueError(f"pool_size: must be >= 1, got {pool_size!r}")
-        self.pool_m = _joint_uniform_pool(self.tubes, pool_rng, int(pool_size))
+        self.pool_m = _joint_uniform_pool(self.tubes, pool_rng, int(pool_size), tips_fn)
         weight = workspace_weights(self.pool_m, voxel_m, min_count)
         if not np.any(weight > 0.0):
             raise ValueError(f"pool_size: no voxel of {voxel_m} m holds {min_count} of the {pool_size} pool tips; raise pool_size")

@@ -79,6 +79,7 @@ class DomainRandomization:
     length_offset_m: float = 0.0
     tip_noise_m: float = 0.0
     command_delay_steps: int = 0
+    manufacturing_error: float = 0.0
 
     def __post_init__(self) -> None:
         if not (_is_real(self.curvature_scale_range) and 0.0 <= self.curvature_scale_range < 1.0):
@@ -90,11 +91,14 @@ class DomainRandomization:
         if not (isinstance(self.command_delay_steps, numbers.Integral) and not isinstance(self.command_delay_steps, bool)
                 and self.command_delay_steps >= 0):
             raise ValueError(f"command_delay_steps: must be an integer >= 0, got {self.command_delay_steps!r}")
+        if not (_is_real(self.manufacturing_error) and 0.0 <= self.manufacturing_error < 0.5):
+            raise ValueError(f"manufacturing_error: must be a finite value in [0, 0.5), got {self.manufacturing_error!r}")
 
     @property
     def enabled(self) -> bool:
         """Whether anything is randomised."""
-        return bool(self.curvature_scale_range or self.length_offset_m or self.tip_noise_m or self.command_delay_steps)
+        return bool(self.curvature_scale_range or self.length_offset_m or self.tip_noise_m or self.command_delay_steps
+                    or self.manufacturing_error)
 
     def check_plant(self, tubes: TubeSet, episode_steps: int) -> None:
         """Raise ``ValueError`` naming the field when the settings do not fit ``tubes`` / the episode length."""
@@ -118,10 +122,13 @@ class RandomizedCtrReach(BatchedCtrReach):
 
     def __init__(self, tubes, randomization: DomainRandomization, num_envs: int = 1, step_preset: str = "release",
                  max_episode_steps: int | None = None, goal_tolerance_m: float = 1.0e-3, full_reset: bool = False,
-                 terminate_on_success: bool = False, seed: int | None = None, workspace_goal_fraction: float = 0.0) -> None:
+                 terminate_on_success: bool = False, seed: int | None = None, workspace_goal_fraction: float = 0.0,
+                 plant: str = "dominant_stiffness") -> None:
         super().__init__(tubes, num_envs=num_envs, step_preset=step_preset, max_episode_steps=max_episode_steps,
                          goal_tolerance_m=goal_tolerance_m, full_reset=full_reset, terminate_on_success=terminate_on_success, seed=seed,
-                         workspace_goal_fraction=workspace_goal_fraction)
+                         workspace_goal_fraction=workspace_goal_fraction, plant=plant)
+        if randomization.manufacturing_error and plant != "cosserat":
+            raise ValueError("manufacturing_error: perturbs diameters and moduli, which only the cosserat plant uses")
         if not isinstance(randomization, DomainRandomization):
             raise ValueError(f"randomization: must be a DomainRandomization, got {type(randomization).__name__}")
         randomization.check_plant(self.tubes, self.max_episode_steps)
@@ -139,6 +146,7 @@ class RandomizedCtrReach(BatchedCtrReach):
         self.curvature_scales = np.ones(self.n_tubes)
         self.length_offsets_m = np.zeros(self.n_tubes)
         self.command_delay_steps = 0
+        self.manufacture_seed = -1  # the seed of the current manufacturing-error draw (-1: none)
         self._pending: deque = deque()
 
     @property
@@ -152,15 +160,23 @@ class RandomizedCtrReach(BatchedCtrReach):
         s, d = r.curvature_scale_range, r.length_offset_m
         scales = 1.0 + rng.uniform(-s, s, n) if s > 0.0 else np.ones(n)
         offsets_m = rng.uniform(-d, d, n) if d > 0.0 else np.zeros(n)
-        self._use_plant(scales, offsets_m, int(rng.integers(0, r.command_delay_steps + 1)) if r.command_delay_steps else 0)
+        delay = int(rng.integers(0, r.command_delay_steps + 1)) if r.command_delay_steps else 0
+        manufacture_seed = int(rng.integers(0, 2**31)) if r.manufacturing_error else -1
+        self._use_plant(scales, offsets_m, delay, manufacture_seed)
 
-    def _use_plant(self, curvature_scales: np.ndarray, length_offsets_m: np.ndarray, command_delay_steps: int) -> None:
+    def _use_plant(self, curvature_scales: np.ndarray, length_offsets_m: np.ndarray, command_delay_steps: int,
+                   manufacture_seed: int = -1) -> None:
         """Make the given draw the current plant (tubes and delay), with no command pending."""
         r = self.randomization
         self.curvature_scales = np.asarray(curvature_scales, dtype=float).reshape(self.n_tubes)
         self.length_offsets_m = np.asarray(length_offsets_m, dtype=float).reshape(self.n_tubes)
         randomized = r.curvature_scale_range > 0.0 or r.length_offset_m > 0.0
         self._plant = scaled_tubes(self.tubes, self.curvature_scales, self.length_offsets_m) if randomized else self.tubes
+        self.manufacture_seed = int(manufacture_seed)
+        if self.manufacture_seed >= 0:
+            from ctr_sim.plants import manufactured_tubes, with_preset_mechanics
+
+            self._plant = manufactured_tubes(with_preset_mechanics(self._plant), r.manufacturing_error, self.manufacture_seed)
         self.command_delay_steps = int(command_delay_steps)
         self._pending = deque(np.zeros((self.command_delay_steps, self.num_envs, self.action_dim)))
 
@@ -193,11 +209,11 @@ class RandomizedCtrReach(BatchedCtrReach):
         commands are not kept: checkpoints are written between episode batches, where they are dropped)."""
         return json.dumps({"generators": {name: g.bit_generator.state for name, g in self.randomization_generators.items()},
                            "curvature_scales": self.curvature_scales.tolist(), "length_offsets_m": self.length_offsets_m.tolist(),
-                           "command_delay_steps": self.command_delay_steps})
+                           "command_delay_steps": self.command_delay_steps, "manufacture_seed": self.manufacture_seed})
 
     def load_randomization_state(self, text: str) -> None:
         """Restore :meth:`randomization_state`'s output: the same next draws and the same current plant."""
         data = json.loads(text)
         for name, saved in data["generators"].items():
             self.randomization_generators[name].bit_generator.state = saved
-        self._use_plant(data["curvature_scales"], data["length_offsets_m"], data["command_delay_steps"])
+        self._use_plant(data["curvature_scales"], data["length_offsets_m"], data["command_delay_steps"], data.get("manufacture_seed", -1))

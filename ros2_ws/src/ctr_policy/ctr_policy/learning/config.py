@@ -66,6 +66,8 @@ class TrainConfig:
     dr_length_offset_mm: float = _f(0.0, "domain randomisation: every tube's length plus its own U[-d, d] draw per episode batch (mm; 0 = off; at most half the smallest length gap or curved length of the tubes)")
     dr_tip_noise_mm: float = _f(0.0, "domain randomisation: std of Gaussian noise per axis on the tip in the policy's observation; rewards and HER goals stay on the true tip (mm; 0 = off)")
     dr_command_delay_steps: int = _f(0, "domain randomisation: each episode batch's commands reach the robot k steps late, k drawn from 0..this (steps; 0 = off; less than the episode length)")
+    plant: str = _f("dominant_stiffness", "the simulated robot's kinematic model: dominant_stiffness (the paper's) or cosserat (torsionally compliant; needs tube mechanics, ctr_sim.cosserat); training and its evaluations use it")
+    dr_manufacturing_error: float = _f(0.0, "domain randomisation on the cosserat plant: each episode batch's robot has every tube's diameters, E, G and curvature times its own U[1 - f, 1 + f] draw (0 = off; ctr_sim.plants.manufactured_tubes)")
     eval_interval: int = _f(25_000, "environment steps between evaluations")
     eval_goals: int = _f(500, "held-out evaluation goals")
     eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
@@ -99,7 +101,8 @@ class TrainConfig:
         from ctr_sim.randomization import DomainRandomization
 
         return DomainRandomization(curvature_scale_range=self.dr_curvature_scale, length_offset_m=self.dr_length_offset_mm * 1e-3,
-                                   tip_noise_m=self.dr_tip_noise_mm * 1e-3, command_delay_steps=self.dr_command_delay_steps)
+                                   tip_noise_m=self.dr_tip_noise_mm * 1e-3, command_delay_steps=self.dr_command_delay_steps,
+                                   manufacturing_error=self.dr_manufacturing_error)
 
     def run_name(self) -> str:
         tubes = self.tubes.replace("/", "_").replace(".yaml", "")
@@ -134,6 +137,7 @@ _INTERVALS = {  # name: (low, high, low inclusive, high inclusive)
     "random_eps": (0.0, 1.0, True, True), "gamma": (0.0, 1.0, False, True), "tau": (0.0, 1.0, False, True),
     "tolerance_decay_fraction": (0.0, 1.0, False, True), "policy_average_tau": (0.0, 1.0, True, False),
     "dr_curvature_scale": (0.0, 1.0, True, False), "workspace_goal_fraction": (0.0, 1.0, True, True),
+    "dr_manufacturing_error": (0.0, 0.5, True, False),
 }
 
 
@@ -170,7 +174,8 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
     from ctr_sim.limits import STEP_PRESETS_M
 
     c, problems = config, {}
-    for name, choices in (("noise_type", NOISE_TYPES), ("tolerance_schedule", SCHEDULE_KINDS), ("step_preset", tuple(STEP_PRESETS_M))):
+    for name, choices in (("noise_type", NOISE_TYPES), ("tolerance_schedule", SCHEDULE_KINDS), ("step_preset", tuple(STEP_PRESETS_M)),
+                          ("plant", ("dominant_stiffness", "cosserat"))):
         if getattr(c, name) not in choices:
             problems[name] = f"must be one of {', '.join(choices)}, got {getattr(c, name)!r}"
     for name, minimum in _INT_MINIMUM.items():

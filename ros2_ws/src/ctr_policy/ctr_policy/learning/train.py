@@ -90,6 +90,8 @@ def simulated_env(c: TrainConfig) -> BatchedCtrReach:
     :class:`ctr_sim.randomization.RandomizedCtrReach` (a new perturbed plant every episode batch)."""
     kwargs = {"num_envs": c.num_envs, "step_preset": c.step_preset, "max_episode_steps": c.episode_steps or None, "seed": c.seed,
               "workspace_goal_fraction": c.workspace_goal_fraction}
+    if c.plant != "dominant_stiffness":
+        kwargs["plant"] = c.plant
     randomization = c.domain_randomization()
     if randomization.enabled:
         return RandomizedCtrReach(c.tubes, randomization, **kwargs)
@@ -248,6 +250,7 @@ class Trainer:
         return evaluate_actions(
             lambda obs, goal: self.agent.act(obs, goal, actor=actor), self.env.tubes, goals=c.eval_goals, seed=c.eval_seed,
             tolerance_m=c.eval_tolerance_mm * 1e-3, step_preset=c.step_preset, episode_steps=self.env.max_episode_steps,
+            **({"plant": c.plant} if c.plant != "dominant_stiffness" else {}),
         )
 
     # --------------------------------------------------------------- persistence
@@ -256,6 +259,7 @@ class Trainer:
         return policy_payload(
             self.agent.features, self.agent.policy_actor, env.tubes.to_dict(),
             {"step_preset": env.step_preset, "episode_steps": env.max_episode_steps,
+             **({"plant": self.config.plant} if self.config.plant != "dominant_stiffness" else {}),
              "rotation_step_rad": env.limits.rotation_rad, "extension_step_m": env.limits.extension_m},
             self.settings.hidden_sizes, self.settings.layer_norm,
             extra={"config": dataclasses.asdict(self.config), "env_steps": self.env_steps, "evaluation": evaluation or {}},
