@@ -381,9 +381,21 @@ def _shape(v, alpha, beta, lengths, straights, kappa, k_bend, gj, step_m, n_poin
                 next_point += 1
             s = s_new
     r = 2 * n
+    # RK4 keeps R orthonormal only to its truncation error: re-orthonormalise (Gram-Schmidt from the
+    # tangent z, which the tip position's integration used)
+    zx, zy, zz = y[r + 2], y[r + 5], y[r + 8]
+    norm = math.sqrt(zx * zx + zy * zy + zz * zz)
+    zx, zy, zz = zx / norm, zy / norm, zz / norm
+    xx, xy, xz = y[r + 0], y[r + 3], y[r + 6]
+    dot = xx * zx + xy * zy + xz * zz
+    xx, xy, xz = xx - dot * zx, xy - dot * zy, xz - dot * zz
+    norm = math.sqrt(xx * xx + xy * xy + xz * xz)
+    xx, xy, xz = xx / norm, xy / norm, xz / norm
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
+    frame_out[0, 0], frame_out[1, 0], frame_out[2, 0] = xx, xy, xz
+    frame_out[0, 1], frame_out[1, 1], frame_out[2, 1] = yx, yy, yz
+    frame_out[0, 2], frame_out[1, 2], frame_out[2, 2] = zx, zy, zz
     for row in range(3):
-        for col in range(3):
-            frame_out[row, col] = y[r + 3 * row + col]
         frame_out[row, 3] = y[r + 9 + row]
     frame_out[3, 0] = 0.0
     frame_out[3, 1] = 0.0
