@@ -176,6 +176,9 @@ def default_initial_joints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
 
 SIM_NODE_PARAMETERS = {
     "tubes": NodeParameter("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", "str", read_only=True),
+    "model": NodeParameter("dominant_stiffness", "kinematic model of the simulated robot: 'dominant_stiffness' (the paper's) or "
+                           "'cosserat' (torsionally compliant, ctr_sim.cosserat; needs tube mechanics); read-only", "str",
+                           choices=("dominant_stiffness", "cosserat"), read_only=True),
     "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.0, high=10000.0, low_open=True),
     "backbone_rate_hz": NodeParameter(10.0, "publication rate of the backbone Path (Hz); 0 disables it", unit="Hz", low=0.0, high=1000.0,
                                       note="(0 disables the backbone)"),

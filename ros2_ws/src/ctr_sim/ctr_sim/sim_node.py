@@ -101,6 +101,16 @@ class SimNode(Node):
             self.tubes = kinematics.resolve_tubes(self._param("tubes"))
         except kinematics.TubeSetError as exc:
             raise ValueError(f"tubes: {exc}") from exc
+        self._plant = None  # the Cosserat plant (model:=cosserat); None: the dominant-stiffness functions
+        if self._param("model") == "cosserat":
+            from ctr_sim.plants import make_plant, with_preset_mechanics
+
+            try:
+                self.tubes = with_preset_mechanics(self.tubes)
+                self._plant = make_plant(self.tubes, "cosserat")
+            except kinematics.TubeSetError as exc:
+                raise ValueError(f"model: {exc}") from exc
+            self._plant_tracker = self._plant.tracker()  # warm start from the last state: the robot stays on its branch
         self.n_tubes = self.tubes.n_tubes
         problems = [p for p in (self._problem(n, self._param(n)) for n in list(PARAMETERS) + list(JOINT_PARAMETERS)) if p]
         if problems:
@@ -219,10 +229,14 @@ class SimNode(Node):
     # --- state --------------------------------------------------------------------------------
     def _set_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray) -> None:
         """Store joints (after wrapping and projection, so Eqs. 4 and 5 always hold) and the tip."""
-        self.rotation_rad = kinematics.wrap_angle_rad(np.asarray(rotation_rad, dtype=float))
-        self.extension_m = kinematics.project_extensions(self.tubes, np.asarray(extension_m, dtype=float))
+        rotation_rad = kinematics.wrap_angle_rad(np.asarray(rotation_rad, dtype=float))
+        extension_m = kinematics.project_extensions(self.tubes, np.asarray(extension_m, dtype=float))
         # One evaluation of Eqs. 10-11 gives the tip (tip_pose) and the tip frame (its orientation, TF).
-        self.tip_transform = kinematics.tip_frame(self.tubes, self.rotation_rad, self.extension_m)
+        if self._plant is None:
+            self.tip_transform = kinematics.tip_frame(self.tubes, rotation_rad, extension_m)
+        else:  # warm-started from the last state; a CosseratConvergenceError leaves the state as it was
+            self.tip_transform = self._plant_tracker.solve(rotation_rad, extension_m).frames.copy()
+        self.rotation_rad, self.extension_m = rotation_rad, extension_m
         self.tip_m = self.tip_transform[:3, 3].copy()
         quaternion = quaternion_xyzw(self.tip_transform)
         # The state messages are built once and updated in place (published synchronously, so a
@@ -269,9 +283,13 @@ class SimNode(Node):
         backbone_wanted = self._backbone_pub.get_subscription_count() > 0
         if not backbone_wanted and not self._vis.markers_wanted():
             return
-        points = kinematics.backbone_points(
-            self.tubes, self.rotation_rad, self.extension_m, points_per_section=BACKBONE_POINTS_PER_SECTION
-        )
+        if self._plant is None:
+            points = kinematics.backbone_points(
+                self.tubes, self.rotation_rad, self.extension_m, points_per_section=BACKBONE_POINTS_PER_SECTION
+            )
+        else:  # the solved base torsions of the current state: no second solve
+            points = self._plant.model.backbone_points(self.rotation_rad, self.extension_m, BACKBONE_POINTS_PER_SECTION,
+                                                       base_torsion_per_m=self._plant_tracker.guess)
         stamp = self.get_clock().now().to_msg()
         if backbone_wanted:
             if self._backbone_msg is None:
@@ -303,9 +321,14 @@ class SimNode(Node):
             return
         if check.clipped:
             self._warn(f"joint_delta clipped: {check.message}")
+        try:
+            self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
+        except ValueError as exc:  # the Cosserat plant did not converge: the robot stays where it was
+            self.commands_rejected += 1
+            self._warn(f"joint_delta rejected: {exc}")
+            return
         self._last_command_s = now_s
         self._holding_logged = False
-        self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
         self.commands_applied += 1
         self._publish_state(command=True)
 
@@ -349,7 +372,8 @@ class SimNode(Node):
 
     def _on_sample_goal(self, request: SampleGoal.Request, response: SampleGoal.Response):
         rotation, extension = kinematics.sample_joints(self.tubes, self._rng)
-        tip = kinematics.tip_positions(self.tubes, rotation[None], extension[None])[0]
+        tip = (kinematics.tip_positions(self.tubes, rotation[None], extension[None]) if self._plant is None
+               else self._plant.tip_positions(rotation[None], extension[None]))[0]
         response.success = True
         response.message = "sampled uniformly from the feasible joint space"
         response.goal.header.stamp = self.get_clock().now().to_msg()
