@@ -3,8 +3,8 @@
 # scored at 1 mm, and the same episodes scored at 0.5 mm: *_tol0.5.json).
 # Usage: bash benchmarks/precision_runs.sh SEED [GOALS] [TUBES...]   (after `source scripts/env.sh`)
 # Environment: POLICIES, the policy file per tube set with {tubes} for the name (default the shipped ones,
-#   ros2_ws/src/ctr_policy/policies/{tubes}.pt; the policies shipped until 2026-12-22: docs/training/{tubes}/policy.pt);
-#   OUT, the folder (default docs/precision); CONTROLLERS (default "policy jacobian policy+fine").
+#   ros2_ws/src/ctr_policy/policies/{tubes}.pt; the policies shipped until 2026-12-22: results/training/{tubes}/policy.pt);
+#   OUT, the folder (default results/precision); CONTROLLERS (default "policy jacobian policy+fine").
 set -euo pipefail
 seed=${1:?seed}; goals=${2:-1000}; shift 2 || true
 tubes=("${@:-paper2 paper3 paper4}"); [ $# -eq 0 ] && tubes=(paper2 paper3 paper4)

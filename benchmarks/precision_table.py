@@ -1,6 +1,6 @@
-"""Markdown tables of docs/precision.md from the evaluation JSONs in docs/precision/ (written by
+"""Markdown tables of docs/precision.md from the evaluation JSONs in results/precision/ (written by
 benchmarks/precision_runs.sh). Usage: python benchmarks/precision_table.py [SEED] [FOLDER]
-(FOLDER: another OUT of precision_runs.sh, e.g. docs/precision/release_2026-12-22)."""
+(FOLDER: another OUT of precision_runs.sh, e.g. results/precision/release_2026-12-22)."""
 
 import json
 import sys

@@ -12,12 +12,12 @@
 # Round 4 (issue #11): type 3 adapted its sigma only once every 10 episode batches (about 8 times
 # in a 100k run, by 1 % each: not adaptive at all); it now adapts once every 50 gradient updates as
 # stable-baselines. Its cells were retrained (the earlier ones are in
-# docs/results/budget100k/type3_legacy_adaptation/, `--param-adapt-updates 0` reproduces them), and
+# results/budget100k/type3_legacy_adaptation/, `--param-adapt-updates 0` reproduces them), and
 # seeds 2 and 3 of types 1-3 added; seeds 2 and 3 of utd1_50k (the >= 95 % within 50k target).
 # The tolerance curriculum follows the budget (decay over 0.6 x 100k). In-training evaluation:
 # 500 held-out goals of the eval seed every 10k steps, so the 50k figure is read from progress.csv.
 #   python -m ctr_policy.experiments run experiments/budget100k.yaml --workers 2
-#   python -m ctr_policy.experiments report experiments/budget100k.yaml --out docs/results/budget100k --only fig5 cells
+#   python -m ctr_policy.experiments report experiments/budget100k.yaml --out results/budget100k --only fig5 cells
 name: budget100k
 runs_dir: runs/grids
 base:

@@ -2,9 +2,10 @@
 # 3 tubes, after tubes2_100k's h256 block lifted 2 tubes' seed 2 from 95.0 to 99.1 % (held-out seed 7).
 # The recipe cells are budget100k's (same keys; copied, not retrained).
 #   python -m ctr_policy.experiments run experiments/h256_100k.yaml --workers 1
-#   python -m ctr_policy.experiments report experiments/h256_100k.yaml --out docs/results/h256_100k --only cells --goals 1000
-# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
-# copy docs/results/h256_100k/cells/* into runs/grids/h256_100k/cells/ first (finished cells are skipped).
+#   python -m ctr_policy.experiments report experiments/h256_100k.yaml --out results/h256_100k --only cells --goals 1000
+# results/h256_100k/cells keeps each cell's config, curve and summary; the policies the report re-evaluates
+# are in the history: `git checkout 56fa42c -- docs/results/h256_100k/cells`, then copy that folder's cells/* into
+# runs/grids/h256_100k/cells/ to redraw without training, or to resume or extend the grid (finished cells are skipped).
 name: h256_100k
 runs_dir: runs/grids
 base:

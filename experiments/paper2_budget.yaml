@@ -1,7 +1,7 @@
 # Where the 2-tube curves flatten: types 2 and 4 on 2 tubes, three seeds, 100k steps (the
 # paper_study grid's 50k left 2 tubes at about 70 %). Same options as paper_study otherwise.
 #   python -m ctr_policy.experiments run experiments/paper2_budget.yaml --workers 2
-#   python -m ctr_policy.experiments report experiments/paper2_budget.yaml --out docs/results/paper2_budget --only fig5 fig6 table3 cells
+#   python -m ctr_policy.experiments report experiments/paper2_budget.yaml --out results/paper2_budget --only fig5 fig6 table3 cells
 name: paper2_budget
 runs_dir: runs/grids
 base:

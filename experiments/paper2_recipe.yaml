@@ -3,7 +3,7 @@
 # follow-up of docs/RESULTS.md's Fig. 5 where the default recipe left 2 tubes at 52-78 %.
 # 50k steps and two seeds each (what one session's two cores allow).
 #   python -m ctr_policy.experiments run experiments/paper2_recipe.yaml --workers 2
-#   python -m ctr_policy.experiments report experiments/paper2_recipe.yaml --out docs/results/paper2_recipe --only fig5 fig6 table3 cells
+#   python -m ctr_policy.experiments report experiments/paper2_recipe.yaml --out results/paper2_recipe --only fig5 fig6 table3 cells
 name: paper2_recipe
 runs_dir: runs/grids
 base:

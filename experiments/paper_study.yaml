@@ -1,7 +1,7 @@
 # The paper's exploration study (types 1-4 of Eqs. 12-15 on the Table 1 tube sets) and the
 # tolerance-curriculum comparison its discussion proposes, three seeds per cell.
 #   python -m ctr_policy.experiments run experiments/paper_study.yaml --workers 2
-#   python -m ctr_policy.experiments report experiments/paper_study.yaml
+#   python -m ctr_policy.experiments report experiments/paper_study.yaml --out results/paper_study
 # Budget: 50k steps per cell, set by the 2-core machine (42 cells); docs/RESULTS.md says where the
 # curves stand at that budget. Everything not named here is TrainConfig's default.
 name: paper_study

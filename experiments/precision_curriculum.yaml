@@ -3,9 +3,10 @@
 # budget100k's recipe (base), 3 tubes, the exponential decay from 10 mm over 0.6 x 100k steps to the
 # final tolerance; `recipe` (1 mm) is budget100k's cell (same key, copied, not retrained).
 #   python -m ctr_policy.experiments run experiments/precision_curriculum.yaml --workers 1
-#   python -m ctr_policy.experiments report experiments/precision_curriculum.yaml --out docs/results/precision_curriculum --only cells --goals 1000
-# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
-# copy docs/results/precision_curriculum/cells/* into runs/grids/precision_curriculum/cells/ first (finished cells are skipped).
+#   python -m ctr_policy.experiments report experiments/precision_curriculum.yaml --out results/precision_curriculum --only cells --goals 1000
+# results/precision_curriculum/cells keeps each cell's config, curve and summary; the policies the report re-evaluates
+# are in the history: `git checkout 56fa42c -- docs/results/precision_curriculum/cells`, then copy that folder's cells/* into
+# runs/grids/precision_curriculum/cells/ to redraw without training, or to resume or extend the grid (finished cells are skipped).
 name: precision_curriculum
 runs_dir: runs/grids
 base:

@@ -4,9 +4,10 @@
 # (budget100k.yaml's base), screened on seeds 2 and 3 (the recipe's weaker seeds) first; the `recipe`
 # block's cells are budget100k's (same keys; copied into this grid's folder, not retrained).
 #   python -m ctr_policy.experiments run experiments/tubes2_100k.yaml --workers 2
-#   python -m ctr_policy.experiments report experiments/tubes2_100k.yaml --out docs/results/tubes2_100k --only cells --goals 1000
-# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
-# copy docs/results/tubes2_100k/cells/* into runs/grids/tubes2_100k/cells/ first (finished cells are skipped).
+#   python -m ctr_policy.experiments report experiments/tubes2_100k.yaml --out results/tubes2_100k --only cells --goals 1000
+# results/tubes2_100k/cells keeps each cell's config, curve and summary; the policies the report re-evaluates
+# are in the history: `git checkout 56fa42c -- docs/results/tubes2_100k/cells`, then copy that folder's cells/* into
+# runs/grids/tubes2_100k/cells/ to redraw without training, or to resume or extend the grid (finished cells are skipped).
 name: tubes2_100k
 runs_dir: runs/grids
 base:

@@ -5,11 +5,12 @@
 # 2026-12-22: type 2 seed 1 ran in the worker; type 2 seeds 2 and 3 were started by hand with the command the worker
 # writes into each cell.json (so they could run beside the workspace-goal grid); type 3 was trained later that day by two
 # workers of this grid (seed 1 resumed from the checkpoint its first run left at 40.8k steps). Results: docs/RESULTS.md,
-# docs/results/types_h256_100k/.
+# results/types_h256_100k/.
 #   python -m ctr_policy.experiments run experiments/types_h256_100k.yaml --workers 1
-#   python -m ctr_policy.experiments report experiments/types_h256_100k.yaml --out docs/results/types_h256_100k --only cells --goals 1000
-# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
-# copy docs/results/types_h256_100k/cells/* into runs/grids/types_h256_100k/cells/ first (finished cells are skipped).
+#   python -m ctr_policy.experiments report experiments/types_h256_100k.yaml --out results/types_h256_100k --only cells --goals 1000
+# results/types_h256_100k/cells keeps each cell's config, curve and summary; the policies the report re-evaluates
+# are in the history: `git checkout 56fa42c -- docs/results/types_h256_100k/cells`, then copy that folder's cells/* into
+# runs/grids/types_h256_100k/cells/ to redraw without training, or to resume or extend the grid (finished cells are skipped).
 name: types_h256_100k
 runs_dir: runs/grids
 base:

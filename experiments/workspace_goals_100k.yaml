@@ -4,9 +4,10 @@
 # on workspace-uniform goals (docs/precision.md). The `h256` cells are those of tubes2_100k (2 tubes) and
 # h256_100k (3 tubes): same keys; copied into this grid's folder, not retrained.
 #   python -m ctr_policy.experiments run experiments/workspace_goals_100k.yaml --workers 2
-#   python -m ctr_policy.experiments report experiments/workspace_goals_100k.yaml --out docs/results/workspace_goals_100k --only cells --goals 1000
-# From the committed cells (no training): add --runs-dir docs/results to the report; to resume or extend the grid,
-# copy docs/results/workspace_goals_100k/cells/* into runs/grids/workspace_goals_100k/cells/ first (finished cells are skipped).
+#   python -m ctr_policy.experiments report experiments/workspace_goals_100k.yaml --out results/workspace_goals_100k --only cells --goals 1000
+# results/workspace_goals_100k/cells keeps each cell's config, curve and summary; the policies the report re-evaluates
+# are in the history: `git checkout 56fa42c -- docs/results/workspace_goals_100k/cells`, then copy that folder's cells/* into
+# runs/grids/workspace_goals_100k/cells/ to redraw without training, or to resume or extend the grid (finished cells are skipped).
 name: workspace_goals_100k
 runs_dir: runs/grids
 base:
@@ -27,7 +28,7 @@ blocks:
       tubes: [paper2, paper3]
       seed: [1, 2, 3]
   ws05_128:  # 4 tubes at Table 2's 3 x 128 (the 4-tube recipe already meets >= 99 % at 100k there), against budget100k's
-    # paper4 recipe cells (same options but the goal share; not copied here: docs/results/budget100k/cells)
+    # paper4 recipe cells (same options but the goal share; not copied here: results/budget100k/cells)
     set:
       workspace_goal_fraction: 0.5
       hidden_sizes: "128,128,128"

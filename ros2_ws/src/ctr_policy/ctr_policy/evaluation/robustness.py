@@ -117,7 +117,7 @@ def main(argv=None) -> int:
     parser.add_argument("--drop-rates", type=float, nargs="*", default=[0.1])
     parser.add_argument("--stop-window", type=int, default=1, help="stop rule: mean of this many measured tips")
     parser.add_argument("--dwell-steps", type=int, default=1, help="stop rule: consecutive steps within tolerance")
-    parser.add_argument("--out", default="docs/robustness", help="folder for the JSON, markdown and PNG")
+    parser.add_argument("--out", default="results/robustness", help="folder for the JSON, markdown and PNG")
     args = parser.parse_args(argv)
     try:
         tubes = resolve_tubes(args.tubes)

@@ -3,7 +3,7 @@
     python -m ctr_policy.experiments run experiments/paper_study.yaml --workers 2
     python -m ctr_policy.experiments run GRID.yaml --workers 2 --storage postgresql://user@host/ctr   # on each machine
     python -m ctr_policy.experiments status GRID.yaml
-    python -m ctr_policy.experiments report GRID.yaml            # PNG + CSV into docs/results/
+    python -m ctr_policy.experiments report GRID.yaml            # PNG + CSV into results/
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     for name, text in (("run", "enqueue the grid's cells and train them with local workers"),
                        ("worker", "one worker: train queued cells until none is left (what run starts)"),
                        ("status", "a line per cell: steps trained, budget, final success rate"),
-                       ("report", "figures and tables of the grid into docs/results/")):
+                       ("report", "figures and tables of the grid into results/")):
         p = sub.add_parser(name, help=text)
         p.add_argument("grid", help="grid YAML file")
         p.add_argument("--runs-dir", default="", help="folder of the grid's cells (default: the grid's runs_dir, else runs/grids)")
@@ -34,7 +34,7 @@ def main(argv=None) -> int:
         if name == "worker":
             p.add_argument("--name", default="", help="worker name recorded on its trials")
         if name == "report":
-            p.add_argument("--out", default="docs/results", help="folder for PNG and CSV files")
+            p.add_argument("--out", default="results", help="folder for PNG and CSV files")
             p.add_argument("--goals", type=int, default=500, help="held-out goals per final evaluation")
             p.add_argument("--only", nargs="*", default=None, help="figures to draw (default: all)")
     args = parser.parse_args(argv)

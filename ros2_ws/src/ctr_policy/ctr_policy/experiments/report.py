@@ -1,6 +1,6 @@
 """``experiments report GRID.yaml``: every figure and table of the paper's study from a trained grid.
 
-Writes PNG + CSV into ``--out`` (default ``docs/results/``):
+Writes PNG + CSV into ``--out`` (default ``results/``):
 
 * ``fig3_goal_sampling``: 10,000 joint-uniform goals against 10,000 workspace-uniform ones (the
   sampling bias of Fig. 3), per tube set;
