@@ -82,7 +82,7 @@ def test_node_parameter_rules_and_descriptors_come_from_one_table():
     assert "(0, 10000] Hz" in d.description
     count = NodeParameter(10, "count", "int", low=1, high=100)
     assert count.problem("n", 1.5).startswith("n: must be an integer") and count.problem("n", 0) and count.problem("n", 7) is None
-    assert count.descriptor("n").integer_range[0].to_value == 100 and not count.descriptor("n").dynamic_typing
+    assert count.descriptor("n").integer_range[0].to_value == 100 and count.descriptor("n").dynamic_typing
     choice = NodeParameter("clip", "policy", "str", choices=("clip", "reject"))
     assert choice.problem("p", "drop") == "p: must be one of ['clip', 'reject'], got 'drop'"
 

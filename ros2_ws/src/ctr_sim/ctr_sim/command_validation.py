@@ -7,7 +7,16 @@ A joint-delta command is one increment per tube: ``rotation_delta_rad`` (rad) an
 * each array must be empty (no change for that joint kind) or have one entry per tube;
   any other length rejects the whole command;
 * increments beyond the per-step limits are clipped to the limit (``policy='clip'``, the
-  default) or reject the whole command (``policy='reject'``).
+  default) or reject the whole command (``policy='reject'``);
+* an increment outside its physical range (``|rotation| > 2 pi`` rad, ``|extension| > 1 m``: longer
+  than any tube) rejects the whole command under either policy: it is a units or encoding error,
+  not a command that clipping could make sense of.
+
+Absolute joints (``set_joints``, ``initial_*``, :func:`validate_joints`) have a physical range too:
+``|rotation| <= 2 pi`` rad (one turn either way; inside it, rotations are wrapped to (-pi, pi]) and
+``|extension| <=`` the longest tube's length (m). Outside it the request is refused: 1e308 rad used
+to be answered "applied" with a meaningless wrapped angle, and degrees sent as radians or
+millimetres as metres land there too.
 
 Per-step limits: the paper's text gives 5 degrees and 0.1 mm per step; the authors' released
 environments use 5 degrees and 1 mm. The limits are :class:`ctr_sim.limits.StepLimits` (default 5 degrees
@@ -31,6 +40,11 @@ from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.node_parameters import NodeParameter, problem
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
+# Each service's request queue (keep-last, reliable). rclpy's default of 10 lost 2460 of a burst of 2500
+# calls without a word (issue #34); a queued request costs ~100 bytes (benchmarks/service_burst.py).
+SERVICE_QUEUE_DEPTH = 5000
+MAX_ABS_ROTATION_RAD = 2.0 * math.pi  # physical range of an absolute rotation and of a rotation increment (rad)
+MAX_ABS_EXTENSION_DELTA_M = 1.0  # physical range of an extension increment (m): longer than any tube
 LIMIT_SLACK = 1.0 + 1e-12  # a value up to this factor over a per-step limit is within it (rounding of a limit-sized command)
 
 
@@ -79,6 +93,16 @@ def _as_array(values: Sequence[float], name: str, n_tubes: int, allow_empty: boo
     return arr
 
 
+def _outside_range(name: str, arr: np.ndarray, bound: float, unit: str, problems: list[str]) -> bool:
+    """Append a problem naming ``name[i]`` and return True when some ``|arr[i]| > bound``."""
+    beyond = np.abs(arr) > bound
+    if not beyond.any():
+        return False
+    i = int(np.flatnonzero(beyond)[0])
+    problems.append(f"{name}[{i}]: {arr[i]:.6g} {unit} is outside the physical range [{-bound:.6g}, {bound:.6g}] {unit}")
+    return True
+
+
 def _within_limits(rotation_delta_rad, extension_delta_m, n_tubes: int, limits: StepLimits) -> CommandCheck | None:
     """The usual command (n finite values each, all within the limits) accepted in Python floats,
     a fraction of the NumPy path's cost on n values; None for anything else, which the full rules
@@ -115,6 +139,9 @@ def validate_joint_delta(
     ext = _as_array(extension_delta_m, "extension_delta_m", n_tubes, True, problems)
     if rot is None or ext is None:
         return CommandCheck(False, problems=problems)
+    if (_outside_range("rotation_delta_rad", rot, MAX_ABS_ROTATION_RAD, "rad", problems)
+            or _outside_range("extension_delta_m", ext, MAX_ABS_EXTENSION_DELTA_M, "m", problems)):
+        return CommandCheck(False, problems=problems)
     clipped = False
     for name, arr, limit, unit in (
         ("rotation_delta_rad", rot, limits.rotation_rad, "rad"),
@@ -139,7 +166,8 @@ def validate_joints(
 ) -> CommandCheck:
     """Check absolute joints (a set-joints request or an initial configuration).
 
-    Rotations are wrapped to (-pi, pi]; extensions outside the constraints of Eqs. 4 and 5 are
+    Values outside the physical range (module docstring) are refused. Rotations are wrapped to
+    (-pi, pi]; extensions outside the constraints of Eqs. 4 and 5 are
     projected onto them (``policy='clip'``) or rejected (``policy='reject'``).
     """
     if policy not in OVER_LIMIT_POLICIES:
@@ -149,6 +177,9 @@ def validate_joints(
     rot = _as_array(rotation_rad, "rotation_rad", n, False, problems)
     ext = _as_array(extension_m, "extension_m", n, False, problems)
     if rot is None or ext is None:
+        return CommandCheck(False, problems=problems)
+    if (_outside_range("rotation_rad", rot, MAX_ABS_ROTATION_RAD, "rad", problems)
+            or _outside_range("extension_m", ext, float(max(tubes.lengths_m)), "m", problems)):
         return CommandCheck(False, problems=problems)
     rot = wrap_angle_rad(rot)
     clipped = False
@@ -184,12 +215,15 @@ SIM_NODE_PARAMETERS = {
     "max_extension_step_m": NodeParameter(DEFAULT_LIMITS.extension_m, "per-command extension limit per tube (m); paper text 0.1 mm, "
                                           "released envs 1 mm", unit="m", low=0.0, high=0.1, low_open=True),
     "command_timeout_s": NodeParameter(0.5, "commands stamped earlier than this are stale (s); 0 = no check", unit="s", low=0.0,
-                                       note="(0 = no stale check)"),
+                                       high=3600.0, note="(0 = no stale check)"),
     "over_limit_policy": NodeParameter("clip", "'clip' (clip to the limits, warn) or 'reject' (drop the command, warn)", "str",
                                        choices=OVER_LIMIT_POLICIES),
-    "seed": NodeParameter(0, "seed of the RNG used by sample_goal and reset_robot(randomize)", "int", low=0),
+    "seed": NodeParameter(0, "seed of the RNG used by sample_goal and reset_robot(randomize)", "int", low=0, high=2**63 - 1),
     "state_qos": NodeParameter("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", "str",
                                choices=("reliable", "sensor_data"), read_only=True),
+    "service_queue_depth": NodeParameter(SERVICE_QUEUE_DEPTH, "requests each service (reset_robot, set_joints, sample_goal) "
+                                         "holds unanswered; a burst beyond it loses its oldest requests in DDS (docs/faults.md); "
+                                         "read-only", "int", low=1, high=100_000, read_only=True),
     "executor": EXECUTOR_PARAMETER,
     "realtime_priority": REALTIME_PRIORITY_PARAMETER,
 }

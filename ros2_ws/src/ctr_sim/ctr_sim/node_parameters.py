@@ -5,7 +5,8 @@ Each node (sim_node, policy_node, trainer_node) declares its parameters from a t
 ``set_parameters``) with :func:`problem`, so the declared descriptor, the ``--help`` text and
 the check are one definition. Numeric bounds become rclpy range descriptors
 (``FloatingPointRange`` / ``IntegerRange``), which tools like rqt_reconfigure and Foxglove show
-and rclpy enforces; an open bound (e.g. ``> 0``) is checked here as well, since rclpy's ranges
+and rclpy enforces; the type is checked here (the descriptors are dynamically typed, so a wrong type
+gets a message naming the parameter instead of rclpy's nameless "Wrong parameter type"); an open bound (e.g. ``> 0``) is checked here as well, since rclpy's ranges
 are closed. ROS-free except :meth:`NodeParameter.descriptor` (rcl_interfaces, imported there).
 """
 
@@ -78,8 +79,10 @@ class NodeParameter:
             text += f" [{self.range_text()}{(' ' + self.unit) if self.unit else ''}]"
         if self.choices:
             text += f" (one of {', '.join(map(str, self.choices))})"
-        d = ParameterDescriptor(name=name, description=text, read_only=self.read_only,
-                                dynamic_typing=self.kind in ("float", "any"))
+        # Dynamically typed, every kind: rclpy's own type check answers "Wrong parameter type,
+        # expected 'Type.INTEGER' got 'Type.DOUBLE'" without the parameter's name, and it runs
+        # before the node's callback; :meth:`problem` checks the type itself, naming the parameter.
+        d = ParameterDescriptor(name=name, description=text, read_only=self.read_only, dynamic_typing=True)
         if self.low is not None and self.high is not None:
             if self.kind == "float":
                 d.floating_point_range = [FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)]

@@ -7,6 +7,7 @@ the order rotation_1..rotation_n, extension_1..extension_n.
 from __future__ import annotations
 
 import functools
+import re
 from typing import Sequence
 
 import numpy as np
@@ -43,10 +44,35 @@ def joint_state_msg(stamp, rotation_rad: Sequence[float], extension_m: Sequence[
     return msg
 
 
+class JointSetMismatch(ValueError):
+    """A JointState that names the joints of another tube count than the reader's: the robot and
+    the reader (a policy for another tube set) do not match. Not a bad message that the next one may
+    fix: a controller refuses to drive such a robot (policy_node names both sides)."""
+
+    def __init__(self, message: str, state_tubes: int, expected_tubes: int):
+        super().__init__(message)
+        self.state_tubes, self.expected_tubes = state_tubes, expected_tubes
+
+
+def tube_count_of_names(names) -> int:
+    """The largest i of the ``tube_<i>_rotation`` / ``tube_<i>_extension`` joints in ``names`` (0: none)."""
+    count = 0
+    for name in names:
+        match = _TUBE_JOINT.fullmatch(name)
+        if match:
+            count = max(count, int(match.group(1)))
+    return count
+
+
+_TUBE_JOINT = re.compile(r"tube_(\d{1,4})_(?:rotation|extension)")
+
+
 def joints_from_joint_state(msg: JointState, n_tubes: int) -> tuple[np.ndarray, np.ndarray]:
     """(rotation_rad, extension_m) arrays of shape (n,) read by joint name from ``msg``.
 
-    Raises ValueError naming the missing joint when ``msg`` lacks one.
+    Raises :class:`JointSetMismatch` when ``msg`` names the joints of another tube count (its largest
+    ``tube_<i>_*`` is not tube n: a 4-tube robot read as a 2-tube one would otherwise pass), ValueError
+    when a joint is missing otherwise or the positions do not match the names. Other joints are ignored.
     """
     names = tuple(msg.name)
     position = msg.position
@@ -58,11 +84,16 @@ def joints_from_joint_state(msg: JointState, n_tubes: int) -> tuple[np.ndarray, 
 
 @functools.lru_cache(maxsize=64)  # a publisher sends the same name list every time; bounded for one that does not
 def _joint_order(names: tuple[str, ...], n_tubes: int) -> tuple[int, ...]:
-    """The index in ``names`` of each joint of :func:`joint_names`; ValueError naming a missing joint."""
+    """The index in ``names`` of each joint of :func:`joint_names`; JointSetMismatch naming both tube counts."""
     index = {name: i for i, name in enumerate(names)}
-    for name in joint_names(n_tubes):
-        if name not in index:
-            raise ValueError(f"name: joint {name!r} missing from joint_states")
+    missing = [name for name in joint_names(n_tubes) if name not in index]
+    state_tubes = tube_count_of_names(names)
+    if state_tubes != n_tubes:
+        what = f"joint {missing[0]!r} missing" if missing else f"joint 'tube_{state_tubes}_*' beyond tube {n_tubes}"
+        raise JointSetMismatch(
+            f"name: {what}: joint_states names the joints of {state_tubes} tubes, expected {n_tubes}", state_tubes, n_tubes)
+    if missing:  # the right tube count with a joint left out: a malformed message, not another robot
+        raise ValueError(f"name: joint {missing[0]!r} missing from joint_states")
     return tuple(index[name] for name in joint_names(n_tubes))
 
 

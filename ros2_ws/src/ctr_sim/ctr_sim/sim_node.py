@@ -124,9 +124,13 @@ class SimNode(Node):
         from ctr_sim.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
         self._vis = SimVisualization(self, self.tubes)
-        self.create_service(ResetRobot, "reset_robot", self._on_reset)
-        self.create_service(SetJoints, "set_joints", self._on_set_joints)
-        self.create_service(SampleGoal, "sample_goal", self._on_sample_goal)
+        requests = QoSProfile(depth=int(self._param("service_queue_depth")))  # a burst is queued, not dropped (issue #34)
+        self.create_service(ResetRobot, "reset_robot", self._on_reset, qos_profile=requests)
+        self.create_service(SetJoints, "set_joints", self._on_set_joints, qos_profile=requests)
+        self.create_service(SampleGoal, "sample_goal", self._on_sample_goal, qos_profile=requests)
+        from ctr_sim.graph_checks import DuplicateWatch  # a second driver of this robot's name or state: an error, once per change
+
+        self.duplicates = DuplicateWatch(self, ("joint_states", "tip_pose", "robot_state"))
 
         self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
         self._tip_msg = pose_stamped_msg(None, np.zeros(3))

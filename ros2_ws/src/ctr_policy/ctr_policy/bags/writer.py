@@ -28,6 +28,11 @@ class BagWriter:
     is a rosbag2 bag folder and :meth:`close` writes ``metadata.yaml`` there too. Chunks are zstd
     compressed (rosbag2 reads them); :meth:`flush` ends the chunk in progress so that what was
     written survives a crash. :meth:`flush` and :meth:`close` may be called any number of times.
+
+    A write that fails (a full disk) raises :class:`BagError` naming the file and the free space
+    (:func:`ctr_policy.storage.storage_error`), kept in :attr:`failed`: later writes raise it again,
+    and :meth:`close` still closes the file (no summary or footer can be written then; what was
+    flushed reads back after ``ctr bag reindex``) and raises it once more.
     """
 
     def __init__(self, path: str | Path, compression: str = "zstd", chunk_size: int = 1 << 20,
@@ -52,6 +57,7 @@ class BagWriter:
         self._start_ns: int | None = None
         self._end_ns = 0
         self.closed = False
+        self.failed: BagError | None = None
 
     # -- registration
     def add_topic(self, topic: str, type_name: str, qos_profiles: Sequence = ()) -> int:
@@ -99,7 +105,10 @@ class BagWriter:
             entry = self._topics.get(topic)
             if entry is None:
                 raise BagError(f"topic {topic!r}: not registered (call add_topic first)")
-            self._writer.add_message(entry["channel_id"], log_time_ns, bytes(data), publish_time_ns, sequence & 0xFFFFFFFF)
+            try:
+                self._writer.add_message(entry["channel_id"], log_time_ns, bytes(data), publish_time_ns, sequence & 0xFFFFFFFF)
+            except OSError as exc:  # a chunk that did not fit on the disk
+                raise self._fail(exc) from None
             entry["count"] += 1
             self._start_ns = log_time_ns if self._start_ns is None else min(self._start_ns, log_time_ns)
             self._end_ns = max(self._end_ns, log_time_ns)
@@ -115,14 +124,30 @@ class BagWriter:
 
     # -- lifetime
     def _check_open(self) -> None:
+        if self.failed is not None:
+            raise self.failed
         if self.closed:
             raise BagError(f"bag {str(self.path)!r}: already closed")
+
+    def _fail(self, exc: OSError) -> BagError:
+        """Record the first failed write (the bag takes no more messages) and return its error."""
+        from ctr_policy.storage import storage_error
+
+        if self.failed is None:
+            folder = self.path.parent if self.metadata_yaml else self.path
+            self.failed = BagError(f"bag: {storage_error(self.path, exc)}; what was flushed before reads back after "
+                                   f"`ctr bag reindex {folder}`")
+        return self.failed
 
     def flush(self) -> None:
         """End the chunk in progress and flush it to the file (no-op once closed)."""
         with self._lock:
             if not self.closed:
-                self._writer.flush()
+                self._check_open()
+                try:
+                    self._writer.flush()
+                except OSError as exc:
+                    raise self._fail(exc) from None
 
     def bag_metadata(self) -> dict:
         """rosbag2's ``BagMetadata`` (version 9) of what was written so far, as a dict."""
@@ -136,13 +161,24 @@ class BagWriter:
             if self.closed:
                 return
             try:
-                self._writer.add_metadata(ROSBAG2_METADATA_NAME, metadata_record(self.bag_metadata()))
-                self._writer.finish()
+                if self.failed is None:
+                    self._writer.add_metadata(ROSBAG2_METADATA_NAME, metadata_record(self.bag_metadata()))
+                    self._writer.finish()
+            except OSError as exc:
+                self._fail(exc)
             finally:
                 self.closed = True
-                self._file.close()
+                try:
+                    self._file.close()  # closes the descriptor even when its last flush fails
+                except OSError as exc:
+                    self._fail(exc)
+            if self.failed is not None:
+                raise self.failed
             if self.metadata_yaml:
-                write_metadata_yaml(self.path.parent, self.bag_metadata())
+                try:
+                    write_metadata_yaml(self.path.parent, self.bag_metadata())
+                except OSError as exc:
+                    raise self._fail(exc) from None
 
     def __enter__(self) -> "BagWriter":
         return self

@@ -11,7 +11,9 @@ fsynced), then ``manifest.json`` (size and sha256 of each file, and a sha256 of 
 name and swaps the ``current`` symlink in one ``rename``: a process killed at any point leaves
 either the previous unit or the new one current, never a mix (the failure this replaces: a kill
 between the two writes left ``replay.npz`` ahead of ``checkpoint.pt``, and repeated kills
-ratcheted it). Then older units and temporary files of interrupted saves are removed. The
+ratcheted it). Then older units and temporary files of interrupted saves are removed. A save that
+fails (a full disk: torch's ``basic_ios::clear: iostream error``) removes its ``.tmp`` folder at
+once and raises :class:`ctr_policy.storage.StorageError` naming the file; the previous unit stays current. The
 top-level names are relative symlinks through ``current``, so readers of ``<run>/checkpoint.pt``
 keep working. :func:`current_unit` verifies the manifest before a resume and raises
 :class:`CheckpointError` naming the file on any mismatch. A run folder of the earlier layout
@@ -26,6 +28,8 @@ import os
 import shutil
 from pathlib import Path
 from typing import Callable
+
+from ctr_policy.storage import is_write_failure, remove_quietly, storage_error
 
 CHECKPOINTS_DIR = "checkpoints"
 MANIFEST_FORMAT = "ctr_policy.checkpoint/1"
@@ -105,30 +109,49 @@ def save_unit(run_dir: str | Path, name: str, writers: dict[str, Callable[[Path]
     tmp = root / f"{final_name}.tmp"
     if tmp.exists():
         shutil.rmtree(tmp)
-    tmp.mkdir()
-    files = {}
-    for file_name, write in writers.items():
-        if file_name not in UNIT_FILES:
-            raise ValueError(f"checkpoint unit: unknown file {file_name!r}, expected one of {UNIT_FILES}")
-        path = tmp / file_name
-        write(path)
-        _fsync(path)
-        files[file_name] = {"size_bytes": path.stat().st_size, "sha256": sha256_of(path)}
-    manifest = {"format": MANIFEST_FORMAT, "files": files, "info": info or {}}
-    manifest["manifest_sha256"] = _manifest_digest(manifest)
-    (tmp / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
-    _fsync(tmp / MANIFEST)
-    _fsync(tmp)
-    os.rename(tmp, root / final_name)
-    _symlink_atomic(final_name, current_link)  # the commit point
+    path = tmp
+    try:
+        tmp.mkdir()
+        files = {}
+        for file_name, write in writers.items():
+            if file_name not in UNIT_FILES:
+                raise ValueError(f"checkpoint unit: unknown file {file_name!r}, expected one of {UNIT_FILES}")
+            path = tmp / file_name
+            write(path)
+            _fsync(path)
+            files[file_name] = {"size_bytes": path.stat().st_size, "sha256": sha256_of(path)}
+        manifest = {"format": MANIFEST_FORMAT, "files": files, "info": info or {}}
+        manifest["manifest_sha256"] = _manifest_digest(manifest)
+        path = tmp / MANIFEST
+        path.write_text(json.dumps(manifest, indent=2) + "\n")
+        _fsync(tmp / MANIFEST)
+        _fsync(tmp)
+        path = root / final_name
+        os.rename(tmp, root / final_name)
+        path = current_link
+        _symlink_atomic(final_name, current_link)  # the commit point
+    except BaseException as exc:
+        # Nothing half-written is kept (a full disk stays full otherwise); the previous unit stays current.
+        remove_quietly(tmp)
+        if not (current_link.is_symlink() and os.readlink(current_link) == final_name):
+            remove_quietly(root / final_name)
+        for leftover in root.glob("*.link.tmp"):
+            remove_quietly(leftover)
+        if is_write_failure(exc):
+            raise storage_error(path, exc) from None
+        raise
     _fsync(root)
-    for file_name in files:
-        link = run_dir / file_name
-        target = f"{CHECKPOINTS_DIR}/{CURRENT}/{file_name}"
-        if not (link.is_symlink() and os.readlink(link) == target):
-            _symlink_atomic(target, link)
-    _fsync(run_dir)
-    remove_temporaries(run_dir)
+    try:
+        for file_name in files:
+            link = run_dir / file_name
+            target = f"{CHECKPOINTS_DIR}/{CURRENT}/{file_name}"
+            if not (link.is_symlink() and os.readlink(link) == target):
+                _symlink_atomic(target, link)
+        _fsync(run_dir)
+    except OSError as exc:  # after the commit point: the unit is current, its top-level link is not
+        raise storage_error(run_dir / file_name, exc, "linking") from None
+    finally:
+        remove_temporaries(run_dir)
     return root / final_name
 
 

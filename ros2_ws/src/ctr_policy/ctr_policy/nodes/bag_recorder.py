@@ -24,6 +24,7 @@ from __future__ import annotations
 import importlib
 import math
 import signal
+import sys
 import threading
 import time
 from pathlib import Path
@@ -84,7 +85,8 @@ class BagRecorder:
         for topic, msg_type in items:
             self.add_topic(topic, msg_type)
         self._discovery_timer = node.create_timer(0.2, self._discover)
-        self._flush_timer = node.create_timer(flush_interval_s, self.flush) if flush_interval_s > 0 else None
+        self._flush_timer = node.create_timer(flush_interval_s, self._timed_flush) if flush_interval_s > 0 else None
+        self.dropped_after_failure = 0
 
     # -- topics
     def _name(self, topic: str) -> str:
@@ -159,11 +161,28 @@ class BagRecorder:
             self.writer.write(topic, data, log_ns, int(info.get("source_timestamp") or 0) or None,
                               int(info.get("publication_sequence_number") or 0))
         except BagError:
+            if self.writer.failed is not None:  # the disk is full: said once, in the node's log (and by close())
+                self._report_failure()
+                self.dropped_after_failure += 1
+                return False
             if not self.writer.closed:
                 raise
             self.dropped_after_close += 1
             return False
         return True
+
+    def _report_failure(self) -> None:
+        self.node.get_logger().error(f"recorder: {self.writer.failed}; no more messages are recorded",
+                                     throttle_duration_sec=3600.0)
+
+    def _timed_flush(self) -> None:
+        """The flush timer: a failed flush (full disk) is logged once, not raised in the executor."""
+        try:
+            self.flush()
+        except BagError:
+            if self.writer.failed is None:
+                raise
+            self._report_failure()
 
     def add_publisher(self, publisher) -> None:
         """Register the topic of one of the node's own publishers (its QoS as the offered profile)."""
@@ -268,7 +287,7 @@ def main(args=None) -> None:
     try:
         node = RecorderNode()
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
+        while not stop.is_set() and rclpy.ok() and node.recorder.writer.failed is None:  # a full disk ends the recording
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -278,12 +297,19 @@ def main(args=None) -> None:
             raise SystemExit(2)
         raise
     finally:
+        failed = None
         if node is not None:
-            node.recorder.close()
+            try:
+                node.recorder.close()
+            except BagError as exc:  # a full disk: one line naming the file, exit code 1, no traceback
+                failed = exc
             counts = node.recorder.counts
             print(f"recorder_node: wrote {sum(counts.values())} messages to {node.recorder.path}: {counts}", flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
+    if failed is not None:
+        print(f"recorder_node: {failed}", file=sys.stderr, flush=True)
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

@@ -11,26 +11,14 @@ ago may still be missed.
 
 from __future__ import annotations
 
+from ctr_sim import graph_checks
+
 COMMAND_TOPIC = "joint_delta"
 
 
 def other_publishers(node, topic: str = COMMAND_TOPIC) -> list[str]:
-    """Fully qualified names of the nodes other than ``node`` with a publisher on ``topic``.
-
-    ``node``'s own publishers are discounted one per publisher it created on the topic, so two
-    nodes of the same name (two policy_node processes) still see each other.
-    """
-    name = node.resolve_topic_name(topic)
-    infos = node.get_publishers_info_by_topic(name)
-    own = sum(1 for p in node.publishers if p.topic_name == name)
-    me = (node.get_name(), node.get_namespace())
-    others = []
-    for info in infos:
-        if (info.node_name, info.node_namespace) == me and own > 0:
-            own -= 1
-            continue
-        others.append(f"{info.node_namespace.rstrip('/')}/{info.node_name}")
-    return sorted(others)
+    """The other publishers of ``topic`` (:func:`ctr_sim.graph_checks.other_publishers`, the one home of the graph query)."""
+    return graph_checks.other_publishers(node, topic)
 
 
 def joint_delta_conflict(node, topic: str = COMMAND_TOPIC) -> str:

@@ -72,6 +72,7 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.deploy import policy_validation
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
+from ctr_policy.nodes.robot_match import RobotMatch
 from ctr_policy.control.controllers import CONTROLLERS
 from ctr_policy.control.controller import (
     CommandSchedule,
@@ -89,7 +90,7 @@ from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.node_parameters import NodeParameter, declare, help_rows
 from ctr_sim.node_parameters import problem as parameter_problem
-from ctr_sim.ros_conversions import joints_from_joint_state, point_msg, stamp_to_s
+from ctr_sim.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
 from ctr_sim.tubes import TubeSetError, resolve_tubes
 
 STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
@@ -109,8 +110,8 @@ PARAMETERS = {
                                         low=0.0, high=0.05, low_open=True),
     "goal_timeout_s": NodeParameter(30.0, "default time limit of a goal (s)", unit="s", low=0.0, high=3600.0, low_open=True),
     "path_timeout_s": NodeParameter(120.0, "default time limit of a whole path (s)", unit="s", low=0.0, high=36000.0, low_open=True),
-    "path_steps_per_waypoint": NodeParameter(10, "commands on one waypoint before moving on to the next", "int", low=1),
-    "approach_steps": NodeParameter(300, "commands allowed to reach the first waypoint of a path", "int", low=1),
+    "path_steps_per_waypoint": NodeParameter(10, "commands on one waypoint before moving on to the next", "int", low=1, high=100_000),
+    "approach_steps": NodeParameter(300, "commands allowed to reach the first waypoint of a path", "int", low=1, high=1_000_000),
     "settle_s": NodeParameter(0.02, "a command that changed no joint counts as applied after this long (s)", unit="s",
                               low=0.0, high=1.0, low_open=True),
     "controller": NodeParameter("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
@@ -206,6 +207,9 @@ class PolicyNode(Node):
         self.refusals = 0
         self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
+        # the robot on the state topics must be of this tube count and the only one (ctr_policy.nodes.robot_match)
+        self.robot_match = RobotMatch(self, ("robot_state",) if self._param("state_topic") == "robot_state" else ("joint_states", "tip_pose"),
+                                      self.n_tubes, f"policy_node tubes:={self._param('tubes')} (policy {path})")
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
         self._delta_msg = JointDelta()
         if self._param("state_topic") == "robot_state":
@@ -290,6 +294,9 @@ class PolicyNode(Node):
     def _on_joint_states(self, msg: JointState) -> None:
         try:
             rotation, extension = joints_from_joint_state(msg, self.n_tubes)
+        except JointSetMismatch as exc:  # another tube count: refused goals and an aborted one, naming both sides
+            self._robot_mismatch("joint_states", exc.state_tubes, str(exc))
+            return
         except ValueError as exc:  # a missing joint, or a position list that does not match the names
             self._ignore_state("joint_states", str(exc))
             return
@@ -298,6 +305,8 @@ class PolicyNode(Node):
         if problem:
             self._ignore_state("joint_states", problem)
             return
+        if self.robot_match.mismatch:
+            self.robot_match.on_state_tubes("joint_states", self.n_tubes)  # the matching robot is back
         now = time.monotonic()
         self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), now)
         self._on_state(now)  # the tip of this state may have come first (two topics: no order between them)
@@ -316,6 +325,10 @@ class PolicyNode(Node):
         """joint_states and tip_pose in one message (``state_topic:=robot_state``), with the same checks."""
         p = msg.tip.position
         tip_m = (p.x, p.y, p.z)
+        if len(msg.rotation_rad) != self.n_tubes or self.robot_match.mismatch:
+            if len(msg.rotation_rad) == len(msg.extension_m):  # a consistent state of another tube count
+                if self._robot_mismatch("robot_state", len(msg.rotation_rad), ""):
+                    return
         problem = policy_validation.robot_state_problem(msg.rotation_rad, msg.extension_m, tip_m, self.n_tubes)
         if problem:
             self._ignore_state("robot_state", problem)
@@ -325,6 +338,18 @@ class PolicyNode(Node):
         self.gate.on_joints(msg.rotation_rad, msg.extension_m, stamp_s, now)
         self.gate.on_tip(tip_m, stamp_s, now)
         self._on_state(now)
+
+    def _robot_mismatch(self, topic: str, state_tubes: int, detail: str) -> str:
+        """A state of ``state_tubes`` tubes on ``topic``: "" when it matches; else the mismatch, logged,
+        and the active goal aborted with it (goals are refused while it lasts, :meth:`_conflict`)."""
+        text = self.robot_match.on_state_tubes(topic, state_tubes, detail)
+        if text:
+            self.states_ignored += 1
+            self.get_logger().error(text, throttle_duration_sec=5.0)
+            if self.task is not None:
+                self._refuse(text)
+                self._finish(False, f"aborted: {text}")
+        return text
 
     def _ignore_state(self, topic: str, problem: str) -> None:
         """A state message that failed its checks: counted and logged (throttled), nothing else."""
@@ -394,7 +419,7 @@ class PolicyNode(Node):
         self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
 
     def _conflict(self) -> str:
-        return joint_delta_conflict(self)
+        return joint_delta_conflict(self) or self.robot_match.problem()
 
     def _on_path_topic(self, msg: Path) -> None:
         points, message = self._check_path(msg)
@@ -480,6 +505,11 @@ class PolicyNode(Node):
             return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
         if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
             self._finish(False, "canceled", canceled=True)
+            return
+        problem = self.robot_match.problem(now)  # a second state publisher appeared (graph, cached 0.5 s)
+        if problem:
+            self._refuse(problem)
+            self._finish(False, f"aborted: {problem}")
             return
         ready, why = self.gate.ready(now)
         if not ready:

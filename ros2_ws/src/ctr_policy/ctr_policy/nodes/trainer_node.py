@@ -67,6 +67,7 @@ from sensor_msgs.msg import JointState
 from ctr_policy.bags import BagError, episodes_from_bags, format_skipped, mcap_files
 from ctr_policy.nodes.bag_recorder import BagRecorder
 from ctr_policy.learning.checkpoint_io import CheckpointError
+from ctr_policy.storage import SpaceReserve, StorageError, remove_quietly, storage_error
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
 from ctr_policy.learning.config import TrainConfig, field_problems, field_range
 from ctr_policy.deploy.file_checks import NonFiniteError
@@ -88,19 +89,20 @@ EXCLUDED_FIELDS = {"num_envs", "total_steps", "eval_interval", "eval_goals", "ev
                    "checkpoint_interval", "out_dir", "progress"} | SIMULATOR_ONLY_FIELDS
 # sim_node's default tube set; a run here has no step budget, so the tolerance decay has a fixed length
 FIELD_DEFAULTS = {"tubes": "paper3", "tolerance_decay_steps": 300_000}
+SUMMARY_RESERVE = ".summary.reserve"  # a few kB held in the run folder so that a full disk still gets summary.json
 NODE_PARAMETERS = {
-    "episodes": NodeParameter(20, "episodes to train for; 0 = until SIGINT/SIGTERM", "int", low=0),
+    "episodes": NodeParameter(20, "episodes to train for; 0 = until SIGINT/SIGTERM", "int", low=0, high=10**9),
     "output_dir": NodeParameter("", "run folder (default runs/ros-<tubes>-<noise>-<preset>-seed<seed>)", "str"),
-    "checkpoint_interval_episodes": NodeParameter(10, "episodes between checkpoints (one is also written at the end)", "int", low=1),
-    "bag_split_episodes": NodeParameter(0, "start a new bag every this many episodes; 0 = one bag per run", "int", low=0),
+    "checkpoint_interval_episodes": NodeParameter(10, "episodes between checkpoints (one is also written at the end)", "int", low=1, high=10**9),
+    "bag_split_episodes": NodeParameter(0, "start a new bag every this many episodes; 0 = one bag per run", "int", low=0, high=10**9),
     "bag_flush_interval_s": NodeParameter(0.0, "seconds between flushes of the bag besides the one after every episode; 0 = only "
-                                          "after every episode (a kill -9 loses at most the episode in progress)", unit="s", low=0.0),
+                                          "after every episode (a kill -9 loses at most the episode in progress)", unit="s", low=0.0, high=3600.0),
     "state_timeout_s": NodeParameter(5.0, "seconds to wait for the state after a command before giving up (s)", unit="s",
-                                     low=0.0, low_open=True),
+                                     low=0.0, high=3600.0, low_open=True),
     "settle_timeout_s": NodeParameter(0.25, "seconds after which an unchanged state is taken as the result of a command (s)",
-                                      unit="s", low=0.0, low_open=True),
+                                      unit="s", low=0.0, high=60.0, low_open=True),
     "connect_timeout_s": NodeParameter(30.0, "seconds to wait for the robot driver (subscriber of joint_delta, services, state)",
-                                       unit="s", low=0.0, low_open=True),
+                                       unit="s", low=0.0, high=3600.0, low_open=True),
     "randomize_start": NodeParameter(True, "call reset_robot(randomize=true) before the first episode", "bool"),
     "state_qos": NodeParameter("reliable", "QoS of the joint_states/tip_pose subscriptions: 'reliable' or 'sensor_data'", "str",
                                choices=("reliable", "sensor_data")),
@@ -506,10 +508,19 @@ class GraphHooks(TrainingHooks):
             trainer.save_checkpoint({})
         except NonFiniteError as exc:
             self._checkpoint_refused = True
-            self.error = f"checkpoint not written: {exc}"
-            self.node.get_logger().error(self.error)
+            self._note_error(f"checkpoint not written: {exc}")
+            return False
+        except StorageError as exc:  # a full disk: the previous checkpoint stays current, no .tmp folder is left
+            self._checkpoint_refused = True
+            self._note_error(f"checkpoint not written: {exc}")
             return False
         return True
+
+    def _note_error(self, text: str) -> None:
+        """Log an error; the first one of the run is the summary's ``error`` (a full disk fails every later write too)."""
+        self.node.get_logger().error(text)
+        if not self.error:
+            self.error = text
 
     # -- TrainingHooks
     def start(self, trainer: Trainer) -> None:
@@ -523,6 +534,8 @@ class GraphHooks(TrainingHooks):
         self.split = int(node.param("bag_split_episodes"))
         self.every = int(node.param("checkpoint_interval_episodes"))
         self.start_episodes = trainer.episodes
+        # room for summary.json however full the disk gets (released just before it is written)
+        self._reserve = SpaceReserve(trainer.out_dir / SUMMARY_RESERVE)
         node.open_bag(self._bag_path(trainer, 0))
         self.prefill(trainer)
         node.wait_for_driver()
@@ -559,14 +572,16 @@ class GraphHooks(TrainingHooks):
         if isinstance(exc, CheckpointError):  # resume=true with a checkpoint that cannot be used: nothing to save
             raise exc
         if isinstance(exc, (GraphError, BagError)):
-            self.error = str(exc)
-            node.get_logger().error(self.error)
+            self._note_error(str(exc))
         # A signal between episodes (during the updates or a checkpoint) ends the loop by done(),
         # not by StopRequested: it is a stop by signal all the same.
         self.stopped_by_signal = node.stop_event.is_set()
         if self.stopped_by_signal:
             node.get_logger().info("stop requested: closing the bag and writing the checkpoint")
-        node.close_bag()
+        try:
+            node.close_bag()
+        except BagError as bag_exc:  # a full disk: the bag file is closed all the same; the checkpoint is still tried
+            self._note_error(str(bag_exc))
         self.checkpoint(trainer)
         if exc is not None and not isinstance(exc, (StopRequested, GraphError, BagError)):
             raise exc  # anything else: bag closed and checkpoint written, then it propagates
@@ -578,9 +593,18 @@ class GraphHooks(TrainingHooks):
             "bags": [str(p) for p in node.bag_paths], "received": dict(node.received), "published": dict(node.published),
             "stopped_by_signal": self.stopped_by_signal, "error": self.error,
         }
+        reserve = getattr(self, "_reserve", None)
+        if reserve is not None:
+            reserve.release()
         tmp = trainer.out_dir / "summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2) + "\n")
-        tmp.replace(trainer.out_dir / "summary.json")
+        try:
+            tmp.write_text(json.dumps(summary, indent=2) + "\n")
+            tmp.replace(trainer.out_dir / "summary.json")
+        except OSError as write_exc:
+            remove_quietly(tmp)
+            failure = storage_error(trainer.out_dir / "summary.json", write_exc)
+            self._note_error(str(failure))
+            summary["error"] = self.error
         return summary
 
 

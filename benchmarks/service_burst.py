@@ -1,0 +1,98 @@
+"""Service request bursts against sim_node: how many of N calls sent at once are answered.
+
+Issue #34 (class 4): 2000 ``sample_goal`` and 500 ``reset_robot`` calls sent at once got 461 answers
+of 2500 after 120 s; the rest were dropped without a word (sim_node's services had rclpy's default
+request queue, keep-last 10, so a burst overflowed it), and a caller without a timeout hung. This
+script starts a sim_node process, fires the burst from one client node (its response queues deep
+enough for every answer, so what is measured is the server's side), spins until every call is
+answered or ``--wait-s`` has passed, and prints one JSON line: answered / sent per service and the
+time the last answer took.
+
+    python benchmarks/service_burst.py --sample-goal 2000 --reset 500 --wait-s 60
+
+``--depth N`` starts sim_node with ``service_queue_depth:=N`` (10, rclpy's default, is the queue of
+the old behaviour), for before/after figures from one checkout. Kept as a test too
+(ros2_ws/src/ctr_sim/test/test_service_burst.py runs a smaller burst).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+
+def burst(sample_goal: int, reset: int, wait_s: float, domain_id: int, depth: int | None = None) -> dict:
+    """Start sim_node on ``domain_id``, send the burst, return the counts (see the module docstring)."""
+    import subprocess
+
+    import rclpy
+    from ctr_interfaces.srv import ResetRobot, SampleGoal
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+
+    from ctr_sim.testing import python_env, ros_env, stop_processes
+
+    env = ros_env(domain_id)
+    env.update({k: v for k, v in python_env().items() if k == "PYTHONPATH"})
+    ros_args = [] if depth is None else ["--ros-args", "-p", f"service_queue_depth:={int(depth)}"]
+    sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.sim_node import main; main()", *ros_args], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = Node("burst_client", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        deep = QoSProfile(depth=max(sample_goal, reset, 10) + 10)  # every answer fits: the server's side is measured
+        clients = {"sample_goal": (node.create_client(SampleGoal, "sample_goal", qos_profile=deep), SampleGoal.Request(), sample_goal),
+                   "reset_robot": (node.create_client(ResetRobot, "reset_robot", qos_profile=deep), ResetRobot.Request(), reset)}
+        deadline = time.monotonic() + 60.0
+        while not all(c.service_is_ready() for c, _, _ in clients.values()):
+            if sim.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"sim_node did not offer its services: {sim.stderr.read() if sim.poll() is not None else 'timeout'}")
+            executor.spin_once(timeout_sec=0.05)
+        futures = {name: [] for name in clients}
+        start = time.monotonic()
+        for name, (client, request, count) in clients.items():
+            futures[name] = [client.call_async(request) for _ in range(count)]
+        sent_s = time.monotonic() - start
+        last_answer_s = 0.0
+        deadline = start + wait_s
+        everything = [f for fs in futures.values() for f in fs]
+        while time.monotonic() < deadline:
+            if all(f.done() for f in everything):
+                break
+            executor.spin_once(timeout_sec=0.05)
+            last_answer_s = time.monotonic() - start
+        answered = {name: sum(f.done() for f in fs) for name, fs in futures.items()}
+        refused = {name: sum(1 for f in fs if f.done() and not f.result().success) for name, fs in futures.items()}
+        total = sum(len(fs) for fs in futures.values())
+        return {"sent": {n: len(fs) for n, fs in futures.items()}, "answered": answered, "answered_with_success_false": refused,
+                "answered_total": sum(answered.values()), "sent_total": total, "send_s": round(sent_s, 3),
+                "last_answer_s": round(last_answer_s, 3), "wait_s": wait_s, "service_queue_depth": depth}
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        stop_processes(sim)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sample-goal", type=int, default=2000)
+    parser.add_argument("--reset", type=int, default=500)
+    parser.add_argument("--wait-s", type=float, default=60.0)
+    parser.add_argument("--depth", type=int, default=None, help="sim_node's service_queue_depth (default: its own)")
+    args = parser.parse_args(argv)
+    from ctr_sim.testing import allocate_domain_id
+
+    with allocate_domain_id() as domain:
+        print(json.dumps(burst(args.sample_goal, args.reset, args.wait_s, domain.value, args.depth)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
