@@ -72,6 +72,7 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.deploy import policy_validation
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
+from ctr_policy.nodes.goal_memory import release_request
 from ctr_policy.nodes.robot_match import RobotMatch
 from ctr_policy.control.controllers import CONTROLLERS
 from ctr_policy.control.controller import (
@@ -448,6 +449,8 @@ class PolicyNode(Node):
     def _accept_path(self, goal_handle) -> None:
         request = goal_handle.request
         points, message = self._check_path(request.path)
+        release_request(goal_handle)  # the poses are read (or refused): not kept for the result's lifetime (goal_memory)
+        request = goal_handle.request  # the copy without poses (tolerance and time limit kept)
         message = message or self._request_problem(request, "path_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
