@@ -50,23 +50,17 @@ def nan_joints() -> JointState:
 
 
 def test_nan_state_during_a_goal_is_ignored_and_the_goal_ends_with_a_result(graph):
+    tip_pub, joint_pub = graph.publisher(PoseStamped, "tip_pose"), graph.publisher(JointState, "joint_states")
     handle = graph.send(ReachGoal, "reach_goal", graph.reach_goal(graph.sampled(), tolerance_m=1e-5, timeout_s=3.0))
     assert handle.accepted
     assert graph.client.spin_until(lambda: len(graph.deltas) > 3, 10.0)
-    # The injector is itself a second publisher of the state (issue #34): the goal ends either on its
-    # timeout or, once the graph shows the second publisher, aborted for it; a NaN never reaches the policy.
-    tip_pub, joint_pub = graph.publisher(PoseStamped, "tip_pose"), graph.publisher(JointState, "joint_states")
     for _ in range(20):  # each used to reach the policy (NaN action: the node died)
         tip_pub.publish(nan_tip())
         joint_pub.publish(nan_joints())
         graph.client.spin_for(0.02)  # the flood's pace (part of the input), not a wait
     response = graph.result(handle)
     assert graph.policy.states_ignored >= 1  # best effort: some may be dropped under load
-    message = response.result.message
-    assert response.result.steps > 0 and ("timed out" in message or "two robot state publishers" in message), message
-    for pub in (tip_pub, joint_pub):
-        graph.client.node.destroy_publisher(pub)
-    assert graph.client.spin_until(lambda: not graph.policy.robot_match.graph_problem(), 10.0)
+    assert response.result.steps > 0 and "timed out" in response.result.message
     status, result = graph.client.reach(graph.sampled(), timeout_s=20.0)  # still serving
     assert status == "succeeded" and result.success, result.message
 

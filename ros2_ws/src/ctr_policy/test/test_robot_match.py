@@ -84,10 +84,11 @@ def test_two_drivers_of_one_name_are_refused_and_reported(policy_graph, stand_in
     g = policy_graph(policy_path="stand-in", sim_seed=99)
     second = _second_sim(g)
     try:
-        assert g.client.spin_until(lambda: g.policy.robot_match.graph_problem(), 10.0), "the second publisher was never seen"
+        assert g.client.spin_until(lambda: g.policy.robot_match.problem(), 10.0), "the second publisher was never seen"
         status, result = g.client.reach(g.sampled(), timeout_s=10.0)
         assert status == "aborted" and not result.success, result.message
-        assert "two robot state publishers" in result.message and "/sim_node, /sim_node" in result.message, result.message
+        assert "two robot state publishers" in result.message and "interleave" in result.message, result.message
+        assert "/sim_node, /sim_node" in result.message, result.message  # the graph names them
         assert g.policy.commands_sent == 0
         # each driver reports the other (its own check, once a second, on the steady clock)
         assert g.client.spin_until(lambda: g.sim.duplicates.problem and second.duplicates.problem, 10.0)
@@ -96,7 +97,7 @@ def test_two_drivers_of_one_name_are_refused_and_reported(policy_graph, stand_in
         g.client.executor.remove_node(second)
         second.destroy_node()
     # the second one gone, goals are served again
-    assert g.client.spin_until(lambda: not g.policy.robot_match.graph_problem(), 10.0)
+    assert g.client.spin_until(lambda: not g.policy.robot_match.problem(), 10.0)
     status, result = g.client.reach(g.sampled(), timeout_s=20.0)
     assert status == "succeeded", result.message
 
@@ -113,3 +114,21 @@ def test_a_goal_in_progress_is_aborted_when_a_second_driver_appears(policy_graph
     finally:
         g.client.executor.remove_node(second)
         second.destroy_node()
+
+
+def test_a_silent_second_publisher_is_not_a_second_robot(policy_graph, stand_in_policy):
+    """A driver killed with SIGKILL stays in the graph until its DDS lease ends (~20 s); a restarted
+    sim_node must be driven at once. A publisher that sends nothing (the stale entry) refuses nothing;
+    one that sends valid states beside sim_node does."""
+    from sensor_msgs.msg import JointState
+
+    from ctr_sim.ros_conversions import joint_names
+
+    g = policy_graph(policy_path="stand-in", sim_seed=99)
+    silent = g.publisher(JointState, "joint_states")
+    assert g.client.spin_until(lambda: g.policy.robot_match.graph_problem(), 10.0)  # the graph lists two
+    status, result = g.client.reach(g.sampled(), timeout_s=20.0)
+    assert status == "succeeded", result.message
+    # the same publisher now streams valid states of its own: refused
+    state = JointState(name=joint_names(3), position=[0.0, 0.0, 0.0, -0.05, -0.03, -0.01])
+    assert g.client.spin_until(lambda: silent.publish(state) or g.policy.robot_match.problem(), 10.0)

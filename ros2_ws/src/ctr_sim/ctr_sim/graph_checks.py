@@ -7,7 +7,8 @@ nodes of one name also share their services and parameters. These helpers read t
 (``get_publishers_info_by_topic``, ``get_node_names_and_namespaces``), so they see other processes
 too; a publisher that appeared less than a discovery round-trip ago may still be missed, which is
 why the nodes look again while they run (:class:`DuplicateWatch`, policy_node's
-:class:`ctr_policy.nodes.robot_match.RobotMatch`).
+:class:`ctr_policy.nodes.robot_match.RobotMatch`). A process killed with SIGKILL stays listed until
+its DDS lease ends (about 20 s): the graph reports, the state stream decides (robot_match).
 """
 
 from __future__ import annotations
@@ -79,8 +80,9 @@ class DuplicateWatch:
             problems.append(f"another node publishes this robot's state: {others}")
         problem = "; ".join(problems)
         if problem and problem != self.problem:
-            node.get_logger().error(f"{problem}: two drivers of one robot name; give each robot its own namespace "
-                                    "(controllers refuse goals while a state topic has two publishers)")
+            node.get_logger().error(f"{problem}: two drivers of one robot name? give each robot its own namespace "
+                                    "(policy_node refuses goals while two publishers' states interleave; a driver killed "
+                                    "less than a DDS lease ago, about 20 s, is still listed here)")
         elif problem:
             node.get_logger().error(problem, throttle_duration_sec=10.0)
         self.problem = problem

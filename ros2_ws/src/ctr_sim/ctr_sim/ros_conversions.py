@@ -88,7 +88,7 @@ def _joint_order(names: tuple[str, ...], n_tubes: int) -> tuple[int, ...]:
     index = {name: i for i, name in enumerate(names)}
     missing = [name for name in joint_names(n_tubes) if name not in index]
     state_tubes = tube_count_of_names(names)
-    if state_tubes != n_tubes:
+    if state_tubes and state_tubes != n_tubes:  # no tube joint at all: another device's joint_states (ignored)
         what = f"joint {missing[0]!r} missing" if missing else f"joint 'tube_{state_tubes}_*' beyond tube {n_tubes}"
         raise JointSetMismatch(
             f"name: {what}: joint_states names the joints of {state_tubes} tubes, expected {n_tubes}", state_tubes, n_tubes)

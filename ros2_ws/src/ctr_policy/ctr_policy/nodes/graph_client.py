@@ -18,6 +18,8 @@ from ctr_sim.frames import BASE_FRAME
 class GraphClient:
     """A client node with helpers that spin until an answer arrives or a deadline passes."""
 
+    RESEND_S = 2.0  # an unanswered idempotent service request is sent again after this long
+
     def __init__(self, name: str = "ctr_cli", context=None, domain_id: int | None = None):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
@@ -118,10 +120,21 @@ class GraphClient:
             client = self._service_clients["sample_goal"] = self.node.create_client(SampleGoal, "sample_goal")
         if not self.spin_until(client.service_is_ready, timeout_s):
             raise TimeoutError("service 'sample_goal' not available (is sim_node running?)")
-        future = client.call_async(SampleGoal.Request())
-        if not self.spin_until(future.done, timeout_s):
-            raise TimeoutError("sample_goal: no response")
-        return future.result()
+        # Sent again every RESEND_S while unanswered (a sample is as good as another): a request
+        # written while a restarted sim_node's service is not matched yet is lost in DDS (volatile),
+        # and a killed server still counts as "ready" until its lease ends (docs/faults.md).
+        deadline = time.monotonic() + timeout_s
+        futures = []
+        while time.monotonic() < deadline:
+            futures.append(client.call_async(SampleGoal.Request()))
+            if self.spin_until(lambda: any(f.done() for f in futures), min(self.RESEND_S, max(deadline - time.monotonic(), 0.0))):
+                for future in futures:
+                    if not future.done():
+                        client.remove_pending_request(future)
+                return next(f for f in futures if f.done()).result()
+        for future in futures:
+            client.remove_pending_request(future)
+        raise TimeoutError(f"sample_goal: no response within {timeout_s:g} s ({len(futures)} requests)")
 
     def set_parameters(self, node_name: str, values: dict, timeout_s: float = 10.0) -> list:
         """Set parameters of another node (what ``ros2 param set`` does); returns the results

@@ -209,15 +209,16 @@ class PolicyNode(Node):
         self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
         # the robot on the state topics must be of this tube count and the only one (ctr_policy.nodes.robot_match)
+        with_info = self._param("executor") != "events"  # rclpy's EventsExecutor passes no message info (robot_match)
         self.robot_match = RobotMatch(self, ("robot_state",) if self._param("state_topic") == "robot_state" else ("joint_states", "tip_pose"),
-                                      self.n_tubes, f"policy_node tubes:={self._param('tubes')} (policy {path})")
+                                      self.n_tubes, f"policy_node tubes:={self._param('tubes')} (policy {path})", sequence_numbers=with_info)
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
         self._delta_msg = JointDelta()
         if self._param("state_topic") == "robot_state":
-            self.create_subscription(RobotState, "robot_state", self._on_robot_state, qos_profile_sensor_data)
+            self.create_subscription(RobotState, "robot_state", self._state_callback(self._on_robot_state, with_info), qos_profile_sensor_data)
         else:
-            self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
-            self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
+            self.create_subscription(JointState, "joint_states", self._state_callback(self._on_joint_states, with_info), qos_profile_sensor_data)
+            self.create_subscription(PoseStamped, "tip_pose", self._state_callback(self._on_tip_pose, with_info), qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
         # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
         self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header.frame_id, "goal_pose"), QoSProfile(depth=10))
@@ -292,7 +293,13 @@ class PolicyNode(Node):
             self._timer.cancel()
 
     # --- state --------------------------------------------------------------------------------
-    def _on_joint_states(self, msg: JointState) -> None:
+    @staticmethod
+    def _state_callback(method, with_info: bool):
+        """``method`` as a subscription callback: with two arguments rclpy passes the message info
+        (its publication sequence number, for robot_match), with one it does not (EventsExecutor)."""
+        return (lambda msg, info: method(msg, info)) if with_info else method
+
+    def _on_joint_states(self, msg: JointState, info=None) -> None:
         try:
             rotation, extension = joints_from_joint_state(msg, self.n_tubes)
         except JointSetMismatch as exc:  # another tube count: refused goals and an aborted one, naming both sides
@@ -309,20 +316,22 @@ class PolicyNode(Node):
         if self.robot_match.mismatch:
             self.robot_match.on_state_tubes("joint_states", self.n_tubes)  # the matching robot is back
         now = time.monotonic()
+        self.robot_match.on_sequence("joint_states", info, now)
         self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), now)
         self._on_state(now)  # the tip of this state may have come first (two topics: no order between them)
 
-    def _on_tip_pose(self, msg: PoseStamped) -> None:
+    def _on_tip_pose(self, msg: PoseStamped, info=None) -> None:
         p = msg.pose.position
         problem = policy_validation.finite_state_problem("tip_pose.pose.position", (p.x, p.y, p.z))
         if problem:
             self._ignore_state("tip_pose", problem)
             return
         now = time.monotonic()
+        self.robot_match.on_sequence("tip_pose", info, now)
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
         self._on_state(now)
 
-    def _on_robot_state(self, msg: RobotState) -> None:
+    def _on_robot_state(self, msg: RobotState, info=None) -> None:
         """joint_states and tip_pose in one message (``state_topic:=robot_state``), with the same checks."""
         p = msg.tip.position
         tip_m = (p.x, p.y, p.z)
@@ -335,6 +344,7 @@ class PolicyNode(Node):
             self._ignore_state("robot_state", problem)
             return
         now = time.monotonic()
+        self.robot_match.on_sequence("robot_state", info, now)
         stamp_s = stamp_to_s(msg.header.stamp)
         self.gate.on_joints(msg.rotation_rad, msg.extension_m, stamp_s, now)
         self.gate.on_tip(tip_m, stamp_s, now)
@@ -509,7 +519,7 @@ class PolicyNode(Node):
         if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
             self._finish(False, "canceled", canceled=True)
             return
-        problem = self.robot_match.problem(now)  # a second state publisher appeared (graph, cached 0.5 s)
+        problem = self.robot_match.problem(now)  # another tube count, or two state publishers interleaving
         if problem:
             self._refuse(problem)
             self._finish(False, f"aborted: {problem}")
