@@ -30,7 +30,9 @@ Subscribes
         only ever moves on a command, so a dead controller leaves it where it is.
 Services
     ``reset_robot`` (ctr_interfaces/ResetRobot), ``set_joints`` (ctr_interfaces/SetJoints),
-    ``sample_goal`` (ctr_interfaces/SampleGoal).
+    ``sample_goal`` (ctr_interfaces/SampleGoal), each queueing ``service_queue_depth`` requests
+    (a burst is answered, not dropped; docs/faults.md). Another node of this name or another
+    publisher of the state topics is logged as an error (:class:`ctr_sim.graph_checks.DuplicateWatch`).
 
 Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
 environments 5 degrees and 1 mm; the defaults here are 5 degrees (0.0872664626 rad) and 1 mm.

@@ -31,7 +31,10 @@ Actions
     active one. A goal or path is refused while another node publishes on ``joint_delta``
     (trainer_node, a second policy_node: :mod:`ctr_policy.nodes.command_arbiter`), so two controllers
     never drive the robot at once. A non-finite state is ignored; a non-finite policy output
-    sends no command and aborts the goal.
+    sends no command and aborts the goal. Goals are also refused, and the active one aborted,
+    naming both sides, while the state is of another tube count than ``tubes`` or comes from two
+    publishers at once (:mod:`ctr_policy.nodes.robot_match`, docs/faults.md); a path goal's poses
+    are not kept after they are read (:mod:`ctr_policy.nodes.goal_memory`).
 
 A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
 after that no commands are sent and the robot holds still. Paths follow
