@@ -134,3 +134,11 @@ def test_recorder_node_on_a_full_disk_exits_with_one_line_naming_the_bag(domain_
     assert "Traceback" not in err, err
     line = [x for x in err.splitlines() if x.startswith("recorder_node: ")]
     assert len(line) == 1 and "no space left" in line[0] and str(bag) in line[0], err
+    # what was flushed reads back after `ctr bag reindex` (on a copy: the small disk is full)
+    import shutil
+
+    from ctr_policy.bags.reindex import reindex_bag
+
+    copy = small_fs.parent / "rec_copy"
+    shutil.copytree(bag, copy)
+    assert reindex_bag(copy)["message_count"] > 0

@@ -14,7 +14,8 @@ A joint-delta command is one increment per tube: ``rotation_delta_rad`` (rad) an
 
 Absolute joints (``set_joints``, ``initial_*``, :func:`validate_joints`) have a physical range too:
 ``|rotation| <= 2 pi`` rad (one turn either way; inside it, rotations are wrapped to (-pi, pi]) and
-``|extension| <=`` the longest tube's length (m). Outside it the request is refused: 1e308 rad used
+``|extension| <= 1 m`` (longer than any tube; inside it, infeasible extensions are projected or
+rejected by ``over_limit_policy`` as before). Outside it the request is refused: 1e308 rad used
 to be answered "applied" with a meaningless wrapped angle, and degrees sent as radians or
 millimetres as metres land there too.
 
@@ -44,7 +45,7 @@ OVER_LIMIT_POLICIES = ("clip", "reject")
 # calls without a word (issue #34); a queued request costs ~100 bytes (benchmarks/service_burst.py).
 SERVICE_QUEUE_DEPTH = 5000
 MAX_ABS_ROTATION_RAD = 2.0 * math.pi  # physical range of an absolute rotation and of a rotation increment (rad)
-MAX_ABS_EXTENSION_DELTA_M = 1.0  # physical range of an extension increment (m): longer than any tube
+MAX_ABS_EXTENSION_M = 1.0  # physical range of an absolute extension and of an increment (m): longer than any tube
 LIMIT_SLACK = 1.0 + 1e-12  # a value up to this factor over a per-step limit is within it (rounding of a limit-sized command)
 
 
@@ -140,7 +141,7 @@ def validate_joint_delta(
     if rot is None or ext is None:
         return CommandCheck(False, problems=problems)
     if (_outside_range("rotation_delta_rad", rot, MAX_ABS_ROTATION_RAD, "rad", problems)
-            or _outside_range("extension_delta_m", ext, MAX_ABS_EXTENSION_DELTA_M, "m", problems)):
+            or _outside_range("extension_delta_m", ext, MAX_ABS_EXTENSION_M, "m", problems)):
         return CommandCheck(False, problems=problems)
     clipped = False
     for name, arr, limit, unit in (
@@ -179,7 +180,7 @@ def validate_joints(
     if rot is None or ext is None:
         return CommandCheck(False, problems=problems)
     if (_outside_range("rotation_rad", rot, MAX_ABS_ROTATION_RAD, "rad", problems)
-            or _outside_range("extension_m", ext, float(max(tubes.lengths_m)), "m", problems)):
+            or _outside_range("extension_m", ext, MAX_ABS_EXTENSION_M, "m", problems)):
         return CommandCheck(False, problems=problems)
     rot = wrap_angle_rad(rot)
     clipped = False
