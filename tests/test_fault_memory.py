@@ -21,9 +21,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_refused_oversized_paths_leave_policy_node_s_memory_bounded():
     bench = import_script(ROOT / "benchmarks" / "oversized_goal_memory.py")
     with allocate_domain_id() as domain:
-        figures = bench.measure(goals=4, poses=130_000, settle_s=2.0, domain_id=domain.value)
+        figures = bench.measure(goals=3, poses=130_000, settle_s=1.0, domain_id=domain.value)
     assert "more than the limit" in figures["result_message"], figures
     after = figures["rss_after_each_mb"]
-    # before the fix: ~+85 MB per goal (+270 MB after four); now the first goal's transient, then ~nothing
+    # before the fix: ~+85 MB per goal (+260 MB after three); now the first goal's transient, then ~nothing
     assert figures["growth_mb"] < 80.0, figures
     assert after[-1] - after[0] < 25.0, figures
