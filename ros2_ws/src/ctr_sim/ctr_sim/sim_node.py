@@ -30,7 +30,9 @@ Subscribes
         only ever moves on a command, so a dead controller leaves it where it is.
 Services
     ``reset_robot`` (ctr_interfaces/ResetRobot), ``set_joints`` (ctr_interfaces/SetJoints),
-    ``sample_goal`` (ctr_interfaces/SampleGoal).
+    ``sample_goal`` (ctr_interfaces/SampleGoal), each queueing ``service_queue_depth`` requests
+    (a burst is answered, not dropped; docs/faults.md). Another node of this name or another
+    publisher of the state topics is logged as an error (:class:`ctr_sim.graph_checks.DuplicateWatch`).
 
 Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
 environments 5 degrees and 1 mm; the defaults here are 5 degrees (0.0872664626 rad) and 1 mm.
@@ -134,9 +136,13 @@ class SimNode(Node):
         from ctr_sim.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
         self._vis = SimVisualization(self, self.tubes)
-        self.create_service(ResetRobot, "reset_robot", self._on_reset)
-        self.create_service(SetJoints, "set_joints", self._on_set_joints)
-        self.create_service(SampleGoal, "sample_goal", self._on_sample_goal)
+        requests = QoSProfile(depth=int(self._param("service_queue_depth")))  # a burst is queued, not dropped (issue #34)
+        self.create_service(ResetRobot, "reset_robot", self._on_reset, qos_profile=requests)
+        self.create_service(SetJoints, "set_joints", self._on_set_joints, qos_profile=requests)
+        self.create_service(SampleGoal, "sample_goal", self._on_sample_goal, qos_profile=requests)
+        from ctr_sim.graph_checks import DuplicateWatch  # a second driver of this robot's name or state: an error, once per change
+
+        self.duplicates = DuplicateWatch(self, ("joint_states", "tip_pose", "robot_state"))
 
         self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
         self._tip_msg = pose_stamped_msg(None, np.zeros(3))

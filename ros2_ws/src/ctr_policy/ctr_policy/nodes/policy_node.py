@@ -31,7 +31,10 @@ Actions
     active one. A goal or path is refused while another node publishes on ``joint_delta``
     (trainer_node, a second policy_node: :mod:`ctr_policy.nodes.command_arbiter`), so two controllers
     never drive the robot at once. A non-finite state is ignored; a non-finite policy output
-    sends no command and aborts the goal.
+    sends no command and aborts the goal. Goals are also refused, and the active one aborted,
+    naming both sides, while the state is of another tube count than ``tubes`` or comes from two
+    publishers at once (:mod:`ctr_policy.nodes.robot_match`, docs/faults.md); a path goal's poses
+    are not kept after they are read (:mod:`ctr_policy.nodes.goal_memory`).
 
 A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
 after that no commands are sent and the robot holds still. Paths follow
@@ -72,6 +75,8 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.deploy import policy_validation
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
+from ctr_policy.nodes.goal_memory import release_request
+from ctr_policy.nodes.robot_match import RobotMatch
 from ctr_policy.control.controllers import CONTROLLERS
 from ctr_policy.control.controller import (
     CommandSchedule,
@@ -89,7 +94,7 @@ from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.node_parameters import NodeParameter, declare, help_rows
 from ctr_sim.node_parameters import problem as parameter_problem
-from ctr_sim.ros_conversions import joints_from_joint_state, point_msg, stamp_to_s
+from ctr_sim.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
 from ctr_sim.tubes import TubeSetError, resolve_tubes
 
 STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
@@ -109,8 +114,8 @@ PARAMETERS = {
                                         low=0.0, high=0.05, low_open=True),
     "goal_timeout_s": NodeParameter(30.0, "default time limit of a goal (s)", unit="s", low=0.0, high=3600.0, low_open=True),
     "path_timeout_s": NodeParameter(120.0, "default time limit of a whole path (s)", unit="s", low=0.0, high=36000.0, low_open=True),
-    "path_steps_per_waypoint": NodeParameter(10, "commands on one waypoint before moving on to the next", "int", low=1),
-    "approach_steps": NodeParameter(300, "commands allowed to reach the first waypoint of a path", "int", low=1),
+    "path_steps_per_waypoint": NodeParameter(10, "commands on one waypoint before moving on to the next", "int", low=1, high=100_000),
+    "approach_steps": NodeParameter(300, "commands allowed to reach the first waypoint of a path", "int", low=1, high=1_000_000),
     "settle_s": NodeParameter(0.02, "a command that changed no joint counts as applied after this long (s)", unit="s",
                               low=0.0, high=1.0, low_open=True),
     "controller": NodeParameter("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
@@ -206,13 +211,17 @@ class PolicyNode(Node):
         self.refusals = 0
         self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
+        # the robot on the state topics must be of this tube count and the only one (ctr_policy.nodes.robot_match)
+        with_info = self._param("executor") != "events"  # rclpy's EventsExecutor passes no message info (robot_match)
+        self.robot_match = RobotMatch(self, ("robot_state",) if self._param("state_topic") == "robot_state" else ("joint_states", "tip_pose"),
+                                      self.n_tubes, f"policy_node tubes:={self._param('tubes')} (policy {path})", sequence_numbers=with_info)
         self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
         self._delta_msg = JointDelta()
         if self._param("state_topic") == "robot_state":
-            self.create_subscription(RobotState, "robot_state", self._on_robot_state, qos_profile_sensor_data)
+            self.create_subscription(RobotState, "robot_state", self._state_callback(self._on_robot_state, with_info), qos_profile_sensor_data)
         else:
-            self.create_subscription(JointState, "joint_states", self._on_joint_states, qos_profile_sensor_data)
-            self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
+            self.create_subscription(JointState, "joint_states", self._state_callback(self._on_joint_states, with_info), qos_profile_sensor_data)
+            self.create_subscription(PoseStamped, "tip_pose", self._state_callback(self._on_tip_pose, with_info), qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
         # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
         self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header.frame_id, "goal_pose"), QoSProfile(depth=10))
@@ -287,9 +296,18 @@ class PolicyNode(Node):
             self._timer.cancel()
 
     # --- state --------------------------------------------------------------------------------
-    def _on_joint_states(self, msg: JointState) -> None:
+    @staticmethod
+    def _state_callback(method, with_info: bool):
+        """``method`` as a subscription callback: with two arguments rclpy passes the message info
+        (its publication sequence number, for robot_match), with one it does not (EventsExecutor)."""
+        return (lambda msg, info: method(msg, info)) if with_info else method
+
+    def _on_joint_states(self, msg: JointState, info=None) -> None:
         try:
             rotation, extension = joints_from_joint_state(msg, self.n_tubes)
+        except JointSetMismatch as exc:  # another tube count: refused goals and an aborted one, naming both sides
+            self._robot_mismatch("joint_states", exc.state_tubes, str(exc))
+            return
         except ValueError as exc:  # a missing joint, or a position list that does not match the names
             self._ignore_state("joint_states", str(exc))
             return
@@ -298,33 +316,54 @@ class PolicyNode(Node):
         if problem:
             self._ignore_state("joint_states", problem)
             return
+        if self.robot_match.mismatch:
+            self.robot_match.on_state_tubes("joint_states", self.n_tubes)  # the matching robot is back
         now = time.monotonic()
+        self.robot_match.on_sequence("joint_states", info, now)
         self.gate.on_joints(rotation, extension, stamp_to_s(msg.header.stamp), now)
         self._on_state(now)  # the tip of this state may have come first (two topics: no order between them)
 
-    def _on_tip_pose(self, msg: PoseStamped) -> None:
+    def _on_tip_pose(self, msg: PoseStamped, info=None) -> None:
         p = msg.pose.position
         problem = policy_validation.finite_state_problem("tip_pose.pose.position", (p.x, p.y, p.z))
         if problem:
             self._ignore_state("tip_pose", problem)
             return
         now = time.monotonic()
+        self.robot_match.on_sequence("tip_pose", info, now)
         self.gate.on_tip((p.x, p.y, p.z), stamp_to_s(msg.header.stamp), now)
         self._on_state(now)
 
-    def _on_robot_state(self, msg: RobotState) -> None:
+    def _on_robot_state(self, msg: RobotState, info=None) -> None:
         """joint_states and tip_pose in one message (``state_topic:=robot_state``), with the same checks."""
         p = msg.tip.position
         tip_m = (p.x, p.y, p.z)
+        if len(msg.rotation_rad) != self.n_tubes or self.robot_match.mismatch:
+            if len(msg.rotation_rad) == len(msg.extension_m):  # a consistent state of another tube count
+                if self._robot_mismatch("robot_state", len(msg.rotation_rad), ""):
+                    return
         problem = policy_validation.robot_state_problem(msg.rotation_rad, msg.extension_m, tip_m, self.n_tubes)
         if problem:
             self._ignore_state("robot_state", problem)
             return
         now = time.monotonic()
+        self.robot_match.on_sequence("robot_state", info, now)
         stamp_s = stamp_to_s(msg.header.stamp)
         self.gate.on_joints(msg.rotation_rad, msg.extension_m, stamp_s, now)
         self.gate.on_tip(tip_m, stamp_s, now)
         self._on_state(now)
+
+    def _robot_mismatch(self, topic: str, state_tubes: int, detail: str) -> str:
+        """A state of ``state_tubes`` tubes on ``topic``: "" when it matches; else the mismatch, logged,
+        and the active goal aborted with it (goals are refused while it lasts, :meth:`_conflict`)."""
+        text = self.robot_match.on_state_tubes(topic, state_tubes, detail)
+        if text:
+            self.states_ignored += 1
+            self.get_logger().error(text, throttle_duration_sec=5.0)
+            if self.task is not None:
+                self._refuse(text)
+                self._finish(False, f"aborted: {text}")
+        return text
 
     def _ignore_state(self, topic: str, problem: str) -> None:
         """A state message that failed its checks: counted and logged (throttled), nothing else."""
@@ -394,7 +433,7 @@ class PolicyNode(Node):
         self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
 
     def _conflict(self) -> str:
-        return joint_delta_conflict(self)
+        return joint_delta_conflict(self) or self.robot_match.problem()
 
     def _on_path_topic(self, msg: Path) -> None:
         points, message = self._check_path(msg)
@@ -423,6 +462,8 @@ class PolicyNode(Node):
     def _accept_path(self, goal_handle) -> None:
         request = goal_handle.request
         points, message = self._check_path(request.path)
+        release_request(goal_handle)  # the poses are read (or refused): not kept for the result's lifetime (goal_memory)
+        request = goal_handle.request  # the copy without poses (tolerance and time limit kept)
         message = message or self._request_problem(request, "path_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
@@ -480,6 +521,11 @@ class PolicyNode(Node):
             return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
         if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
             self._finish(False, "canceled", canceled=True)
+            return
+        problem = self.robot_match.problem(now)  # another tube count, or two state publishers interleaving
+        if problem:
+            self._refuse(problem)
+            self._finish(False, f"aborted: {problem}")
             return
         ready, why = self.gate.ready(now)
         if not ready:
