@@ -3,7 +3,11 @@
 Starts the installed ``sim_node`` and ``policy_node`` (what ``ros2 run ctr_sim sim_node`` and
 ``ros2 run ctr_policy policy_node`` start) as separate processes on a domain id of their own,
 sends the circle of Table 3 (z = 125 mm for 3 tubes, 100 mm for 2) through the ``follow_path``
-action, and prints the mean tracking error. Leaves in ``demo_output/``:
+action, and prints the mean tracking error and, beside it, the settled error: the tip's distance
+from the last waypoint after a ``reach_goal`` on it at the node's finest tolerance (1 um) for at most
+``--settle-s`` seconds (what a user sees when the robot stops). policy_node runs ``--controller``,
+default ``policy+fine`` (the best measured; ``--controller policy`` for the policy alone). Leaves in
+``demo_output/``:
 
 * ``circle_<tubes>.png``: desired (green) vs followed (red) path, as Fig. 7;
 * ``bag/``: an MCAP bag (rosbag2 layout: ``bag_0.mcap`` + ``metadata.yaml``) of ``joint_states``,
@@ -49,6 +53,11 @@ def main() -> int:
     parser.add_argument("--out", default=str(ROOT / "demo_output"), help="output folder")
     parser.add_argument("--timeout-s", type=float, default=240.0, help="give up (and stop the nodes) after this long")
     parser.add_argument("--tolerance-mm", type=float, default=1.0, help="waypoint tolerance of follow_path (mm)")
+    from ctr_policy.control.controllers import CONTROLLERS, DEFAULT_CONTROLLER
+
+    parser.add_argument("--controller", choices=CONTROLLERS, default=DEFAULT_CONTROLLER,
+                        help=f"policy_node's controller (default {DEFAULT_CONTROLLER}, the best measured)")
+    parser.add_argument("--settle-s", type=float, default=3.0, help="time allowed to settle on the last waypoint after the path (s)")
     parser.add_argument("--require-tolerance", action="store_true",
                         help="exit 3 when the path was completed but some waypoints were left beyond the tolerance")
     args = parser.parse_args()
@@ -85,7 +94,7 @@ def main() -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
-    print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}", flush=True)
+    print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}, controller {args.controller}", flush=True)
     from ctr_policy.nodes.graph_client import GraphClient
 
     # The recorder subscribes before the nodes start, so the bag holds the run from its first message.
@@ -94,7 +103,8 @@ def main() -> int:
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
     # settle_s 0.1 as in ctr_bringup's policy.yaml: on a loaded machine sim_node can take over the node's default
     # 20 ms to apply a command, and the policy then sends more from the same state (the tip overshoots).
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1}, domain_id,
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1,
+                                                       "controller": args.controller}, domain_id,
                       out / "policy_node.log")
     status, result = "not started", None
     try:
@@ -117,6 +127,12 @@ def main() -> int:
         status, result = client.follow(waypoints, tolerance_m=args.tolerance_mm * 1e-3, on_feedback=feedback,
                                        wait_s=max(10.0, args.timeout_s - 30.0))
         elapsed = time.monotonic() - started
+        settled = None
+        if result is not None and len(result.followed_tips):
+            # 1 um: the finest tolerance the node takes, so that the reach runs until the tip stops or --settle-s ends
+            _, reach = client.reach(waypoints[len(result.followed_tips) - 1], tolerance_m=1e-6, timeout_s=args.settle_s,
+                                    wait_s=args.settle_s + 10.0)
+            settled = None if reach is None else float(reach.final_error_m)
         client.spin_for(0.3)  # the last state messages into the bag
     except (TimeoutError, RuntimeError) as exc:
         print(f"demo: {exc}", file=sys.stderr)
@@ -138,12 +154,14 @@ def main() -> int:
                         f"{args.shape}, {args.tubes}, via ROS: mean {stats['mean_mm']:.2f} mm, std {stats['std_mm']:.2f} mm")
     code, verdict = outcome(status, len(waypoints), errors, args.tolerance_mm * 1e-3, args.require_tolerance)
     summary = {"outcome": verdict, "exit_status": code, "status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,
-               "waypoints": len(waypoints), "followed": len(followed), "elapsed_s": elapsed, **stats,
+               "controller": args.controller, "waypoints": len(waypoints), "followed": len(followed), "elapsed_s": elapsed, **stats,
+               "settled_error_mm": None if settled is None else settled * 1e3,
                "png": str(png), "bag": str(bag_dir), "bag_counts": dict(recorder.counts)}
     (out / "result.json").write_text(json.dumps(summary, indent=2))
     print(f"demo: follow_path {status}: {result.message}")
     print(f"demo: mean tracking error {stats['mean_mm']:.3f} mm (std {stats['std_mm']:.3f} mm, max {stats['max_mm']:.3f} mm) "
-          f"over {len(followed)} waypoints in {elapsed:.1f} s")
+          f"over {len(followed)} waypoints in {elapsed:.1f} s; "
+          + (f"settled error {settled * 1e3:.3f} mm on the last waypoint" if settled is not None else "settled error: not measured"))
     print(f"demo: plot {png}")
     print(f"demo: bag {bag_dir} ({sum(recorder.counts.values())} messages: {dict(recorder.counts)})")
     print(f"demo: {verdict} (exit {code})")

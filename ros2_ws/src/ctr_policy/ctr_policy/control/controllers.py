@@ -17,6 +17,11 @@ from ctr_sim.limits import StepLimits
 
 CONTROLLERS = ("policy", "jacobian", "fine", "policy+fine")
 NEEDS_POLICY = ("policy", "policy+fine")
+# The default of policy_node, evaluate, track_shapes, the launch files and the demo: the best controller by
+# measurement (issue #32). On hidden goal seeds the policy alone settles at a median 0.27-0.40 mm and holds
+# 95.2-97.3 % of goals within 0.5 mm, policy+fine settles at 0.000 mm and holds 98.9-100 %; over the ROS graph at
+# a 0.5 mm waypoint tolerance on hidden paths it reached 97-100 % of waypoints against 81-100 % (docs/precision.md).
+DEFAULT_CONTROLLER = "policy+fine"
 
 
 def as_controller(act):

@@ -9,7 +9,7 @@ import argparse
 import json
 import sys
 
-from ctr_policy.control.controllers import CONTROLLERS, NEEDS_POLICY, make_controller
+from ctr_policy.control.controllers import CONTROLLERS, DEFAULT_CONTROLLER, NEEDS_POLICY, make_controller
 from ctr_policy.evaluation.goal_sampling import GOAL_SAMPLERS
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
 
@@ -25,7 +25,8 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=20_201_000, help="seed of the held-out set")
     parser.add_argument("--tolerance-mm", type=float, default=1.0, help="success tolerance in mm")
     parser.add_argument("--episode-steps", type=int, default=0, help="steps per goal (0: as trained; 150 without a policy)")
-    parser.add_argument("--controller", choices=CONTROLLERS, default="policy", help="what drives the robot (see ctr_policy.control.controllers)")
+    parser.add_argument("--controller", choices=CONTROLLERS, default=DEFAULT_CONTROLLER,
+                        help=f"what drives the robot (see ctr_policy.control.controllers; default {DEFAULT_CONTROLLER}, the best measured)")
     parser.add_argument("--step-preset", default="", help="step limits without a policy: release (1 mm) or paper (0.1 mm); default: the policy's, else release")
     parser.add_argument("--goal-sampler", choices=GOAL_SAMPLERS, default="joint",
                         help="joint: tips of joint-uniform joints (as in training); workspace: uniform over the reachable volume")

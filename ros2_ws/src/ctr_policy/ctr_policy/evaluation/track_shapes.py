@@ -108,8 +108,11 @@ def main(argv=None) -> int:
     parser.add_argument("--steps-per-waypoint", type=int, default=10, help="commands per waypoint before moving on")
     parser.add_argument("--approach-steps", type=int, default=300, help="commands allowed to reach the first waypoint")
     parser.add_argument("--out", default="runs/track_shapes", help="folder for the PNGs and the markdown table (default: a scratch folder; docs/figures to regenerate the docs)")
-    parser.add_argument("--controller", choices=("policy", "jacobian", "policy+fine"), default="policy",
-                        help="what follows the path (ctr_policy.control.controllers); files get a suffix for other than policy")
+    from ctr_policy.control.controllers import DEFAULT_CONTROLLER
+
+    parser.add_argument("--controller", choices=("policy", "jacobian", "policy+fine"), default=DEFAULT_CONTROLLER,
+                        help=f"what follows the path (ctr_policy.control.controllers; default {DEFAULT_CONTROLLER}, the best measured); "
+                             "files get a suffix for other than policy")
     parser.add_argument("--settle-steps", type=int, default=50, help="commands on the last waypoint after the path (settled error)")
     args = parser.parse_args(argv)
     try:

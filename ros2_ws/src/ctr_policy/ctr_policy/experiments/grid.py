@@ -122,8 +122,9 @@ class Grid:
             return False
 
     def train_argv(self, cell: Cell) -> list[str]:
-        """The ``python -m ctr_policy.train`` arguments of ``cell`` (resumable, no progress bar)."""
-        argv = []
+        """The ``python -m ctr_policy.train`` arguments of ``cell`` (resumable, no progress bar). A grid's options
+        are relative to TrainConfig's defaults (``--recipe base``), so that its cells do not change with the default recipe."""
+        argv = ["--recipe", "base"]
         for name, value in cell.overrides:
             flag = "--" + name.replace("_", "-")
             if isinstance(value, bool):

@@ -232,11 +232,18 @@ def config_problems(config: TrainConfig) -> list[str]:
 
 
 def config_file_defaults(path: str) -> dict:
-    """Training options from a JSON or YAML file (``--config``): a mapping of TrainConfig fields."""
+    """Training options from a JSON or YAML file (``--config``): a mapping of TrainConfig fields, and
+    optionally ``recipe`` (:mod:`ctr_policy.learning.recipes`). ``path`` may also name a config shipped
+    with the package (``paper_table2``)."""
     import json
+    import os
 
     import yaml
 
+    if not os.path.exists(path) and os.sep not in path:
+        from ctr_policy.learning.recipes import shipped_config
+
+        path = str(shipped_config(path))
     try:
         text = open(path, encoding="utf-8").read()
         data = json.loads(text) if path.endswith(".json") else yaml.safe_load(text)
@@ -244,30 +251,60 @@ def config_file_defaults(path: str) -> dict:
         raise ValueError(f"--config {path!r}: cannot be read ({exc})") from None
     if not isinstance(data, dict):
         raise ValueError(f"--config {path!r}: must be a mapping of training options")
-    fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    fields = {f.name for f in dataclasses.fields(TrainConfig)} | {"recipe"}
     unknown = sorted(set(data) - fields)
     if unknown:
         raise ValueError(f"--config {path!r}: unknown training options {unknown}")
     return data
 
 
-def config_from_args(argv=None) -> TrainConfig:
-    """Parse the ``ctr_policy.learning.train`` command line; ``--config FILE`` gives defaults that flags override."""
+def parse_train_args(argv=None) -> tuple[TrainConfig, str]:
+    """Parse the ``ctr_policy.learning.train`` command line: ``(config, sentence naming the recipe used)``.
+
+    Values come, lowest first, from TrainConfig's defaults, the recipe (``--recipe``, else the config
+    file's ``recipe``, else ``auto``: chosen by the tube count, :mod:`ctr_policy.learning.recipes`), the
+    ``--config`` file, and the flags given."""
+    from ctr_policy.learning.recipes import AUTO, RECIPE_CHOICES, resolve_recipe
+
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--config", default="")
+    pre.add_argument("--recipe", default=None)
+    pre.add_argument("--tubes", default=None)
     known, _ = pre.parse_known_args(argv)
-    parser = argparse.ArgumentParser(description="Train a DDPG + HER policy for a concentric tube robot.")
-    parser.add_argument("--config", default="", help="JSON or YAML file of training options (e.g. a search's best_config.json); flags override it")
+    parser = argparse.ArgumentParser(description="Train a DDPG + HER policy for a concentric tube robot. Without other flags "
+                                     "it uses the best measured recipe for the tube count (printed at the start).")
+    parser.add_argument("--config", default="", help="JSON or YAML file of training options (e.g. a search's best_config.json, or a "
+                        "shipped one by name: paper_table2 = the paper's Table 2); flags override it")
+    parser.add_argument("--recipe", choices=RECIPE_CHOICES, default=AUTO,
+                        help="starting values: auto (the best measured recipe for the tube count), td3-3x256-ws05, td3-3x128, or "
+                             "base (TrainConfig's defaults: Table 2 with overrides, 500k steps, the pre-#32 default); "
+                             "a --config file and flags override it (default: auto)")
     add_dataclass_arguments(parser, TrainConfig)
+    file_values = {}
     if known.config:
         try:
-            parser.set_defaults(**config_file_defaults(known.config))
+            file_values = config_file_defaults(known.config)
         except ValueError as exc:
             parser.error(str(exc))
+    recipe_name = known.recipe or file_values.pop("recipe", None) or AUTO
+    file_values.pop("recipe", None)
+    tubes = known.tubes or file_values.get("tubes") or TrainConfig.tubes
+    try:
+        _, recipe_values, note = resolve_recipe(recipe_name, tubes)
+    except ValueError as exc:
+        parser.error(str(exc))
+    parser.set_defaults(**recipe_values)
+    parser.set_defaults(**file_values)
     args = vars(parser.parse_args(argv))
     args.pop("config")
+    args.pop("recipe")
     config = TrainConfig(**args)
     problems = config_problems(config)
     if problems:
         parser.error(problems[0])
-    return config
+    return config, note
+
+
+def config_from_args(argv=None) -> TrainConfig:
+    """Parse the ``ctr_policy.learning.train`` command line (:func:`parse_train_args`, without the recipe sentence)."""
+    return parse_train_args(argv)[0]

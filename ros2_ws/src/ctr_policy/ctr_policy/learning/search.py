@@ -480,11 +480,13 @@ def _train_flag_value(value) -> str:
 
 
 def train_command(config: dict, config_path: Path | None = None) -> str:
-    """The ``python -m ctr_policy.train`` command line of ``config`` (flags for non-default fields)."""
+    """The ``python -m ctr_policy.train`` command line of ``config`` (flags for the fields that differ from
+    TrainConfig's defaults, so ``--recipe base``: the default recipe must not fill in the others)."""
     defaults = dataclasses.asdict(TrainConfig())
     parts = ["python", "-m", "ctr_policy.learning.train"]
     if config_path is not None:
         return shlex.join(parts + ["--config", str(config_path)])
+    parts += ["--recipe", "base"]
     for name, value in config.items():
         if name in defaults and value == defaults[name] and type(value) is type(defaults[name]):
             continue

@@ -11,7 +11,8 @@ batched NumPy simulator to ``total_steps``, a held-out evaluation every ``eval_i
 checkpoints, progress bar) or trainer_node's (:class:`ctr_policy.nodes.trainer_node.GraphHooks`:
 one robot over ROS, bags, episode budget, signals).
 
-Outputs in the run folder (simulated runs): ``progress.csv``, ``learning_curve.png``,
+Outputs in the run folder (simulated runs): ``progress.csv`` and TensorBoard event files with the
+same columns (``tensorboard --logdir <run folder>``), ``learning_curve.png``,
 ``config.json``, ``policy.pt`` (weights only, for deployment), ``policy_best.pt`` (the policy of
 the best evaluation so far), ``checkpoint.pt`` (+ ``replay.npz``) for resuming; all written atomically.
 """
@@ -34,11 +35,12 @@ import numpy as np
 import torch
 
 from ctr_policy.learning.checkpoint_io import CheckpointError, load_checkpoint_state, load_replay, save_unit
-from ctr_policy.learning.config import TrainConfig, config_from_args, config_problems
+from ctr_policy.learning.config import TrainConfig, config_problems, parse_train_args
 from ctr_policy.deploy.file_checks import NonFiniteError, require_finite
 from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 from ctr_policy.evaluation.rollout import evaluate_actions
 from ctr_policy.learning.her_buffer import HerReplayBuffer
+from ctr_policy.learning.tb_log import ScalarLog
 from ctr_policy.learning.noise import AdaptiveParameterNoise, NoiseSettings, make_action_noise
 from ctr_policy.deploy.policy_io import policy_payload, save_policy
 from ctr_sim.env import BatchedCtrReach
@@ -174,6 +176,8 @@ class Trainer:
         self.recent_success: list[float] = []
         self.best_success = -1.0
         self.last_evaluation: dict = {}
+        self.resumed_from_steps: int | None = None  # the checkpoint's env_steps when resumed
+        self.scalar_log: ScalarLog | None = None  # TensorBoard events beside progress.csv, opened at the first row
         self.tolerance_m = self.schedule.tolerance_m(self.env_steps)  # Eq. 9's delta of the current batch (m)
 
     # ----------------------------------------------------------------- collection
@@ -322,6 +326,7 @@ class Trainer:
         self.agent.load_state_dict(state["agent"])
         self.env_steps, self.episodes, self.updates = state["env_steps"], state["episodes"], state["updates"]
         self.wall_s, self.rows = state["wall_s"], state["rows"]
+        self.resumed_from_steps = int(self.env_steps)
         self.best_success = max((float(r["eval_success_rate"]) for r in self.rows), default=-1.0)
         if self.param_noise:
             self.param_noise.sigma = state["param_sigma"]
@@ -343,6 +348,12 @@ class Trainer:
             writer.writeheader()
             writer.writerows(self.rows)
         os.replace(tmp, self.out_dir / "progress.csv")
+        if self.rows:  # the newest row as TensorBoard scalars of the same names (ctr_policy.learning.tb_log)
+            if self.scalar_log is None:
+                # resumed: drop what an earlier process logged after the checkpoint (re-run now)
+                purge = None if self.resumed_from_steps is None else self.resumed_from_steps + 1
+                self.scalar_log = ScalarLog(self.out_dir, purge_step=purge)
+            self.scalar_log.write(self.rows[-1])
         from ctr_policy.learning.plotting import plot_learning_curve
 
         plot_learning_curve(self.rows, self.out_dir / "learning_curve.png", title=self.config.run_name())
@@ -478,6 +489,8 @@ class StepBudgetHooks(TrainingHooks):
         bar = self.bar
         if bar is not None:
             bar.close()
+        if trainer.scalar_log is not None:
+            trainer.scalar_log.close()
         if exc is not None:
             if isinstance(exc, KeyboardInterrupt) and bar is not None:
                 print("interrupted: writing checkpoint", file=sys.stderr)
@@ -492,7 +505,8 @@ class StepBudgetHooks(TrainingHooks):
 
 
 def main(argv=None) -> int:
-    config = config_from_args(argv)
+    config, recipe = parse_train_args(argv)
+    print(f"train: {recipe}", file=sys.stderr, flush=True)
     try:
         summary = Trainer(config).run()
     except (CheckpointError, NonFiniteError) as exc:

@@ -72,7 +72,7 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.deploy import policy_validation
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
-from ctr_policy.control.controllers import CONTROLLERS
+from ctr_policy.control.controllers import CONTROLLERS, DEFAULT_CONTROLLER
 from ctr_policy.control.controller import (
     CommandSchedule,
     PathFollower,
@@ -113,8 +113,9 @@ PARAMETERS = {
     "approach_steps": NodeParameter(300, "commands allowed to reach the first waypoint of a path", "int", low=1),
     "settle_s": NodeParameter(0.02, "a command that changed no joint counts as applied after this long (s)", unit="s",
                               low=0.0, high=1.0, low_open=True),
-    "controller": NodeParameter("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
-                                "kinematics), fine or policy+fine (ctr_policy.control.controllers; read-only)", "str",
+    "controller": NodeParameter(DEFAULT_CONTROLLER, "what computes the commands: policy, jacobian (damped least squares on the nominal "
+                                "kinematics), fine or policy+fine (the default: the best measured; ctr_policy.control.controllers; "
+                                "read-only)", "str",
                                 choices=CONTROLLERS, read_only=True),
     "executor": EXECUTOR_PARAMETER,
     "realtime_priority": REALTIME_PRIORITY_PARAMETER,

@@ -1,0 +1,91 @@
+"""Named training recipes: the option sets measured best so far, and which one a tube count gets.
+
+``python -m ctr_policy.train`` (and ``python -m ctr_policy.fit``) start from a recipe unless told
+otherwise: ``--recipe auto`` (the default) picks one by the number of tubes and prints which; a
+``--config`` file and explicit flags override the recipe's values. ``--recipe base`` is
+:class:`~ctr_policy.learning.config.TrainConfig`'s own defaults (Table 2 with the overrides each
+field names, 500k steps): what a plain ``train`` ran before issue #32, and what experiment grids
+and searches build on (they pass ``--recipe base``). The paper's Table 2 itself is a shipped config
+file, ``ctr_policy/learning/configs/paper_table2.yaml`` (:func:`shipped_config`).
+
+Where each recipe's figures come from (held-out seed 7, 1000 goals, 1 mm, stop at the first success):
+
+* ``td3-3x256-ws05``: the option set of the shipped 2- and 3-tube policies. 100k steps: 99.6 / 99.7 /
+  99.2 % (2 tubes, seeds 1-3), 99.8 / 100.0 / 100.0 % (3 tubes), 100.0 / 99.9 / 99.4 % (4 tubes);
+  settled 98.8 / 99.5 % (2 / 3 tubes, mean). Timed alone (3 tubes, seed 1, 2 threads, 2026-12-24):
+  >= 99 % first at 80.4k steps after 509.7 s (docs/sample_efficiency.md, Round 6 and the targets list).
+* ``td3-3x128``: the same TD3 options at Table 2's width, joint-uniform goals. 4 tubes at 100k:
+  99.4 / 99.3 / 99.4 % (seeds 1-3), >= 99 % first at 80.4k steps after 184.5-195.8 s alone
+  (docs/results/budget100k/five_min_2026-12-20, five_min_2026-12-24). On 2 tubes it reaches only
+  96.7 % (mean of 3 seeds), so it is the 4-tube choice only.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+# Options every measured 100k recipe shares (TD3 smoothing and delay, actor weight averaging, action L2 0.1;
+# the evaluation cadence of the measured runs, which fixes where steps-to-99 % can be read).
+_TD3_100K = {
+    "total_steps": 100_000, "eval_interval": 10_000, "eval_goals": 500, "checkpoint_interval": 50_000,
+    "target_policy_noise": 0.2, "policy_delay": 2, "policy_average_tau": 0.0002, "action_l2": 0.1,
+}
+
+RECIPES: dict[str, dict] = {
+    "base": {},
+    "td3-3x256-ws05": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5},
+    "td3-3x128": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.0},
+}
+
+RECIPE_NOTES = {
+    "base": "TrainConfig's defaults (Table 2 with overrides, 500k steps): the pre-#32 default, kept for reproducing older runs",
+    "td3-3x256-ws05": "3 x 256, half workspace-uniform goals, TD3 options, 100k steps: >= 99 % of held-out goals on seeds 1-3 "
+                      "of 2, 3 and 4 tubes (the shipped policies' recipe; about 8.5 min alone on 2 cores)",
+    "td3-3x128": "3 x 128, TD3 options, 100k steps: 99.3-99.4 % on seeds 1-3 of 4 tubes, >= 99 % at 80.4k steps "
+                 "in about 3.2 min alone on 2 cores",
+}
+
+AUTO = "auto"
+RECIPE_CHOICES = (AUTO, *RECIPES)
+
+# The recipe measured best per tube count; counts not measured take the nearest measured one.
+_BY_TUBES = {2: "td3-3x256-ws05", 3: "td3-3x256-ws05", 4: "td3-3x128"}
+
+
+def recipe_for_tubes(n_tubes: int) -> tuple[str, str]:
+    """``(recipe name, why)`` for a tube set of ``n_tubes`` tubes."""
+    if n_tubes in _BY_TUBES:
+        return _BY_TUBES[n_tubes], f"measured best for {n_tubes} tubes"
+    nearest = min(_BY_TUBES, key=lambda n: (abs(n - n_tubes), -n))
+    return _BY_TUBES[nearest], f"{n_tubes} tubes not measured; the recipe of {nearest} tubes"
+
+
+def resolve_recipe(name: str, tubes: str) -> tuple[str, dict, str]:
+    """``(recipe name, option values, sentence saying which and why)`` for ``--recipe name`` and ``--tubes tubes``.
+
+    ``auto`` resolves the tube set (preset or YAML) for its count; if that fails, ``base`` is used and
+    the tube set's own error is left to the config's validation (which names ``--tubes``)."""
+    if name not in RECIPE_CHOICES:
+        raise ValueError(f"--recipe: must be one of {', '.join(RECIPE_CHOICES)}, got {name!r}")
+    if name != AUTO:
+        return name, dict(RECIPES[name]), f"recipe {name} (given): {RECIPE_NOTES[name]}"
+    from ctr_sim.tubes import resolve_tubes
+
+    try:
+        n_tubes = resolve_tubes(tubes).n_tubes
+    except Exception:  # noqa: BLE001 - reported by field_problems with the field's name
+        return "base", {}, "recipe base (the tube set did not resolve)"
+    chosen, why = recipe_for_tubes(n_tubes)
+    return chosen, dict(RECIPES[chosen]), f"recipe {chosen} (auto: {why}): {RECIPE_NOTES[chosen]}"
+
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+
+
+def shipped_config(name: str) -> Path:
+    """A config file shipped with the package, by file name or stem (``paper_table2``)."""
+    path = CONFIG_DIR / (name if name.endswith((".yaml", ".json")) else name + ".yaml")
+    if not path.is_file():
+        known = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
+        raise ValueError(f"--config {name!r}: no such file, nor a shipped config (shipped: {', '.join(known)})")
+    return path
