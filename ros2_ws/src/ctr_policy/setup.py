@@ -9,7 +9,7 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
     # Shipped training configs (ctr_policy.learning.recipes.shipped_config): --config paper_table2
-    package_data={'ctr_policy.learning': ['configs/*.yaml']},
+    package_data={'ctr_policy.learning': ['configs/*.yaml'], 'ctr_policy.fitting': ['template_tubes.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

@@ -95,8 +95,12 @@ def evaluate_actions(
     goal_sampler: str = "joint",
     disturbance: Disturbance | None = None,
     stop_rule: StopRule | None = None,
+    per_goal: bool = False,
 ) -> dict:
     """Run a controller on the held-out set; success rates and final-error statistics (mm).
+
+    With ``per_goal``, also ``"per_goal"``: each goal's position (m) and its stop-rule and held errors
+    (mm), as lists (for figures of the error distribution and the workspace coverage).
 
     ``act`` is ``act(obs, goal) -> actions`` or a controller object (see :func:`as_controller`);
     ``tubes`` is the plant (a perturbed plant with a nominal controller is model mismatch).
@@ -114,7 +118,7 @@ def evaluate_actions(
     # Eq. 9 summed over the paper's episode (it ends at the first success): -1 for every command
     # after which the tip is still outside the tolerance; the paper's search cost is minus its mean.
     returns = np.where(reached, -np.maximum(steps_to_stop - 1, 0), -env.max_episode_steps)
-    return {
+    result = {
         "success_rate": float(np.mean(reached)),
         "mean_error_mm": float(np.mean(stop_error_mm)),
         "std_error_mm": float(np.std(stop_error_mm)),
@@ -140,6 +144,9 @@ def evaluate_actions(
         "stop_dwell_steps": int(stop_rule.dwell_steps),
         "mean_return": float(np.mean(returns)),
     }
+    if per_goal:
+        result["per_goal"] = {"goal_m": env.goal_m.tolist(), "stop_error_mm": stop_error_mm.tolist(), "held_error_mm": held_error_mm.tolist()}
+    return result
 
 
 def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool, tip_path_m: list | None = None,

@@ -18,9 +18,8 @@ STEP_COLUMN = "env_steps"
 class ScalarLog:
     """Scalars of training-log rows into an event file in ``log_dir``.
 
-    ``purge_step``: on a resumed run, the step it resumed from: TensorBoard then drops what an
-    earlier event file of the folder logged at or after it (the rows re-run after the checkpoint),
-    as ``progress.csv`` does."""
+    ``purge_step``: TensorBoard drops what earlier event files of the folder logged at or after this
+    step (a resumed run passes 0 and logs its checkpoint's rows again, so that the events are the CSV's)."""
 
     def __init__(self, log_dir: Path, purge_step: int | None = None):
         self.log_dir = Path(log_dir)

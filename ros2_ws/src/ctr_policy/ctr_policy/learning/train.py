@@ -349,10 +349,14 @@ class Trainer:
             writer.writerows(self.rows)
         os.replace(tmp, self.out_dir / "progress.csv")
         if self.rows:  # the newest row as TensorBoard scalars of the same names (ctr_policy.learning.tb_log)
-            if self.scalar_log is None:
-                # resumed: drop what an earlier process logged after the checkpoint (re-run now)
-                purge = None if self.resumed_from_steps is None else self.resumed_from_steps + 1
-                self.scalar_log = ScalarLog(self.out_dir, purge_step=purge)
+            if self.scalar_log is None and self.resumed_from_steps is not None:
+                # resumed: TensorBoard drops every earlier event (an interrupted run may have logged rows past its
+                # checkpoint, or missed its last row), and the checkpoint's rows are logged again, so the events equal the CSV
+                self.scalar_log = ScalarLog(self.out_dir, purge_step=0)
+                for row in self.rows[:-1]:
+                    self.scalar_log.write(row)
+            elif self.scalar_log is None:
+                self.scalar_log = ScalarLog(self.out_dir)
             self.scalar_log.write(self.rows[-1])
         from ctr_policy.learning.plotting import plot_learning_curve
 
