@@ -16,7 +16,7 @@
 # The check also warns (and goes on) where learning is known to be harder: tubes less than 5 mm
 # apart in length (narrow extension windows), or curvatures outside 2-20 1/m (not tried here).
 #
-# This example is Table 1 of the paper (3 tubes); the random sets in tube_sets/ are more.
+# This example is Table 1 of the paper (3 tubes); experiments/tube_sets/random_*.yaml are ten random ones.
 tubes:
   - name: inner            # tube 1, innermost
     length_m: 0.15         # overall length L_1 (m)
