@@ -2,7 +2,7 @@
 
     python benchmarks/sample_efficiency.py [--tubes paper2] [--budgets 50000,100000,150000,300000]
         [--seeds 1] [--learners ours,sb3-ddpg,sb3-td3] [--eval-goals 1000] [--eval-seed 7]
-        [--ours key=value ...] [--json FILE]
+        [--ours key=value ...] [--ours-recipe auto|base|...] [--sb3-setup table2|zoo] [--sb3-normalize] [--json FILE]
 
 Every learner trains on the same environment (``ctr_sim.env``: the batched env inside our
 Trainer, its Gymnasium form ``CtrReachEnv`` for SB3, same tube set, step limits and episode
@@ -15,9 +15,11 @@ training up to that budget (``time.process_time`` of this process, evaluations e
 
 Learners:
 
-* ``ours``: :class:`ctr_policy.learning.train.Trainer` with :class:`ctr_policy.learning.config.TrainConfig`'s
-  defaults and ``total_steps`` = the largest budget (so schedules that follow the budget see the
-  whole run), plus ``--ours key=value`` overrides (e.g. ``--ours tolerance_decay_steps=90000``).
+* ``ours``: :class:`ctr_policy.learning.train.Trainer` with the recipe ``--ours-recipe`` (default ``auto``:
+  the default recipe of ``python -m ctr_policy.train`` for the tube count, :mod:`ctr_policy.learning.recipes`;
+  ``base``: TrainConfig's defaults, what every figure of this benchmark before issue #32 used) and
+  ``total_steps`` = the largest budget (so schedules that follow the budget see the whole run), plus
+  ``--ours key=value`` overrides (e.g. ``--ours tolerance_decay_steps=90000``).
 * ``sb3-ddpg``: SB3 DDPG with HerReplayBuffer (future strategy, 4 sampled goals) and the paper's
   Table 2 values: buffer 10 000 (``--sb3-buffer-size``), batch 256, gamma 0.95, tau 0.001,
   learning rate 1e-3 for actor and critic, 3 x 128 hidden; exploration: the paper's best
@@ -26,6 +28,14 @@ Learners:
   per environment step (SB3's default), ``learning_starts`` = our warm-up (2400 steps).
 * ``sb3-td3``: the same with SB3 TD3 (twin critics, target-policy noise 0.2 clipped at 0.5,
   policy delay 2).
+* ``sb3-sac``: SB3 SAC + HER (entropy coefficient ``auto``; no action noise).
+
+``--sb3-setup zoo`` replaces the Table 2 values by RL-Baselines3-Zoo's HER hyperparameters
+(``hyperparams/her.yml``, parking-v0 / FetchReach-v1: buffer 1e6, batch 256, gamma 0.95, learning rate
+1e-3, 3 x 256, Gaussian action noise 0.2 for DDPG / TD3, ``learning_starts`` 1000, SB3's default tau
+0.005) and turns on observation normalisation; ``--sb3-normalize`` turns it on with either setup:
+SB3's ``VecNormalize`` on every observation key (running mean / std, no reward normalisation), as
+baselines' HER normalises its inputs. Evaluation feeds the policy the normalised observation.
 
 Output: one line per learner, seed and budget, a summary table (mean over seeds), and with
 ``--json`` every figure. Needs stable-baselines3 (pinned in requirements/python.txt).
@@ -52,9 +62,13 @@ from ctr_policy.evaluation.rollout import evaluate_actions  # noqa: E402
 from ctr_sim.env import CtrReachEnv  # noqa: E402
 from ctr_sim.limits import StepLimits  # noqa: E402
 
-LEARNERS = ("ours", "sb3-ddpg", "sb3-td3")
+LEARNERS = ("ours", "sb3-ddpg", "sb3-td3", "sb3-sac")
 TABLE2 = {"buffer_size": 10_000, "batch_size": 256, "gamma": 0.95, "tau": 0.001, "learning_rate": 1e-3, "net_arch": [128, 128, 128],
           "n_sampled_goal": 4}
+# RL-Baselines3-Zoo's HER hyperparameters (hyperparams/her.yml: parking-v0's "her paper" DDPG / TD3 / SAC blocks, FetchReach-v1's
+# learning_starts and normalize); tau is SB3's default for TD3 and SAC (none given there).
+ZOO = {"buffer_size": 1_000_000, "batch_size": 256, "gamma": 0.95, "tau": 0.005, "learning_rate": 1e-3, "net_arch": [256, 256, 256],
+       "n_sampled_goal": 4, "noise_std": 0.2, "learning_starts": 1000, "normalize": True}
 
 
 def score(act, tubes, args) -> dict:
@@ -75,12 +89,22 @@ def parse_overrides(pairs) -> dict:
     return out
 
 
+def ours_config(seed: int, budgets, args, overrides: dict, out_dir: str) -> TrainConfig:
+    """Our learner's config: the recipe ``--ours-recipe`` for the tube set, the run's budget and seed, then ``--ours``."""
+    from ctr_policy.learning.recipes import resolve_recipe
+
+    _, recipe, _ = resolve_recipe(args.ours_recipe, args.tubes)
+    recipe.pop("total_steps", None)  # the benchmark's largest budget instead
+    return TrainConfig(**{**recipe, "tubes": args.tubes, "total_steps": max(budgets), "seed": seed, "threads": 1, "progress": False,
+                          "out_dir": out_dir, **overrides})
+
+
 def run_ours(seed: int, budgets, args, overrides: dict):
     """Yield (budget, cpu_s, scores) for our Trainer, stopping at each budget."""
     from ctr_policy.learning.train import Trainer
 
     with tempfile.TemporaryDirectory(prefix="sample_efficiency_") as out_dir:
-        config = TrainConfig(tubes=args.tubes, total_steps=max(budgets), seed=seed, threads=1, progress=False, out_dir=out_dir, **overrides)
+        config = ours_config(seed, budgets, args, overrides, out_dir)
         trainer = Trainer(config)
         cpu = 0.0
         for budget in budgets:
@@ -96,27 +120,44 @@ def run_ours(seed: int, budgets, args, overrides: dict):
 
 
 def run_sb3(kind: str, seed: int, budgets, args):
-    """Yield (budget, cpu_s, scores) for SB3 DDPG / TD3 + HER with Table 2 values."""
-    from stable_baselines3 import DDPG, TD3, HerReplayBuffer
+    """Yield (budget, cpu_s, scores) for SB3 DDPG / TD3 / SAC + HER with Table 2's or RL-Zoo's values."""
+    from stable_baselines3 import DDPG, SAC, TD3, HerReplayBuffer
     from stable_baselines3.common.noise import NormalActionNoise
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    env = CtrReachEnv(tubes=args.tubes)
-    n = env.tubes.n_tubes
+    raw = CtrReachEnv(tubes=args.tubes)
+    n = raw.tubes.n_tubes
     limits = StepLimits.preset("release")
     config = TrainConfig()
-    sigma = np.tile([config.sigma_rotation_rad / limits.rotation_rad, config.sigma_extension_m / limits.extension_m], n)
+    zoo = args.sb3_setup == "zoo"
+    values = ZOO if zoo else TABLE2
+    normalize = args.sb3_normalize or zoo
+    if zoo:
+        sigma = np.full(2 * n, ZOO["noise_std"])
+    else:  # the paper's best exploration, type 2 Gaussian noise, in normalised action units
+        sigma = np.tile([config.sigma_rotation_rad / limits.rotation_rad, config.sigma_extension_m / limits.extension_m], n)
+    vec_norm = VecNormalize(DummyVecEnv([lambda: raw]), norm_obs=True, norm_reward=False, gamma=values["gamma"]) if normalize else None
     common = dict(
         replay_buffer_class=HerReplayBuffer,
-        replay_buffer_kwargs={"n_sampled_goal": TABLE2["n_sampled_goal"], "goal_selection_strategy": "future"},
-        buffer_size=args.sb3_buffer_size, batch_size=TABLE2["batch_size"], gamma=TABLE2["gamma"], tau=TABLE2["tau"],
-        learning_rate=TABLE2["learning_rate"], policy_kwargs={"net_arch": TABLE2["net_arch"]},
-        action_noise=NormalActionNoise(np.zeros(2 * n), sigma), learning_starts=config.warmup_steps, seed=seed, device="cpu", verbose=0,
+        replay_buffer_kwargs={"n_sampled_goal": values["n_sampled_goal"], "goal_selection_strategy": "future"},
+        buffer_size=ZOO["buffer_size"] if zoo else args.sb3_buffer_size, batch_size=values["batch_size"], gamma=values["gamma"],
+        tau=values["tau"], learning_rate=values["learning_rate"], policy_kwargs={"net_arch": values["net_arch"]},
+        learning_starts=ZOO["learning_starts"] if zoo else config.warmup_steps, seed=seed, device="cpu", verbose=0,
     )
-    model = DDPG("MultiInputPolicy", env, **common) if kind == "sb3-ddpg" else TD3(
-        "MultiInputPolicy", env, policy_delay=2, target_policy_noise=0.2, target_noise_clip=0.5, **common)
+    noise = NormalActionNoise(np.zeros(2 * n), sigma)
+    train_env = vec_norm if vec_norm is not None else raw  # without normalisation: as before (SB3 wraps it itself)
+    if kind == "sb3-ddpg":
+        model = DDPG("MultiInputPolicy", train_env, action_noise=noise, **common)
+    elif kind == "sb3-td3":
+        model = TD3("MultiInputPolicy", train_env, action_noise=noise, policy_delay=2, target_policy_noise=0.2, target_noise_clip=0.5, **common)
+    else:
+        model = SAC("MultiInputPolicy", train_env, ent_coef="auto", **common)
 
     def act(obs, goal):
-        action, _ = model.predict({"observation": obs, "achieved_goal": obs[:, -3:], "desired_goal": goal}, deterministic=True)
+        observation = {"observation": obs, "achieved_goal": obs[:, -3:], "desired_goal": goal}
+        if vec_norm is not None:  # the statistics as trained so far, not updated by the evaluation
+            observation = vec_norm.normalize_obs(observation)
+        action, _ = model.predict(observation, deterministic=True)
         return action
 
     cpu = 0.0
@@ -124,7 +165,7 @@ def run_sb3(kind: str, seed: int, budgets, args):
         t0 = time.process_time()
         model.learn(total_timesteps=budget - model.num_timesteps, reset_num_timesteps=False, progress_bar=False)
         cpu += time.process_time() - t0
-        yield budget, model.num_timesteps, cpu, score(act, env.tubes, args)
+        yield budget, model.num_timesteps, cpu, score(act, raw.tubes, args)
 
 
 def main() -> int:
@@ -137,6 +178,11 @@ def main() -> int:
     parser.add_argument("--eval-seed", type=int, default=7)
     parser.add_argument("--sb3-buffer-size", type=int, default=TABLE2["buffer_size"], help="SB3 replay size (Table 2: 10000)")
     parser.add_argument("--ours", action="append", default=[], metavar="FIELD=VALUE", help="TrainConfig override for our learner")
+    parser.add_argument("--ours-recipe", default="auto", help="our learner's recipe (ctr_policy.learning.recipes; default auto, "
+                        "the train command's default; base: TrainConfig's defaults, as this benchmark before issue #32)")
+    parser.add_argument("--sb3-setup", choices=("table2", "zoo"), default="table2",
+                        help="SB3 values: table2 (the paper's) or zoo (RL-Baselines3-Zoo's HER hyperparameters, with normalisation)")
+    parser.add_argument("--sb3-normalize", action="store_true", help="SB3: VecNormalize on the observations (always on with zoo)")
     parser.add_argument("--json", default="", help="write every figure to this JSON file")
     args = parser.parse_args()
     budgets = sorted(int(b) for b in args.budgets.split(","))
@@ -170,7 +216,8 @@ def main() -> int:
         print(f"| {name} | " + " | ".join(cells) + " |")
     if args.json:
         report = {"tubes": args.tubes, "budgets": budgets, "seeds": seeds, "eval_goals": args.eval_goals, "eval_seed": args.eval_seed,
-                  "ours_overrides": overrides, "sb3_buffer_size": args.sb3_buffer_size, "cpu_count": os.cpu_count(),
+                  "ours_overrides": overrides, "ours_recipe": args.ours_recipe, "sb3_setup": args.sb3_setup,
+                  "sb3_normalize": args.sb3_normalize or args.sb3_setup == "zoo", "sb3_buffer_size": args.sb3_buffer_size, "cpu_count": os.cpu_count(),
                   "loadavg_start": load, "loadavg_end": os.getloadavg(), "rows": rows}
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)

@@ -17,7 +17,7 @@ setup(
         ('share/' + package_name + '/policies', sorted(glob.glob('policies/*.pt'))),
     ],
     # The ROS-free core (learner, evaluation, bags); rclpy and the messages come from ROS, not pip.
-    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'matplotlib', 'mcap', 'mcap-ros2-support', 'optuna', 'sqlalchemy', 'ctr_sim'],
+    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'tensorboard', 'matplotlib', 'mcap', 'mcap-ros2-support', 'optuna', 'sqlalchemy', 'ctr_sim'],
     zip_safe=True,
     maintainer='CTR maintainers',
     maintainer_email='maintainer@example.com',
