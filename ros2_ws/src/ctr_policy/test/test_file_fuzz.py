@@ -152,7 +152,10 @@ def test_entry_points_print_one_line_errors(saved_run, tmp_path, capsys):
     assert train_module.main(["--tubes", "paper2", "--out-dir", str(run), "--resume", "--total-steps", "10",
                               "--episode-steps", "5", "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: checkpoint") and "checkpoint.pt" in err and "Traceback" not in err
+    # the first line names the recipe the options started from (issue #32), the error is the one line after it
+    first, *rest = err.strip().splitlines()
+    assert first.startswith("train: recipe ") and len(rest) == 1
+    assert rest[0].startswith("error: checkpoint") and "checkpoint.pt" in err and "Traceback" not in err
     assert export_main([str(run)]) == 2
     assert "checkpoint.pt" in capsys.readouterr().err
     assert export_main([str(tmp_path / "nothing")]) == 2

@@ -34,8 +34,10 @@ def test_short_run_reaches_loose_goals(tmp_path, capsys):
     assert summary["success_rate"] >= MUST_LEARN_SUCCESS, summary
     assert (tmp_path / "progress.csv").exists() and (tmp_path / "learning_curve.png").exists()
     assert (tmp_path / "policy_best.pt").exists()
-    # the saved policy evaluates to the same figure through the evaluation command
-    code = evaluate_main(["--policy", str(tmp_path / "policy.pt"), "--goals", "200", "--seed", str(config.eval_seed), "--tolerance-mm", "10"])
+    # the saved policy evaluates to the same figure through the evaluation command (the policy alone, as training
+    # evaluates it; the command's default controller is policy+fine since issue #32)
+    code = evaluate_main(["--policy", str(tmp_path / "policy.pt"), "--controller", "policy", "--goals", "200", "--seed", str(config.eval_seed),
+                          "--tolerance-mm", "10"])
     assert code == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert abs(result["success_rate"] - summary["success_rate"]) < 1e-9
