@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -35,8 +36,15 @@ def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: 
     env = BatchedCtrReach(tubes, num_envs=goals, step_preset=step_preset, max_episode_steps=episode_steps, seed=seed, full_reset=True)
     env.reset()
     if goal_sampler != "joint":
-        env.goal_m = sample_goals(goal_sampler, env.tubes, goals, np.random.default_rng([seed, 2]))
+        env.goal_m = _held_out_goals(goal_sampler, env.tubes, goals, seed).copy()
     return env
+
+
+@lru_cache(maxsize=16)
+def _held_out_goals(goal_sampler: str, tubes, goals: int, seed: int) -> np.ndarray:
+    """The sampler's held-out goals of ``seed``: a pure function of its arguments, so drawn once per process (the
+    workspace sampler's pool costs seconds, and every evaluation builds two envs per controller)."""
+    return sample_goals(goal_sampler, tubes, goals, np.random.default_rng([seed, 2]))
 
 
 @dataclass(frozen=True)
