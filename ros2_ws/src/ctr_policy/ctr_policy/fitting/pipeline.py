@@ -41,7 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="From a tube file to a trained, evaluated policy, a one-page report, and the command that runs it "
                     "(sim_node + policy_node). Ctrl-C is safe: the same command resumes.",
         epilog="examples:\n  python -m ctr_policy.fit --template > my_tubes.yaml\n  python -m ctr_policy.fit my_tubes.yaml --out runs/fit/my_tubes\n"
-               "  python -m ctr_policy.fit my_tubes.yaml --out runs/fit/quick --total-steps 30000 --goals 200",
+               "  python -m ctr_policy.fit my_tubes.yaml --out runs/fit/quick --total-steps 30000 --goals 200\n"
+               "training options (any flag of python -m ctr_policy.train but --tubes / --out-dir / --resume): python -m ctr_policy.train --help",
         formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
     parser.add_argument("tubes", nargs="?", help="tube file (YAML; --template prints a commented one)")
     parser.add_argument("--template", action="store_true", help="print the commented template tube file and exit")
