@@ -1,6 +1,6 @@
 """The one-page report of ``python -m ctr_policy.fit``: ``report.md`` and its three figures.
 
-* ``learning_curve.png``: held-out success (stop rule and held to the end) and mean error against
+* ``learning_curve.png``: success on training's validation set (stop rule and held to the end) and mean error against
   environment steps, from the run's ``progress.csv``, with the 95 % and 99 % lines;
 * ``error_distribution.png``: the distribution (empirical CDF) of the settled final error per
   controller, for both goal samplers, with the evaluation tolerance marked;
@@ -45,7 +45,7 @@ def plot_learning_curve(rows: list[dict], path: Path, title: str) -> None:
     for level in (95, 99):
         ax.axhline(level, color="grey", lw=0.8, ls=":")
     ax.set_xlabel("environment steps (thousands)")
-    ax.set_ylabel("held-out goals within tolerance (%)")
+    ax.set_ylabel("validation goals within tolerance (%)")
     ax.set_ylim(0, 101)
     ax2 = ax.twinx()
     ax2.plot(steps, [r["eval_mean_error_mm"] for r in rows], color="tab:red", ls="--", label="mean error (mm)", **mark)
@@ -105,7 +105,7 @@ def write_report(out: Path, summary: dict, rows: list[dict], results: dict) -> P
     """Figures and ``report.md`` in ``out``; the path of the markdown."""
     tol = summary["tolerance_mm"]
     default = summary["default_controller"]
-    plot_learning_curve(rows, out / FIGURES[0], f"{summary['tubes_file']}: {summary['recipe']}")
+    plot_learning_curve(rows, out / FIGURES[0], f"{Path(summary['tubes_file']).name}: {summary['recipe']} (training's validation set)")
     plot_error_distribution(results, tol, out / FIGURES[1])
     plot_workspace_coverage(results["workspace"][default], tol, out / FIGURES[2],
                             f"workspace-uniform held-out goals, {default}")
