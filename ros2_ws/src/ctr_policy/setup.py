@@ -8,6 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
+    # Shipped training configs (ctr_policy.learning.recipes.shipped_config): --config paper_table2
+    package_data={'ctr_policy.learning': ['configs/*.yaml'], 'ctr_policy.fitting': ['template_tubes.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -15,7 +17,7 @@ setup(
         ('share/' + package_name + '/policies', sorted(glob.glob('policies/*.pt'))),
     ],
     # The ROS-free core (learner, evaluation, bags); rclpy and the messages come from ROS, not pip.
-    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'matplotlib', 'mcap', 'mcap-ros2-support', 'optuna', 'sqlalchemy', 'ctr_sim'],
+    install_requires=['setuptools', 'numpy', 'PyYAML', 'torch', 'gymnasium', 'tqdm', 'tensorboard', 'matplotlib', 'mcap', 'mcap-ros2-support', 'optuna', 'sqlalchemy', 'ctr_sim'],
     zip_safe=True,
     maintainer='CTR maintainers',
     maintainer_email='maintainer@example.com',

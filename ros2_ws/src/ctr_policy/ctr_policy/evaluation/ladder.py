@@ -190,7 +190,7 @@ def main(argv=None) -> int:
     parser.add_argument("--manufacturing-error", type=float, default=0.05)
     parser.add_argument("--goal-sampler", choices=("joint", "workspace"), default="joint")
     parser.add_argument("--gap-samples", type=int, default=2000)
-    parser.add_argument("--out", default="docs/cosserat")
+    parser.add_argument("--out", default="results/cosserat_ladder", help="folder of the JSON, markdown and PNG (docs/cosserat.md shows copies of the PNGs)")
     args = parser.parse_args(argv)
 
     from ctr_policy.deploy.policy_io import load_policy

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -40,9 +41,20 @@ def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: 
                           plant=plant)
     env.reset()
     if goal_sampler != "joint":
-        env.goal_m = sample_goals(goal_sampler, env.tubes, goals, np.random.default_rng([seed, 2]),
-                                  **({} if plant == "dominant_stiffness" else {"tips_fn": env.plant_model.tip_positions}))
+        env.goal_m = _held_out_goals(goal_sampler, env.tubes, goals, seed, plant).copy()
     return env
+
+
+@lru_cache(maxsize=16)
+def _held_out_goals(goal_sampler: str, tubes, goals: int, seed: int, plant: str = "dominant_stiffness") -> np.ndarray:
+    """The sampler's held-out goals of ``seed`` on ``plant``: a pure function of its arguments, so drawn once per
+    process (the workspace sampler's pool costs seconds, and every evaluation builds two envs per controller)."""
+    tips_fn = None
+    if plant != "dominant_stiffness":
+        from ctr_sim.plants import make_plant
+
+        tips_fn = make_plant(tubes, plant).tip_positions
+    return sample_goals(goal_sampler, tubes, goals, np.random.default_rng([seed, 2]), tips_fn=tips_fn)
 
 
 @dataclass(frozen=True)
@@ -112,8 +124,12 @@ def evaluate_actions(
     disturbance: Disturbance | None = None,
     stop_rule: StopRule | None = None,
     plant: str = "dominant_stiffness",
+    per_goal: bool = False,
 ) -> dict:
     """Run a controller on the held-out set; success rates and final-error statistics (mm).
+
+    With ``per_goal``, also ``"per_goal"``: each goal's position (m) and its stop-rule and held errors
+    (mm), as lists (for figures of the error distribution and the workspace coverage).
 
     ``act`` is ``act(obs, goal) -> actions`` or a controller object (see :func:`as_controller`);
     ``tubes`` is the plant (a perturbed plant with a nominal controller is model mismatch).
@@ -131,7 +147,7 @@ def evaluate_actions(
     # Eq. 9 summed over the paper's episode (it ends at the first success): -1 for every command
     # after which the tip is still outside the tolerance; the paper's search cost is minus its mean.
     returns = np.where(reached, -np.maximum(steps_to_stop - 1, 0), -env.max_episode_steps)
-    return {
+    result = {
         "success_rate": float(np.mean(reached)),
         "mean_error_mm": float(np.mean(stop_error_mm)),
         "std_error_mm": float(np.std(stop_error_mm)),
@@ -159,6 +175,9 @@ def evaluate_actions(
         "stop_dwell_steps": int(stop_rule.dwell_steps),
         "mean_return": float(np.mean(returns)),
     }
+    if per_goal:
+        result["per_goal"] = {"goal_m": env.goal_m.tolist(), "stop_error_mm": stop_error_mm.tolist(), "held_error_mm": held_error_mm.tolist()}
+    return result
 
 
 def rollout(act, env: BatchedCtrReach, tolerance_m: float, stop_on_success: bool, tip_path_m: list | None = None,
