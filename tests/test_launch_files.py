@@ -60,7 +60,24 @@ def test_launch_files_name_installed_executables_and_files(path):
         for name in node["param_files"]:
             file = SHARE / "config" / name
             assert file.is_file(), file
-            assert list(yaml.safe_load(file.read_text())) == [node["name"]], f"{name}: top-level key must be the node name"
+            # '/**' (any node name, any namespace): a '<node name>:' key is silently ignored under a namespace
+            assert list(yaml.safe_load(file.read_text())) == ["/**"], f"{name}: top-level key must be '/**'"
+
+
+def _declared_arguments(path: Path) -> set[str]:
+    return {call.args[0].value for call in ast.walk(ast.parse(path.read_text()))
+            if isinstance(call, ast.Call) and getattr(call.func, "id", "") == "DeclareLaunchArgument"}
+
+
+def test_launch_files_take_a_namespace_frame_prefix_and_the_policy_choices():
+    assert _declared_arguments(SHARE / "launch" / "sim_policy.launch.py") >= {
+        "tubes", "namespace", "frame_prefix", "base_xyz_m", "policy_path", "controller", "rviz"}
+    assert _declared_arguments(SHARE / "launch" / "sim_trainer.launch.py") >= {"tubes", "namespace", "frame_prefix"}
+    for path in LAUNCH_FILES:
+        for call in ast.walk(ast.parse(path.read_text())):
+            if isinstance(call, ast.Call) and getattr(call.func, "id", "") == "Node" and \
+                    {k.arg for k in call.keywords} >= {"parameters"}:
+                assert "namespace" in {k.arg for k in call.keywords}, f"{path.name}: a node without namespace"
 
 
 def _node_parameters(client: GraphClient, node_name: str, timeout_s: float = 60.0) -> dict:
@@ -93,11 +110,13 @@ def test_each_node_starts_with_its_parameter_file_and_takes_every_value(tmp_path
 
 
 def _check_node_takes_its_file(tmp_path, pkg, exe, node_name, file, domain_id):
-    process = NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log", ros_args=["--params-file", str(file)], cwd=tmp_path)
+    # In a namespace, as a second robot would run: the '/**' key applies there too.
+    process = NodeProcess(pkg, exe, {}, domain_id, tmp_path / f"{exe}.log",
+                          ros_args=["-r", "__ns:=/robot1", "--params-file", str(file)], cwd=tmp_path)
     client = GraphClient("launch_check", domain_id=domain_id)
     try:
-        expected = yaml.safe_load(file.read_text())[node_name]["ros__parameters"]
-        actual = _node_parameters(client, node_name)
+        expected = yaml.safe_load(file.read_text())["/**"]["ros__parameters"]
+        actual = _node_parameters(client, f"robot1/{node_name}")
         missing = sorted(set(expected) - set(actual))
         assert not missing, f"{file.name}: not parameters of {node_name}: {missing}"
         for key, value in expected.items():

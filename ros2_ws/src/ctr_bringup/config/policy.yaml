@@ -1,8 +1,16 @@
 # policy_node parameters. policy_path empty = the shipped policy for `tubes`.
-policy_node:
+# Keyed '/**' (every node name, every namespace): the file also applies under -r __ns:=/robot1
+# or a launch namespace (a 'policy_node:' key would be silently ignored there).
+/**:
   ros__parameters:
     tubes: paper3
     policy_path: ""
+    # What computes the commands: policy, jacobian, fine or policy+fine (docs/ros_graph.md; here the node's
+    # default). jacobian and fine need no policy file: a custom tube set works before any training.
+    controller: policy
+    frame_prefix: ""              # e.g. robot1/ beside sim_node's frame_prefix: goals are transformed into robot1/ctr_base
+    goal_plane_z_m: 0.07          # RViz's 2-D goal tools with fixed frame ctr_goal_plane give goals this high above the base
+    command_interface: joint_delta   # or joint_commands (sensor_msgs/JointState absolute targets, topic_based_ros2_control)
     control_rate_hz: 100.0
     catch_up_periods: 1           # periods of lateness made up for after a stall (docs/ros_graph.md)
     executor: single_threaded     # or events (rclpy EventsExecutor) for control_rate_hz of 500-1000

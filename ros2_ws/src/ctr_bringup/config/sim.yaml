@@ -1,6 +1,8 @@
 # sim_node parameters (ros2 run ctr_sim sim_node --ros-args --params-file sim.yaml).
 # Every name is a parameter of sim_node (checked by tests/test_launch_files.py).
-sim_node:
+# Keyed '/**' (every node name, every namespace): the file also applies under -r __ns:=/robot1
+# or a launch namespace (a 'sim_node:' key would be silently ignored there).
+/**:
   ros__parameters:
     tubes: paper3                 # paper2 / paper3 / paper4 (Table 1) or a YAML path; the launch argument overrides it
     rate_hz: 100.0                # joint_states, tip_pose and /tf (Hz)
@@ -13,6 +15,7 @@ sim_node:
     state_qos: reliable
     executor: single_threaded     # or events (rclpy EventsExecutor) for rate_hz of 500-1000
     realtime_priority: 0          # 1-99: SCHED_FIFO for every thread (1 kHz beside other load; needs CAP_SYS_NICE)
-    world_frame: world            # static TF world -> ctr_base
+    frame_prefix: ""              # e.g. robot1/: frames robot1/ctr_base, robot1/ctr_tip (several robots on one /tf)
+    world_frame: world            # static TF world -> ctr_base (not prefixed: shared by all robots)
     base_xyz_m: [0.0, 0.0, 0.0]
     base_rpy_rad: [0.0, 0.0, 0.0]

@@ -1,5 +1,7 @@
 # trainer_node parameters (the learner's fields are those of ctr_policy.learning.config.TrainConfig).
-trainer_node:
+# Keyed '/**' (every node name, every namespace): the file also applies under -r __ns:=/robot1
+# or a launch namespace (a 'trainer_node:' key would be silently ignored there).
+/**:
   ros__parameters:
     tubes: paper3
     episodes: 20

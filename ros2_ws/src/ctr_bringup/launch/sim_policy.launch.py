@@ -1,10 +1,15 @@
 """sim_node + policy_node with the parameter files of share/ctr_bringup/config.
 
     ros2 launch ctr_bringup sim_policy.launch.py tubes:=paper2
+    ros2 launch ctr_bringup sim_policy.launch.py namespace:=robot1 frame_prefix:=robot1/ base_xyz_m:="[0.1, 0.0, 0.0]"
+    ros2 launch ctr_bringup sim_policy.launch.py tubes:=/path/to/tubes.yaml controller:=jacobian   (no policy needed)
 
-Then send goals on ``goal_pose`` (RViz "2D Goal Pose", fixed frame ctr_base), ``clicked_point``,
-``goal`` or the ``reach_goal`` / ``follow_path`` actions; ``rviz:=true`` also starts RViz with
-share/ctr_bringup/rviz/ctr.rviz.
+Several robots: one launch per robot, each with its own ``namespace`` and ``frame_prefix`` (the
+parameter files are keyed ``/**``, so they apply in any namespace); their TF trees meet only at
+``world``. Then send goals in any frame with a transform to the base (``world``,
+``<frame_prefix>ctr_goal_plane``, ...) on ``goal_pose`` (RViz "2D Goal Pose" with the fixed frame
+``ctr_goal_plane``), ``clicked_point``, ``goal`` or the ``reach_goal`` / ``follow_path`` actions;
+``rviz:=true`` also starts RViz with share/ctr_bringup/rviz/ctr.rviz.
 """
 
 from launch import LaunchDescription
@@ -17,14 +22,21 @@ from launch_ros.substitutions import FindPackageShare
 
 def generate_launch_description():
     share = FindPackageShare("ctr_bringup")
-    tubes = LaunchConfiguration("tubes")
+    arg = LaunchConfiguration
+    common = {"tubes": arg("tubes"), "frame_prefix": arg("frame_prefix")}
     return LaunchDescription([
-        DeclareLaunchArgument("tubes", default_value="paper3", description="tube set of sim and policy: paper2, paper3, paper4"),
+        DeclareLaunchArgument("tubes", default_value="paper3", description="tube set of sim and policy: paper2, paper3, paper4 or a YAML path"),
+        DeclareLaunchArgument("namespace", default_value="", description="ROS namespace of both nodes (one per robot), e.g. robot1"),
+        DeclareLaunchArgument("frame_prefix", default_value="", description="prefix of the robot's TF frames, e.g. robot1/"),
+        DeclareLaunchArgument("base_xyz_m", default_value="[0.0, 0.0, 0.0]", description="where the robot's base is in world (m)"),
+        DeclareLaunchArgument("policy_path", default_value="", description="policy file; empty = the shipped one for the tube set"),
+        DeclareLaunchArgument("controller", default_value="policy", description="policy, jacobian, fine or policy+fine"),
         DeclareLaunchArgument("rviz", default_value="false", description="also start RViz with the repo's config"),
-        Node(package="ctr_sim", executable="sim_node", name="sim_node", output="screen",
-             parameters=[PathJoinSubstitution([share, "config", "sim.yaml"]), {"tubes": tubes}]),
-        Node(package="ctr_policy", executable="policy_node", name="policy_node", output="screen",
-             parameters=[PathJoinSubstitution([share, "config", "policy.yaml"]), {"tubes": tubes}]),
-        Node(package="rviz2", executable="rviz2", name="rviz2", condition=IfCondition(LaunchConfiguration("rviz")),
+        Node(package="ctr_sim", executable="sim_node", name="sim_node", namespace=arg("namespace"), output="screen",
+             parameters=[PathJoinSubstitution([share, "config", "sim.yaml"]), {**common, "base_xyz_m": arg("base_xyz_m")}]),
+        Node(package="ctr_policy", executable="policy_node", name="policy_node", namespace=arg("namespace"), output="screen",
+             parameters=[PathJoinSubstitution([share, "config", "policy.yaml"]),
+                         {**common, "policy_path": arg("policy_path"), "controller": arg("controller")}]),
+        Node(package="rviz2", executable="rviz2", name="rviz2", condition=IfCondition(arg("rviz")),
              arguments=["-d", PathJoinSubstitution([share, "rviz", "ctr.rviz"])]),
     ])

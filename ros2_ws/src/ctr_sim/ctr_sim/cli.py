@@ -28,6 +28,34 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 
+ROS_ARGS: list[str] = []  # what followed --ros-args on the command line (remaps, __ns:=/robot1), for rclpy.init
+
+
+def split_ros_args(argv: list[str]) -> tuple[list[str], list[str]]:
+    """``argv`` before ``--ros-args`` and rclpy's argument list for the rest (``[]`` without it).
+
+    ``ctr goal 0.02 0 0.12 --ros-args -r __ns:=/robot1`` talks to the robot in /robot1, as
+    ``ros2 action send_goal ... --ros-args -r __ns:=/robot1`` would.
+    """
+    if "--ros-args" not in argv:
+        return list(argv), []
+    i = argv.index("--ros-args")
+    return list(argv[:i]), ["ctr", *argv[i:]]
+
+
+def message_type(type_name: str):
+    """The Python class of ``pkg/msg/Type`` (as the graph names types); ValueError naming it when it does not import."""
+    import importlib
+
+    parts = type_name.split("/")
+    if len(parts) != 3:
+        raise ValueError(f"type: expected pkg/msg/Type, got {type_name!r}")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"type: {type_name} does not import here ({exc})") from exc
+
+
 def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v.strip()] if text else []
 
@@ -72,18 +100,24 @@ def _pub_delta(node: Node, args) -> int:
 
 
 def _echo(node: Node, args) -> int:
-    from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Path
-    from sensor_msgs.msg import JointState
-
-    from ctr_interfaces.msg import RobotState
-
-    types = {"joint_states": JointState, "tip_pose": PoseStamped, "robot_state": RobotState, "backbone": Path}
+    """Any topic (ros2 topic echo): its type from the graph, QoS that matches its publishers."""
     received = []
-    # State topics: best effort matches both a reliable publisher and sim_node's state_qos:=sensor_data
-    # (a reliable subscriber hears nothing from a best-effort one). backbone is latched (transient local).
-    if args.topic == "backbone":
-        qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    name = node.resolve_topic_name(args.topic)
+    types: dict = {}
+    _wait(node, lambda: types.update(node.get_topic_names_and_types()) or name in types, args.wait_s)
+    if name not in types:
+        print(f"topic {name} not on the graph within {args.wait_s:g} s (ctr topic-list shows what is)", file=sys.stderr)
+        return 1
+    try:
+        msg_class = message_type(types[name][0])
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    # Best effort matches reliable and best-effort publishers (a reliable subscriber hears nothing from a
+    # best-effort one); transient local where a publisher latches (backbone, markers, /tf_static, current_goal).
+    latched = any(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in node.get_publishers_info_by_topic(name))
+    if latched:
+        qos = QoSProfile(depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     else:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -91,7 +125,7 @@ def _echo(node: Node, args) -> int:
         received.append(msg)
         _print(msg)
 
-    node.create_subscription(types[args.topic], args.topic, on_msg, qos)
+    node.create_subscription(msg_class, name, on_msg, qos)
     ok = _wait(node, lambda: len(received) >= args.count, args.wait_s)
     return 0 if ok else 1
 
@@ -147,7 +181,7 @@ def _run(handler):
         from ctr_sim.dds_defaults import apply_local_discovery_default
 
         apply_local_discovery_default()
-        rclpy.init()
+        rclpy.init(args=ROS_ARGS or None)
         node = Node("ctr_cli")
         try:
             return handler(node, args)
@@ -173,8 +207,8 @@ def add_sim_commands(sub, skip: tuple[str, ...] = ()) -> None:
     p.add_argument("--times", type=int, default=1, help="publish this many times")
     p.add_argument("--rate-hz", type=float, default=10.0, help="publication rate with --times (Hz)")
     p.set_defaults(func=_run(_pub_delta))
-    p = parser("echo", "print messages of a sim_node topic (ros2 topic echo; best effort, so it hears either state_qos)")
-    p.add_argument("topic", choices=["joint_states", "tip_pose", "robot_state", "backbone"])
+    p = parser("echo", "print messages of any topic (ros2 topic echo): joint_states, tip_pose, goal_markers, /tf, /diagnostics, ...")
+    p.add_argument("topic", help="topic name, relative to the namespace (--ros-args -r __ns:=/robot1) or absolute")
     p.add_argument("-n", "--count", type=int, default=1, help="stop after this many messages")
     p.set_defaults(func=_run(_echo))
     p = parser("reset", "call reset_robot (ros2 service call)")
@@ -197,6 +231,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ctr_sim.cli", description=__doc__.splitlines()[0])
     parser.add_argument("--wait-s", type=float, default=None, dest="global_wait_s", help="how long to wait for the graph (s)")
     add_sim_commands(parser.add_subparsers(dest="command", required=True))
+    argv, ROS_ARGS[:] = split_ros_args(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(argv)
     if args.global_wait_s is not None:  # `python -m ctr_sim.cli --wait-s 60 echo ...` as before
         args.wait_s = args.global_wait_s

@@ -7,7 +7,8 @@ Publishes
         arrive at least every two periods the states go out on the commands only (a closed loop
         near ``rate_hz`` gets one state per command, not the timer's as well), and a state is never
         older than three periods; without commands, every tick publishes.
-    ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres; the orientation of the tip
+    ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres (every frame name with the
+        ``frame_prefix`` parameter's prefix, e.g. ``robot1/ctr_base``: :mod:`ctr_sim.frames`); the orientation of the tip
         frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
         same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it while /tf has a subscriber.
     ``robot_state`` (ctr_interfaces/RobotState): the joints and the tip pose of the two topics above
@@ -20,6 +21,9 @@ Publishes
     ``backbone`` (nav_msgs/Path, frame ``ctr_base``) at ``backbone_rate_hz`` while it has a subscriber,
         transient local.
 Subscribes
+    ``joint_commands`` (sensor_msgs/JointState, reliable): absolute position targets by joint name,
+        topic_based_ros2_control's command topic; each becomes the increment towards its target and
+        then goes through the same checks as a JointDelta (:mod:`ctr_sim.joint_commands`).
     ``joint_delta`` (ctr_interfaces/JointDelta, reliable): each message is one increment, applied
         once on receipt: clipped per step (or rejected, ``over_limit_policy``), rotations wrapped to
         (-pi, pi], extensions projected onto Eqs. 4 and 5, then the new state is published at once,
@@ -28,6 +32,10 @@ Subscribes
         negative (a zero stamp is never stale; :func:`ctr_sim.command_validation.command_stamp_problem`). When no
         command arrived for ``command_timeout_s`` the node logs once that it holds still: the robot
         only ever moves on a command, so a dead controller leaves it where it is.
+Diagnostics
+    ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) at 1 Hz: state rate achieved against
+        ``rate_hz``, commands applied / rejected / stale (in the last second), the last problem
+        (:mod:`ctr_sim.sim_diagnostics`).
 Services
     ``reset_robot`` (ctr_interfaces/ResetRobot), ``set_joints`` (ctr_interfaces/SetJoints),
     ``sample_goal`` (ctr_interfaces/SampleGoal).
@@ -70,7 +78,6 @@ from ctr_sim.limits import StepLimits
 from ctr_sim.visualization import quaternion_xyzw
 from ctr_sim.node_parameters import declare, help_rows
 from ctr_sim.ros_conversions import (
-    BASE_FRAME,
     joint_names,
     joint_state_msg,
     path_msg,
@@ -107,7 +114,7 @@ class SimNode(Node):
             raise ValueError("; ".join(problems))
         self._apply_settings()
         self._rng = np.random.default_rng(self._param("seed"))
-        self.commands_applied = self.commands_rejected = self.commands_stale = 0
+        self.commands_applied = self.commands_rejected = self.commands_stale = self.states_published = 0
         self.last_problem = ""
         self._last_command_s: float | None = None
         self._holding_logged = True
@@ -121,6 +128,8 @@ class SimNode(Node):
         self._backbone_pub = self.create_publisher(Path, "backbone", latched)
         self._backbone_msg = None  # built at the first publication, then updated in place
         self.create_subscription(JointDelta, "joint_delta", self._on_joint_delta, QoSProfile(depth=10))
+        # ros2_control's side (topic_based_ros2_control): absolute position targets (ctr_sim.joint_commands)
+        self.create_subscription(JointState, "joint_commands", self._on_joint_commands, QoSProfile(depth=10))
         from ctr_sim.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
         self._vis = SimVisualization(self, self.tubes)
@@ -128,8 +137,10 @@ class SimNode(Node):
         self.create_service(SetJoints, "set_joints", self._on_set_joints)
         self.create_service(SampleGoal, "sample_goal", self._on_sample_goal)
 
+        self.base_frame = self._vis.base_frame  # <frame_prefix>ctr_base: the frame of every message of this robot
         self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
-        self._tip_msg = pose_stamped_msg(None, np.zeros(3))
+        self._joint_msg.header.frame_id = self.base_frame
+        self._tip_msg = pose_stamped_msg(None, np.zeros(3), self.base_frame)
         self._robot_state_msg = RobotState()
         self._robot_state_msg.header.frame_id = self._tip_msg.header.frame_id
         self._robot_state_msg.tip = self._tip_msg.pose  # one Pose object for both: the tip is written once
@@ -144,6 +155,9 @@ class SimNode(Node):
         self.create_timer(self.CLOCK_CHECK_S, self._check_clock, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
+        from ctr_sim.sim_diagnostics import sim_diagnostics
+
+        self._diagnostics = sim_diagnostics(self)  # /diagnostics at 1 Hz
         self.get_logger().info(
             f"{self.n_tubes} tubes ({self._param('tubes')}), state at {self._param('rate_hz')} Hz, "
             f"limits {self.limits.rotation_rad:.4g} rad / {self.limits.extension_m:.4g} m per step"
@@ -249,6 +263,7 @@ class SimNode(Node):
         """The state on each state topic that has a subscriber (one stamp for all), and the tip on /tf.
         ``command``: this state answers an applied command (the rate_hz timer stays quiet after it)."""
         now = self.get_clock().now()
+        self.states_published += 1
         if command:
             self._command_state_ns = now.nanoseconds
         stamp = now.to_msg()
@@ -275,7 +290,7 @@ class SimNode(Node):
         stamp = self.get_clock().now().to_msg()
         if backbone_wanted:
             if self._backbone_msg is None:
-                self._backbone_msg = path_msg(stamp, points)
+                self._backbone_msg = path_msg(stamp, points, self.base_frame)
             else:
                 set_path_points(self._backbone_msg, stamp, points)
             self._backbone_pub.publish(self._backbone_msg)
@@ -287,22 +302,38 @@ class SimNode(Node):
 
     # --- commands -----------------------------------------------------------------------------
     def _on_joint_delta(self, msg: JointDelta) -> None:
+        self._apply_command("joint_delta", msg.header.stamp, lambda: (msg.rotation_delta_rad, msg.extension_delta_m))
+
+    def _on_joint_commands(self, msg: JointState) -> None:
+        """Absolute position targets (topic_based_ros2_control), as increments through JointDelta's checks."""
+        from ctr_sim.joint_commands import increments_towards
+
+        self._apply_command("joint_commands", msg.header.stamp,
+                            lambda: increments_towards(msg.name, msg.position, self._names, self.rotation_rad, self.extension_m))
+
+    def _apply_command(self, topic: str, stamp, increments) -> None:
+        """One command of ``topic``: stale check, ``increments()`` (ValueError: rejected), step limits, apply, publish."""
         now_s = self.get_clock().now().nanoseconds * 1e-9
-        stamp = msg.header.stamp
         problem = command_stamp_problem(stamp.sec, stamp.nanosec, now_s, self.command_timeout_s)
         if problem:
             self.commands_stale += 1
-            self._warn(f"joint_delta dropped: {problem}")
+            self._warn(f"{topic} dropped: {problem}")
+            return
+        try:
+            rotation_delta, extension_delta = increments()
+        except ValueError as exc:
+            self.commands_rejected += 1
+            self._warn(f"{topic} rejected: {exc}")
             return
         check: CommandCheck = validate_joint_delta(
-            msg.rotation_delta_rad, msg.extension_delta_m, self.n_tubes, self.limits, self.over_limit_policy
+            rotation_delta, extension_delta, self.n_tubes, self.limits, self.over_limit_policy
         )
         if not check.accepted:
             self.commands_rejected += 1
-            self._warn(f"joint_delta rejected: {check.message}")
+            self._warn(f"{topic} rejected: {check.message}")
             return
         if check.clipped:
-            self._warn(f"joint_delta clipped: {check.message}")
+            self._warn(f"{topic} clipped: {check.message}")
         self._last_command_s = now_s
         self._holding_logged = False
         self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
@@ -353,7 +384,7 @@ class SimNode(Node):
         response.success = True
         response.message = "sampled uniformly from the feasible joint space"
         response.goal.header.stamp = self.get_clock().now().to_msg()
-        response.goal.header.frame_id = BASE_FRAME
+        response.goal.header.frame_id = self.base_frame
         response.goal.point = point_msg(tip)
         response.rotation_rad = rotation.tolist()
         response.extension_m = extension.tolist()

@@ -12,7 +12,7 @@ beyond this machine.
 Domain ids (:func:`allocate_domain_id`): 1..101 and 215..232, the ids that ROS 2 documents as safe on
 Linux (their DDS ports lie outside the kernel's ephemeral ports 32768-60999; "The ROS_DOMAIN_ID",
 docs.ros.org). 0, the id of every ROS graph that sets none, is left alone, and so is this process's
-own ``ROS_DOMAIN_ID`` (scripts/env.sh gives each shell one in 1..100: a demo started from the same
+own ``ROS_DOMAIN_ID`` (scripts/env.sh gives each workspace one in 1..100: a demo started from the same
 shell is not joined). An id is held with an exclusive ``flock`` on ``<temp dir>/ctr_ros_domain_ids/
 <id>.lock``, so parallel test processes (colcon's packages, pytest-xdist, two users' runs) never
 share one; the kernel drops the lock when the holder exits, even by SIGKILL. Each process walks the

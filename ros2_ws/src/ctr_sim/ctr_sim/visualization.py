@@ -1,6 +1,8 @@
 """TF frames and markers of the robot for RViz and Foxglove (the geometry is ROS-free; :class:`SimVisualization` publishes it).
 
 Frames
+    With ``frame_prefix`` (e.g. ``robot1/``) every frame below but ``world_frame`` carries it
+    (``robot1/ctr_base``, ``robot1/ctr_tip``): several robots share one ``/tf`` with their trees apart.
     ``world -> ctr_base`` (static, on ``/tf_static``, transient local): where the base plate is,
         from the parameters ``world_frame`` (default ``world``; empty = no static transform),
         ``base_xyz_m`` and ``base_rpy_rad`` (roll, pitch, yaw about fixed x, y, z).
@@ -28,7 +30,7 @@ import math
 import numpy as np
 
 from ctr_sim import kinematics
-from ctr_sim.frames import BASE_FRAME, TIP_FRAME  # noqa: F401 - TIP_FRAME re-exported for the nodes
+from ctr_sim.frames import BASE_FRAME, TIP_FRAME, frame_prefix_problem, prefixed  # noqa: F401 - TIP_FRAME re-exported for the nodes
 from ctr_sim.tubes import TubeSet
 
 TUBE_COLOURS_RGBA = (  # innermost first (matplotlib's tab10: blue, orange, green, red, purple)
@@ -217,6 +219,8 @@ def goal_markers(stamp, goal_m=None, path_m=None, frame_id: str = BASE_FRAME, go
 # ----------------------------------------------------------------------------- the node side
 VIS_PARAMETERS = {
     # name: (default, description); all read-only
+    "frame_prefix": ("", "prefix of this robot's frame names (robot_state_publisher's convention, e.g. 'robot1/': "
+                         "robot1/ctr_base, robot1/ctr_tip); empty = ctr_base, ctr_tip (read-only)"),
     "world_frame": ("world", "parent frame of the static transform to ctr_base; empty = publish none (read-only)"),
     "base_xyz_m": ([0.0, 0.0, 0.0], "position of ctr_base in world_frame (m) (read-only)"),
     "base_rpy_rad": ([0.0, 0.0, 0.0], "roll, pitch, yaw of ctr_base in world_frame (rad) (read-only)"),
@@ -225,6 +229,8 @@ VIS_PARAMETERS = {
 
 def vis_parameter_problem(name: str, value) -> str | None:
     """Why ``value`` is not acceptable for a :data:`VIS_PARAMETERS` entry, or None."""
+    if name == "frame_prefix":
+        return frame_prefix_problem(value)
     if name in ("base_xyz_m", "base_rpy_rad"):
         if len(value) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value):
             return f"{name}: must be three finite numbers, got {list(value)!r}"
@@ -238,17 +244,19 @@ class SimVisualization:
     # which a closed loop at 100 Hz cannot spare (a display needs no more than a few Hz).
     MARKER_PERIOD_S = 0.5
 
-    def __init__(self, node, tubes: TubeSet, base_frame: str = BASE_FRAME):
+    def __init__(self, node, tubes: TubeSet):
         from rcl_interfaces.msg import ParameterDescriptor
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from visualization_msgs.msg import MarkerArray
 
-        self.node, self.tubes, self.base_frame = node, tubes, base_frame
+        self.node, self.tubes = node, tubes
         for name, (default, text) in VIS_PARAMETERS.items():
             node.declare_parameter(name, default, ParameterDescriptor(description=text, read_only=True))
         problems = [p for p in (vis_parameter_problem(n, node.get_parameter(n).value) for n in VIS_PARAMETERS) if p]
         if problems:
             raise ValueError("; ".join(problems))
+        prefix = node.get_parameter("frame_prefix").value
+        self.base_frame, self.tip_frame = prefixed(prefix, BASE_FRAME), prefixed(prefix, TIP_FRAME)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._marker_pub = node.create_publisher(MarkerArray, "robot_markers", latched)
         try:
@@ -273,7 +281,7 @@ class SimVisualization:
         if self._tf_pub is None:
             return
         if getattr(self, "_tip_tf", None) is None:
-            self._tip_tf = self._TFMessage(transforms=[transform_msg(None, self.base_frame, TIP_FRAME, tip_matrix)])
+            self._tip_tf = self._TFMessage(transforms=[transform_msg(None, self.base_frame, self.tip_frame, tip_matrix)])
         else:
             set_transform(self._tip_tf.transforms[0], tip_matrix, quaternion)
 

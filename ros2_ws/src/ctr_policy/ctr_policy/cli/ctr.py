@@ -8,10 +8,14 @@ Subcommands (``ctr <subcommand> --help`` for options)::
     ctr echo joint_states     print N messages of joint_states, tip_pose, robot_state or backbone (-n N)
     ctr pub-delta / reset / set-joints / param-set   robot side (ctr_sim.cli): a JointDelta, sim_node's services, a parameter
     ctr goal-pose X Y Z       publish a PoseStamped on goal_pose (RViz's 2D Goal Pose) and wait until the tip is there
+    ctr clicked-point X Y Z   the same on clicked_point (RViz's Publish Point); both say why policy_node refused a goal
+    ctr topic-list / node-list / param-list NODE / param-get NODE NAME   what ros2 topic/node/param list/get print
     ctr tf ctr_base ctr_tip   print the transform between two frames from /tf and /tf_static (tf2_echo)
     ctr bag-info PATH         summary of an MCAP bag (what ``ros2 bag info`` prints)
     ctr bag reindex PATH      repair a bag cut off by kill -9 (what ``ros2 bag reindex`` does)
 
+Every subcommand takes ``--ros-args ...`` at the end, passed to rclpy as ``ros2`` does: ``ctr goal 0.02 0
+0.12 --frame world --ros-args -r __ns:=/robot1`` sends the goal to the robot in /robot1.
 Full-ROS equivalents are listed in docs/ros_graph.md. Every subcommand keeps DDS discovery on
 this machine (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless set) and uses ``ROS_DOMAIN_ID``.
 The client side of every subcommand is :class:`ctr_policy.nodes.graph_client.GraphClient` (also the demo's,
@@ -28,7 +32,6 @@ import time
 import numpy as np
 
 from ctr_policy.nodes.graph_client import GraphClient
-from ctr_sim.frames import BASE_FRAME
 
 
 # --- subcommands -------------------------------------------------------------------------------
@@ -103,7 +106,7 @@ def cmd_sample_goal(args) -> int:
         print(f"sampled goal: ({p.x:.6f}, {p.y:.6f}, {p.z:.6f}) m  [{response.message}]")
         if not args.reach:
             return 0
-        status, result = client.reach((p.x, p.y, p.z), BASE_FRAME, args.tolerance_mm * 1e-3, 0.0, _print_reach_feedback)
+        status, result = client.reach((p.x, p.y, p.z), response.goal.header.frame_id, args.tolerance_mm * 1e-3, 0.0, _print_reach_feedback)
     except TimeoutError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -114,38 +117,129 @@ def cmd_sample_goal(args) -> int:
 
 
 def cmd_goal_pose(args) -> int:
-    """Publish one goal_pose (what ``ros2 topic pub --once /goal_pose ...`` does), then watch tip_pose."""
-    from geometry_msgs.msg import PoseStamped
-    from rclpy.qos import QoSProfile, qos_profile_sensor_data
+    """Publish one goal_pose / clicked_point (``ros2 topic pub --once``), then watch the tip reach it.
 
+    The goal may be in any frame policy_node can transform (``--frame world``); the tip is compared
+    with what policy_node took as its goal (``current_goal``, in the robot's base frame). A refusal
+    is read from policy_node's status on /diagnostics and printed with its reason.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PointStamped, PoseStamped
+    from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+
+    from ctr_sim.ros_conversions import stamp_to_s
+
+    topic = getattr(args, "topic", "goal_pose")
     xyz = np.asarray([args.x, args.y, args.z], dtype=float)
     client = GraphClient("ctr_goal_pose")
+    outcome = "not reached"
     try:
-        pub = client.node.create_publisher(PoseStamped, "goal_pose", QoSProfile(depth=10))
+        node = client.node
+        msg_type = PoseStamped if topic == "goal_pose" else PointStamped
+        pub = node.create_publisher(msg_type, topic, QoSProfile(depth=10))
         if not client.spin_until(lambda: pub.get_subscription_count() > 0, args.timeout_s):
-            print("error: nobody subscribes to 'goal_pose' (is policy_node running?)", file=sys.stderr)
+            print(f"error: nobody subscribes to {node.resolve_topic_name(topic)!r} (is policy_node running?)", file=sys.stderr)
             return 1
-        tips: list = []
-        client.node.create_subscription(PoseStamped, "tip_pose", tips.append, qos_profile_sensor_data)
-        msg = PoseStamped()
+        tips, goals, statuses = [], [], []
+        node.create_subscription(PoseStamped, "tip_pose", tips.append, qos_profile_sensor_data)
+        node.create_subscription(PointStamped, "current_goal", goals.append, QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        policy_name = node.get_namespace().rstrip("/") + "/policy_node"
+        node.create_subscription(DiagnosticArray, "/diagnostics",
+                                 lambda m: statuses.extend(st for st in m.status if st.name == policy_name), QoSProfile(depth=10))
+        client.spin_until(lambda: statuses, 2.5)  # the refusal count before this goal (1 Hz)
+        refusals_before = _status_value(statuses[-1], "refusals") if statuses else None
+        msg = msg_type()
         msg.header.frame_id = args.frame
-        msg.header.stamp = client.node.get_clock().now().to_msg()
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in xyz)
-        msg.pose.orientation.w = 1.0
+        msg.header.stamp = node.get_clock().now().to_msg()
+        sent_s = stamp_to_s(msg.header.stamp)
+        target = msg.pose.position if topic == "goal_pose" else msg.point
+        target.x, target.y, target.z = (float(v) for v in xyz)
+        if topic == "goal_pose":
+            msg.pose.orientation.w = 1.0
         pub.publish(msg)
-        print(f"published goal_pose ({xyz[0]:.4f}, {xyz[1]:.4f}, {xyz[2]:.4f}) m in {args.frame}", flush=True)
+        print(f"published {topic} ({xyz[0]:.4f}, {xyz[1]:.4f}, {xyz[2]:.4f}) m in {args.frame or '(empty: the base frame)'}", flush=True)
+
+        def taken():  # policy_node's goal in its base frame, once it took this one
+            return next((g for g in reversed(goals) if stamp_to_s(g.header.stamp) >= sent_s), None)
+
+        def refusal():
+            if refusals_before is None or not statuses or _status_value(statuses[-1], "refusals") <= refusals_before:
+                return ""
+            return next((kv.value for kv in statuses[-1].values if kv.key == "last_refusal"), "")
 
         def error_m() -> float:
-            if not tips:
+            goal = taken()
+            if not tips or goal is None:
                 return math.inf
-            p = tips[-1].pose.position
-            return float(np.linalg.norm(np.array([p.x, p.y, p.z]) - xyz))
+            p, g = tips[-1].pose.position, goal.point
+            return float(math.dist((p.x, p.y, p.z), (g.x, g.y, g.z)))
 
-        reached = client.spin_until(lambda: error_m() <= args.tolerance_mm * 1e-3, args.timeout_s)
+        done = client.spin_until(lambda: error_m() <= args.tolerance_mm * 1e-3 or refusal(), args.timeout_s)
+        if refusal():
+            print(f"refused by {policy_name}: {refusal()}", file=sys.stderr)
+            return 1
+        goal = taken()
+        if goal is not None:
+            g = goal.point
+            print(f"goal in {goal.header.frame_id}: ({g.x:.4f}, {g.y:.4f}, {g.z:.4f}) m")
+        outcome = "reached" if done else f"not within {args.tolerance_mm} mm after {args.timeout_s} s"
+        print(f"tip error {error_m() * 1e3:.3f} mm: {outcome}")
     finally:
         client.close()
-    print(f"tip error {error_m() * 1e3:.3f} mm: " + ("reached" if reached else f"not within {args.tolerance_mm} mm after {args.timeout_s} s"))
-    return 0 if reached else 1
+    return 0 if outcome == "reached" else 1
+
+
+def _status_value(status, key: str) -> int:
+    return int(next((kv.value for kv in status.values if kv.key == key), "0"))
+
+
+def cmd_graph_list(args) -> int:
+    """Topic (with types) or node names on the graph (ros2 topic list -t / ros2 node list)."""
+    client = GraphClient("ctr_list")
+    try:
+        client.spin_for(args.wait_s)  # discovery takes a moment
+        if args.command == "topic-list":
+            for name, types in sorted(client.node.get_topic_names_and_types()):
+                print(f"{name} [{', '.join(types)}]")
+        else:
+            names = {f"{ns.rstrip('/')}/{n}" for n, ns in client.node.get_node_names_and_namespaces()}
+            for name in sorted(names - {client.node.get_fully_qualified_name()}):
+                print(name)
+    finally:
+        client.close()
+    return 0
+
+
+def cmd_param(args) -> int:
+    """A node's parameter names (ros2 param list) or values (ros2 param get)."""
+    from rcl_interfaces.srv import GetParameters, ListParameters
+    from rclpy.parameter import parameter_value_to_python
+
+    node_name = "/" + args.node.strip("/")
+    client = GraphClient("ctr_param")
+    try:
+        service, srv_type = ("list_parameters", ListParameters) if args.command == "param-list" else ("get_parameters", GetParameters)
+        cli = client.node.create_client(srv_type, f"{node_name}/{service}")
+        if not client.spin_until(cli.service_is_ready, args.wait_s):
+            print(f"error: node {node_name} offers no {service} service (ctr node-list shows the nodes)", file=sys.stderr)
+            return 1
+        request = ListParameters.Request() if args.command == "param-list" else GetParameters.Request(names=[args.name])
+        future = cli.call_async(request)
+        if not client.spin_until(future.done, args.wait_s):
+            print(f"error: {node_name}/{service}: no answer", file=sys.stderr)
+            return 1
+        if args.command == "param-list":
+            for name in sorted(future.result().result.names):
+                print(name)
+            return 0
+        value = parameter_value_to_python(future.result().values[0])
+        if value is None:
+            print(f"error: {node_name} has no parameter {args.name!r}", file=sys.stderr)
+            return 1
+        print(f"{args.name}: {value!r}")
+        return 0
+    finally:
+        client.close()
 
 
 def cmd_tf(args) -> int:
@@ -205,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     for axis in "xyz":
         p.add_argument(axis, type=float, help=f"goal {axis} in metres (mm with --mm)")
     p.add_argument("--mm", action="store_true", help="X Y Z are in millimetres")
-    p.add_argument("--frame", default=BASE_FRAME, help="frame_id of the goal (policy_node accepts ctr_base or empty)")
+    p.add_argument("--frame", default="", help="frame_id of the goal (empty: the robot's base frame): any frame with a transform to the robot's base (world, ...)")
     p.add_argument("--tolerance-mm", type=float, default=0.0, help="goal tolerance in mm (0: the node's goal_tolerance_m)")
     p.add_argument("--timeout-s", type=float, default=0.0, help="time limit in s (0: the node's goal_timeout_s)")
     p.add_argument("-v", "--verbose", action="store_true", help="print every feedback message")
@@ -228,13 +322,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_sim_commands(sub, skip=("sample-goal",))  # robot side: pub-delta, echo, reset, set-joints, param-set
 
-    p = sub.add_parser("goal-pose", help="publish a goal on goal_pose (RViz's 2D Goal Pose) and wait for the tip")
-    for axis in "xyz":
-        p.add_argument(axis, type=float, help=f"goal {axis} in metres")
-    p.add_argument("--frame", default=BASE_FRAME, help="frame_id (policy_node accepts ctr_base or empty)")
-    p.add_argument("--tolerance-mm", type=float, default=1.0, help="success when the tip is this close (mm)")
-    p.add_argument("--timeout-s", type=float, default=30.0, help="give up after this long (s)")
-    p.set_defaults(func=cmd_goal_pose)
+    for verb, topic, tool in (("goal-pose", "goal_pose", "2D Goal Pose"), ("clicked-point", "clicked_point", "Publish Point")):
+        p = sub.add_parser(verb, help=f"publish a goal on {topic} (RViz's {tool}) and wait for the tip (or the refusal)")
+        for axis in "xyz":
+            p.add_argument(axis, type=float, help=f"goal {axis} in metres")
+        p.add_argument("--frame", default="", help="frame_id (empty: the robot's base frame): any frame with a transform to the robot's base (world, ctr_goal_plane, ...)")
+        p.add_argument("--tolerance-mm", type=float, default=1.0, help="success when the tip is this close (mm)")
+        p.add_argument("--timeout-s", type=float, default=30.0, help="give up after this long (s)")
+        p.set_defaults(func=cmd_goal_pose, topic=topic)
+
+    for verb, text in (("topic-list", "topics and their types (ros2 topic list -t)"), ("node-list", "nodes (ros2 node list)")):
+        p = sub.add_parser(verb, help=text)
+        p.add_argument("--wait-s", type=float, default=2.0, help="how long to listen to discovery (s)")
+        p.set_defaults(func=cmd_graph_list)
+    p = sub.add_parser("param-list", help="parameter names of a node (ros2 param list)")
+    p.add_argument("node", help="node name, e.g. policy_node or robot1/policy_node")
+    p.add_argument("--wait-s", type=float, default=10.0)
+    p.set_defaults(func=cmd_param)
+    p = sub.add_parser("param-get", help="a parameter's value (ros2 param get)")
+    p.add_argument("node", help="node name, e.g. policy_node or robot1/policy_node")
+    p.add_argument("name")
+    p.add_argument("--wait-s", type=float, default=10.0)
+    p.set_defaults(func=cmd_param)
 
     p = sub.add_parser("tf", help="print a transform from /tf and /tf_static (tf2_echo)")
     p.add_argument("parent", help="parent frame (world, ctr_base)")
@@ -259,6 +368,11 @@ def main(argv=None) -> int:
     from ctr_sim.dds_defaults import apply_local_discovery_default
 
     apply_local_discovery_default()
+    from ctr_policy.nodes import graph_client
+    from ctr_sim import cli as sim_cli
+
+    argv, ros_args = sim_cli.split_ros_args(sys.argv[1:] if argv is None else list(argv))
+    graph_client.ROS_ARGS[:] = sim_cli.ROS_ARGS[:] = ros_args
     args = build_parser().parse_args(argv)
     if getattr(args, "tolerance_mm", 0.0) and not (math.isfinite(args.tolerance_mm) and args.tolerance_mm > 0):
         print("error: --tolerance-mm must be a finite number > 0", file=sys.stderr)

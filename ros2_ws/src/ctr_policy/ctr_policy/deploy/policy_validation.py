@@ -134,11 +134,11 @@ def timeout_problem(timeout_s: float, limit_s: float, field: str = "timeout_s") 
     return None
 
 
-def path_points(path, workspace, field_prefix: str = "path") -> tuple[np.ndarray | None, str]:
+def path_points(path, workspace, field_prefix: str = "path", accepted_frames=ACCEPTED_FRAMES) -> tuple[np.ndarray | None, str]:
     """Waypoints (m, shape (k, 3)) of a nav_msgs/Path, or (None, a refusal naming the field).
 
-    Frames: a pose's own frame, or the path's when the pose's is empty, must be ``ctr_base`` or
-    empty. Coordinates must be finite and every waypoint inside the workspace (one batched query).
+    Frames: a pose's own frame, or the path's when the pose's is empty, must be one of
+    ``accepted_frames`` (``ctr_base`` or empty; policy_node transforms other frames first). Coordinates must be finite and every waypoint inside the workspace (one batched query).
     At most :data:`MAX_PATH_POSES` poses.
     """
     poses = path.poses
@@ -150,9 +150,9 @@ def path_points(path, workspace, field_prefix: str = "path") -> tuple[np.ndarray
     frame = path.header.frame_id
     for i, pose in enumerate(poses):  # a pose's own frame, else the path's
         own = pose.header.frame_id
-        if (own or frame) not in ACCEPTED_FRAMES:
+        if (own or frame) not in accepted_frames:
             where = f"{field_prefix}.poses[{i}].header.frame_id" if own else f"{field_prefix}.header.frame_id"
-            return None, f"{where}: must be '{BASE_FRAME}' (or empty), got {short_repr(own or frame)}"
+            return None, f"{where}: must be '{accepted_frames[0] or accepted_frames[-1]}' (or empty), got {short_repr(own or frame)}"
     points = np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z) for p in poses], dtype=float)
     bad = np.argwhere(~np.isfinite(points))
     if bad.size:

@@ -21,10 +21,10 @@ from ctr_sim.ros_conversions import BASE_FRAME, path_msg, point_msg
 class GoalDisplay:
     """Publishes the current goal and path of ``node`` (see the module docstring)."""
 
-    def __init__(self, node):
+    def __init__(self, node, frame_id: str = BASE_FRAME):
         from visualization_msgs.msg import MarkerArray
 
-        self.node = node
+        self.node, self.frame_id = node, frame_id  # the robot's base frame (<frame_prefix>ctr_base)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._goal_pub = node.create_publisher(PointStamped, "current_goal", latched)
         self._path_pub = node.create_publisher(Path, "current_path", latched)
@@ -39,13 +39,13 @@ class GoalDisplay:
         if path_m is not False:
             self._path_m = None if path_m is None else np.asarray(path_m, dtype=float)
             if self._path_m is not None:
-                self._path_pub.publish(path_msg(stamp, self._path_m))
+                self._path_pub.publish(path_msg(stamp, self._path_m, self.frame_id))
         goal = PointStamped()
         goal.header.stamp = stamp
-        goal.header.frame_id = BASE_FRAME
+        goal.header.frame_id = self.frame_id
         goal.point = point_msg(goal_m)
         self._goal_pub.publish(goal)
-        markers = goal_markers(stamp, goal_m, self._path_m)
+        markers = goal_markers(stamp, goal_m, self._path_m, self.frame_id)
         if path_m is False:  # the path marker is unchanged: only the goal sphere (a path of 100 points costs ms)
             markers.markers = [m for m in markers.markers if m.ns == "goal"]
         self._marker_pub.publish(markers)

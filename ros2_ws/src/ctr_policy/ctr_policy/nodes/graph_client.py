@@ -15,6 +15,9 @@ import numpy as np
 from ctr_sim.frames import BASE_FRAME
 
 
+ROS_ARGS: list[str] = []  # rclpy arguments of the command line (``ctr ... --ros-args -r __ns:=/robot1``): its nodes' remaps
+
+
 class GraphClient:
     """A client node with helpers that spin until an answer arrives or a deadline passes."""
 
@@ -28,7 +31,7 @@ class GraphClient:
         if context is None:
             context = rclpy.Context()
             kwargs = {"domain_id": domain_id} if domain_id is not None else {}
-            rclpy.init(context=context, **kwargs)
+            rclpy.init(args=ROS_ARGS or None, context=context, **kwargs)
         self.context = context
         self.node = Node(name, context=context)
         self.executor = SingleThreadedExecutor(context=context)
@@ -96,13 +99,14 @@ class GraphClient:
         goal.timeout_s = float(timeout_s)
         return self._run_action(ReachGoal, "reach_goal", goal, (timeout_s or wait_s) + 10.0, on_feedback)
 
-    def follow(self, points_m, tolerance_m: float = 0.0, timeout_s: float = 0.0, on_feedback=None, wait_s: float = 180.0):
-        """follow_path action through ``points_m`` (k, 3) in frame ctr_base."""
+    def follow(self, points_m, tolerance_m: float = 0.0, timeout_s: float = 0.0, on_feedback=None, wait_s: float = 180.0,
+               frame_id: str = ""):
+        """follow_path action through ``points_m`` (k, 3) in ``frame_id`` (empty: the robot's base frame)."""
         from ctr_interfaces.action import FollowPath
         from ctr_sim.ros_conversions import path_msg
 
         goal = FollowPath.Goal()
-        goal.path = path_msg(self.node.get_clock().now().to_msg(), np.asarray(points_m, dtype=float))
+        goal.path = path_msg(self.node.get_clock().now().to_msg(), np.asarray(points_m, dtype=float), frame_id)
         goal.tolerance_m = float(tolerance_m)
         goal.timeout_s = float(timeout_s)
         return self._run_action(FollowPath, "follow_path", goal, (timeout_s or wait_s) + 10.0, on_feedback)

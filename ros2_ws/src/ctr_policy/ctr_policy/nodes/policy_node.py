@@ -9,20 +9,28 @@ Subscribes
         effort (matches reliable and best-effort publishers). With ``state_topic:=robot_state``
         instead ``robot_state`` (ctr_interfaces/RobotState, sim_node's): both in one message, so one
         message per state reaches the node instead of two (the fast path of a 1 kHz loop).
-    ``goal`` (geometry_msgs/PointStamped, frame ``ctr_base`` or empty, metres): reach this point.
+    ``goal`` (geometry_msgs/PointStamped, metres): reach this point. Goals, paths and clicked points
+        may be in any frame with a transform to the base frame ``<frame_prefix>ctr_base`` on
+        ``/tf`` / ``/tf_static`` (``world``, ``ctr_goal_plane``, ...): they are transformed at their
+        stamp, and refused naming the frame when no transform exists (:mod:`ctr_policy.nodes.goal_frames`).
     ``goal_pose`` (geometry_msgs/PoseStamped, RViz's "2D Goal Pose") and ``clicked_point``
         (geometry_msgs/PointStamped, RViz's "Publish Point"): the same, with the same checks; of a
         pose only the position is used (the tip's orientation is not controlled: the policy reaches
-        positions, Eq. 8). Set RViz's fixed frame to ``ctr_base`` so its goals carry that frame.
+        positions, Eq. 8). With RViz's fixed frame ``ctr_goal_plane`` (published by this node,
+        ``goal_plane_z_m`` above the base) the 2-D tools give goals at that height in the workspace.
     ``path`` (nav_msgs/Path, frame ``ctr_base`` or empty): follow its positions in order.
 Publishes
-    ``joint_delta`` (ctr_interfaces/JointDelta, reliable, stamped with the node clock): one policy
+    ``joint_delta`` (ctr_interfaces/JointDelta, reliable, stamped with the node clock), or with
+        ``command_interface:=joint_commands`` absolute targets on ``joint_commands`` (sensor_msgs/JointState,
+        topic_based_ros2_control's convention; :mod:`ctr_policy.nodes.command_output`): one policy
         step per message, at most ``control_rate_hz``, only while a goal or path is active and the
         state is fresh, and each computed from a state newer than the previous command.
     ``current_goal`` (geometry_msgs/PointStamped, transient local): the point the policy drives to
         now (the goal, or the current waypoint of a path); ``current_path`` (nav_msgs/Path,
         transient local): the active path; ``goal_markers`` (visualization_msgs/MarkerArray): both
         as markers for RViz / Foxglove.
+    ``/diagnostics`` (diagnostic_msgs/DiagnosticArray, 1 Hz): controller, policy file, command rate,
+        stale state, refusals (:mod:`ctr_policy.nodes.policy_diagnostics`); ``/tf_static`` the goal plane.
 Actions
     ``reach_goal`` (ctr_interfaces/ReachGoal) and ``follow_path`` (ctr_interfaces/FollowPath).
     Invalid requests are accepted and aborted at once with ``message`` naming the field, so the
@@ -61,7 +69,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from ctr_interfaces.action import FollowPath, ReachGoal
-from ctr_interfaces.msg import JointDelta, RobotState
+from ctr_interfaces.msg import RobotState
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
@@ -72,9 +80,12 @@ from sensor_msgs.msg import JointState
 
 from ctr_policy.deploy import policy_validation
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
-from ctr_policy.control.controllers import CONTROLLERS
+from ctr_policy.nodes.command_output import PARAMETER as COMMAND_INTERFACE_PARAMETER
+from ctr_policy.nodes.goal_frames import PARAMETERS as GOAL_FRAME_PARAMETERS
+from ctr_policy.control.controllers import CONTROLLERS, NEEDS_POLICY
 from ctr_policy.control.controller import (
     CommandSchedule,
+    GoalCheck,
     PathFollower,
     StateGate,
     check_goal,
@@ -95,7 +106,8 @@ from ctr_sim.tubes import TubeSetError, resolve_tubes
 STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
 
 PARAMETERS = {
-    "policy_path": NodeParameter("", "policy file (.pt); empty = the shipped policy for 'tubes' (read-only)", "str", read_only=True),
+    "policy_path": NodeParameter("", "policy file (.pt); empty = the shipped policy for 'tubes'; not loaded by the jacobian and fine "
+                                 "controllers, which need none (read-only)", "str", read_only=True),
     "tubes": NodeParameter("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)",
                            "str", read_only=True),
     "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.0, high=2000.0, low_open=True),
@@ -116,6 +128,8 @@ PARAMETERS = {
     "controller": NodeParameter("policy", "what computes the commands: policy, jacobian (damped least squares on the nominal "
                                 "kinematics), fine or policy+fine (ctr_policy.control.controllers; read-only)", "str",
                                 choices=CONTROLLERS, read_only=True),
+    "command_interface": COMMAND_INTERFACE_PARAMETER,
+    **GOAL_FRAME_PARAMETERS,
     "executor": EXECUTOR_PARAMETER,
     "realtime_priority": REALTIME_PRIORITY_PARAMETER,
     "state_topic": NodeParameter("joint_states", "where the robot state comes from: joint_states (with tip_pose), or robot_state "
@@ -162,16 +176,32 @@ class PolicyNode(Node):
         problems = [p for p in (parameter_problem(PARAMETERS, n, self._param(n)) for n in PARAMETERS) if p]
         if problems:
             raise ValueError("; ".join(problems))
-        from ctr_policy.deploy.numpy_policy import NumpyPolicy
-        from ctr_policy.deploy.policy_io import Policy, PolicyFileError, load_policy
-        from ctr_policy.deploy.policy_paths import default_policy_path
-        from ctr_policy.control.workspace import Workspace
-
         try:
             self.tubes = resolve_tubes(self._param("tubes"))
         except TubeSetError as exc:
             raise ValueError(f"tubes: {exc}") from exc
         self.n_tubes = self.tubes.n_tubes
+        robot_limits = StepLimits(float(self._param("max_rotation_step_rad")), float(self._param("max_extension_step_m")))
+        name = self._param("controller")
+        if name not in NEEDS_POLICY:  # jacobian, fine: model-based, no policy file is read or checked
+            path = ""
+            self.policy = None
+            self.step_sizes = (robot_limits.rotation_rad, robot_limits.extension_m)
+        else:
+            path = self._load_policy(robot_limits)
+        from ctr_policy.control.controllers import make_controller
+
+        # the controller gets the policy's step limits: its actions are scaled by them below
+        # the plain policy is used as it is: NumpyPolicy's one-sample act_state is the fast path of policy_increments
+        self.controller = self.policy if name == "policy" else make_controller(name, self.tubes, StepLimits(*self.step_sizes), self.policy)
+        self._finish_init(path)
+
+    def _load_policy(self, robot_limits: StepLimits) -> str:
+        """Load and check the policy file (tube set, step sizes); returns its path. ValueError naming the field."""
+        from ctr_policy.deploy.numpy_policy import NumpyPolicy
+        from ctr_policy.deploy.policy_io import Policy, PolicyFileError, load_policy
+        from ctr_policy.deploy.policy_paths import default_policy_path
+
         path = self._param("policy_path") or str(default_policy_path(self.n_tubes))
         try:
             import torch
@@ -186,16 +216,16 @@ class PolicyNode(Node):
         if problem:
             raise ValueError(f"policy_path / tubes: {problem}")
         self.step_sizes = policy_step_sizes(self.policy)
-        robot_limits = StepLimits(float(self._param("max_rotation_step_rad")), float(self._param("max_extension_step_m")))
         mismatch = StepLimits(*self.step_sizes).mismatch(robot_limits, "policy", "robot: parameters max_rotation_step_rad / max_extension_step_m")
         if mismatch:
             raise ValueError(f"policy_path: {path!r} was trained with other step sizes than the robot's limits: {mismatch}")
-        from ctr_policy.control.controllers import make_controller
+        return path
 
-        # the controller gets the policy's step limits: its actions are scaled by them below
-        name = self._param("controller")
-        # the plain policy is used as it is: NumpyPolicy's one-sample act_state is the fast path of policy_increments
-        self.controller = self.policy if name == "policy" else make_controller(name, self.tubes, StepLimits(*self.step_sizes), self.policy)
+    def _finish_init(self, path: str) -> None:
+        from ctr_policy.control.workspace import Workspace
+        from ctr_policy.nodes.command_output import CommandOutput
+        from ctr_policy.nodes.goal_frames import GoalFrames
+
         self.workspace = Workspace(self.tubes, margin_m=float(self._param("workspace_margin_m")))
         self.gate = StateGate(float(self._param("state_timeout_s")), float(self._param("settle_s")))
         self.task: Task | None = None
@@ -206,8 +236,8 @@ class PolicyNode(Node):
         self.refusals = 0
         self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
-        self._delta_pub = self.create_publisher(JointDelta, "joint_delta", QoSProfile(depth=10))
-        self._delta_msg = JointDelta()
+        self.goal_frames = GoalFrames(self, self._param("frame_prefix"), float(self._param("goal_plane_z_m")))
+        self.command_output = CommandOutput(self, self._param("command_interface"), self.n_tubes, self.goal_frames.base_frame)
         if self._param("state_topic") == "robot_state":
             self.create_subscription(RobotState, "robot_state", self._on_robot_state, qos_profile_sensor_data)
         else:
@@ -215,11 +245,11 @@ class PolicyNode(Node):
             self.create_subscription(PoseStamped, "tip_pose", self._on_tip_pose, qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
         # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
-        self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header.frame_id, "goal_pose"), QoSProfile(depth=10))
-        self.create_subscription(PointStamped, "clicked_point", lambda m: self._on_goal_point(m.point, m.header.frame_id, "clicked_point"), QoSProfile(depth=10))
+        self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header, "goal_pose"), QoSProfile(depth=10))
+        self.create_subscription(PointStamped, "clicked_point", lambda m: self._on_goal_point(m.point, m.header, "clicked_point"), QoSProfile(depth=10))
         from ctr_policy.nodes.goal_display import GoalDisplay
 
-        self._display = GoalDisplay(self)
+        self._display = GoalDisplay(self, self.goal_frames.base_frame)
         self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
         self.action_servers = {}
         self._outcomes: dict[bytes, tuple[str, object]] = {}  # goal id -> (status, result), until _conclude_goal
@@ -245,8 +275,11 @@ class PolicyNode(Node):
         self._make_timer()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
+        from ctr_policy.nodes.policy_diagnostics import policy_diagnostics
+
+        self._diagnostics = policy_diagnostics(self, path)  # /diagnostics at 1 Hz
         self.get_logger().info(
-            f"policy {path} ({self.n_tubes} tubes, {self._param('tubes')}; inference: "
+            f"controller {self._param('controller')}, policy {path or '(none)'} ({self.n_tubes} tubes, {self._param('tubes')}; inference: "
             f"{getattr(self.policy, 'inference_path', type(self.policy).__name__)}), control at <= {self._param('control_rate_hz')} Hz, "
             f"tolerance {self._param('goal_tolerance_m') * 1e3:.3g} mm"
         )
@@ -267,6 +300,8 @@ class PolicyNode(Node):
         self.gate.state_timeout_s = float(self._param("state_timeout_s"))
         self.gate.settle_s = float(self._param("settle_s"))
         self._schedule.catch_up_periods = int(self._param("catch_up_periods"))
+        if "goal_plane_z_m" in names:
+            self.goal_frames.set_plane(float(self._param("goal_plane_z_m")))
         if "workspace_margin_m" in names:
             self.workspace.set_margin(float(self._param("workspace_margin_m")))
         if "control_rate_hz" in names:
@@ -354,12 +389,19 @@ class PolicyNode(Node):
             self._refusal_logged_s[field] = now_s
             self.get_logger().warning(f"refused: {text}")
 
-    def _check_point(self, point, frame_id: str, field_prefix: str):
-        return check_goal((point.x, point.y, point.z), frame_id, self.workspace, field_prefix=field_prefix)
+    def _check_point(self, point, header, field_prefix: str):
+        """The goal in the base frame (tf at its stamp: :mod:`ctr_policy.nodes.goal_frames`), checked."""
+        xyz, message = self.goal_frames.point((point.x, point.y, point.z), header, field_prefix)
+        if message:
+            return GoalCheck(False, message=message)
+        return check_goal(xyz, "", self.workspace, field_prefix=field_prefix)
 
     def _check_path(self, path: Path, field_prefix: str = "path"):
-        """Waypoints (m, 3) of ``path``, or a refusal message naming the field (one batched check)."""
-        return policy_validation.path_points(path, self.workspace, field_prefix)
+        """Waypoints (m, 3) of ``path`` in the base frame, or a refusal message naming the field (one batched check)."""
+        path, message = self.goal_frames.path(path, field_prefix)
+        if message:
+            return None, message
+        return policy_validation.path_points(path, self.workspace, field_prefix, accepted_frames=("", self.goal_frames.base_frame))
 
     def _tolerance(self, requested: float) -> float:
         return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param("goal_tolerance_m"))
@@ -381,10 +423,10 @@ class PolicyNode(Node):
         self._control_step()  # the first command goes out at once when the state allows
 
     def _on_goal_topic(self, msg: PointStamped) -> None:
-        self._on_goal_point(msg.point, msg.header.frame_id, "goal")
+        self._on_goal_point(msg.point, msg.header, "goal")
 
-    def _on_goal_point(self, point, frame_id: str, topic: str) -> None:
-        check = self._check_point(point, frame_id, topic)
+    def _on_goal_point(self, point, header, topic: str) -> None:
+        check = self._check_point(point, header, topic)
         message = check.message if topic != "goal_pose" else check.message.replace("goal_pose.point", "goal_pose.pose.position")
         message = message if not check.accepted else self._conflict()
         if message:
@@ -394,7 +436,7 @@ class PolicyNode(Node):
         self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
 
     def _conflict(self) -> str:
-        return joint_delta_conflict(self)
+        return joint_delta_conflict(self, self.command_output.topic)
 
     def _on_path_topic(self, msg: Path) -> None:
         points, message = self._check_path(msg)
@@ -411,7 +453,7 @@ class PolicyNode(Node):
     # --- actions ------------------------------------------------------------------------------
     def _accept_reach(self, goal_handle) -> None:
         request = goal_handle.request
-        check = self._check_point(request.goal.point, request.goal.header.frame_id, "goal")
+        check = self._check_point(request.goal.point, request.goal.header, "goal")
         message = check.message or self._request_problem(request, "goal_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
@@ -528,11 +570,7 @@ class PolicyNode(Node):
             self._refuse(f"policy output: {exc}")
             self._finish(False, f"aborted, no command sent: {exc}")
             return
-        msg = self._delta_msg  # one message updated in place: publish() has converted it when it returns
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.rotation_delta_rad = rotation.tolist()
-        msg.extension_delta_m = extension.tolist()
-        self._delta_pub.publish(msg)
+        self.command_output.send(self.get_clock().now().to_msg(), state.rotation_rad, state.extension_m, rotation, extension)
         self.gate.on_command(now, command_moves_joints(self.tubes, state.rotation_rad, state.extension_m, rotation, extension))
         self._schedule.sent(now)  # fixed rate; a backlog of over catch_up_periods periods is dropped (CommandSchedule)
         task.steps += 1
