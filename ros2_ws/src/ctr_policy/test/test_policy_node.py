@@ -134,7 +134,7 @@ def test_the_command_timer_ticks_at_the_control_rate_only_while_a_goal_is_active
 
 @pytest.mark.parametrize("xyz,frame,field", [
     ((math.nan, 0.0, 0.1), "ctr_base", "goal.point.x"),
-    ((0.01, 0.0, 0.1), "world", "goal.header.frame_id"),
+    ((0.01, 0.0, 0.1), "map", "goal.header.frame_id"),
     ((0.0, 0.0, 0.4), "ctr_base", "outside the workspace"),
 ])
 def test_invalid_goals_are_refused_and_nothing_is_applied(graph, xyz, frame, field):

@@ -271,7 +271,7 @@ class SimVisualization:
         if world:
             self._static_pub = node.create_publisher(TFMessage, "/tf_static", latched)
             base = rpy_matrix(node.get_parameter("base_xyz_m").value, node.get_parameter("base_rpy_rad").value)
-            self._static_pub.publish(TFMessage(transforms=[transform_msg(node.get_clock().now().to_msg(), world, base_frame, base)]))
+            self._static_pub.publish(TFMessage(transforms=[transform_msg(node.get_clock().now().to_msg(), world, self.base_frame, base)]))
 
     def set_tip(self, tip_matrix: np.ndarray, quaternion=None) -> None:
         """Update the ``ctr_base -> ctr_tip`` message to a new state (once per state, not per publication).

@@ -23,26 +23,36 @@ import numpy as np
 TOPICS = ["/robot_markers", "/goal_markers", "/tf", "/tip_pose", "/current_goal"]
 
 
-def read_scene(bag: str | Path) -> dict:
-    """The last markers and tip transform of ``bag`` and the time series of tip and goal (m, s)."""
+def read_scene(bag: str | Path, namespace: str = "") -> dict:
+    """The last markers and tip transform of ``bag`` and the time series of tip and goal (m, s).
+
+    ``namespace``: the robot's (``robot1``: its topics ``/robot1/robot_markers``, ...; the tip frame
+    is the one whose name ends in ``ctr_tip`` under that robot's base), for one robot of several."""
     from ctr_policy.bags import read_messages
 
+    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
+    names = {f"{ns}{t}" if t != "/tf" else t: t for t in TOPICS}
     scene = {"robot_markers": None, "goal_markers": None, "tip_tf": None, "tip": [], "goal": []}
-    for topic, log_ns, msg in read_messages(bag, TOPICS, allow_truncated=True):
+    base, tips = None, {}
+    for recorded, log_ns, msg in read_messages(bag, list(names), allow_truncated=True):
+        topic = names[recorded]
         t = log_ns * 1e-9
+        if topic == "/robot_markers" and msg.markers:
+            base = msg.markers[0].header.frame_id
         if topic == "/robot_markers":
             scene["robot_markers"] = msg
         elif topic == "/goal_markers":
             scene["goal_markers"] = msg
         elif topic == "/tf":
             for tr in msg.transforms:
-                if tr.child_frame_id == "ctr_tip":
-                    scene["tip_tf"] = tr
+                if tr.child_frame_id.endswith("ctr_tip"):
+                    tips[tr.header.frame_id] = tr
         elif topic == "/tip_pose":
             p = msg.pose.position
             scene["tip"].append((t, p.x, p.y, p.z))
         elif topic == "/current_goal":
             scene["goal"].append((t, msg.point.x, msg.point.y, msg.point.z))
+    scene["tip_tf"] = tips.get(base)
     if scene["robot_markers"] is None:
         raise ValueError(f"{bag}: no /robot_markers message (record it with the other topics)")
     return scene
@@ -94,14 +104,14 @@ def draw_scene(ax, scene: dict) -> None:
     ax.legend(loc="upper left", fontsize=7)
 
 
-def render(bag: str | Path, out: str | Path, view: str = "rviz") -> Path:
+def render(bag: str | Path, out: str | Path, view: str = "rviz", namespace: str = "") -> Path:
     """Write the picture of ``view`` (``rviz`` or ``foxglove``) of ``bag`` to ``out`` (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    scene = read_scene(bag)
+    scene = read_scene(bag, namespace)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if view == "rviz":
@@ -142,9 +152,10 @@ def main(argv=None) -> int:
     parser.add_argument("--bag", required=True, help="bag folder or .mcap file with robot_markers (and goal_markers, tf, tip_pose, current_goal)")
     parser.add_argument("--view", default="rviz", choices=("rviz", "foxglove"), help="which tool's picture")
     parser.add_argument("--out", required=True, help="PNG to write")
+    parser.add_argument("--namespace", default="", help="the robot's namespace where the bag holds several (robot1)")
     args = parser.parse_args(argv)
     try:
-        print(f"wrote {render(args.bag, args.out, args.view)}")
+        print(f"wrote {render(args.bag, args.out, args.view, args.namespace)}")
     except (OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -280,7 +280,7 @@ class PolicyNode(Node):
         self._diagnostics = policy_diagnostics(self, path)  # /diagnostics at 1 Hz
         self.get_logger().info(
             f"controller {self._param('controller')}, policy {path or '(none)'} ({self.n_tubes} tubes, {self._param('tubes')}; inference: "
-            f"{getattr(self.policy, 'inference_path', type(self.policy).__name__)}), control at <= {self._param('control_rate_hz')} Hz, "
+            f"{getattr(self.policy, 'inference_path', type(self.policy).__name__) if self.policy is not None else 'model-based'}), control at <= {self._param('control_rate_hz')} Hz, "
             f"tolerance {self._param('goal_tolerance_m') * 1e3:.3g} mm"
         )
 

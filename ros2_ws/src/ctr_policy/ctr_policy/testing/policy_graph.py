@@ -17,12 +17,12 @@ def params(**values) -> list:
 class PolicyGraph:
     """sim_node (``sim=False``: none) + policy_node + a :class:`GraphClient` recording ``joint_delta``.
 
-    ``policy_parameters`` go to policy_node (``policy_path`` among them: without it, the shipped
+    ``sim_parameters`` go to sim_node (``frame_prefix``, ``base_xyz_m``, ...), ``policy_parameters`` to policy_node (``policy_path`` among them: without it, the shipped
     policy of ``tubes``). Ready once policy_node hears the client's ``goal`` publisher and, with a
     sim_node, has its first state."""
 
     def __init__(self, context, *, sim: bool = True, tubes: str = "paper3", sim_seed: int = 3, ready_timeout_s: float = 20.0,
-                 **policy_parameters):
+                 sim_parameters: dict | None = None, **policy_parameters):
         from ctr_interfaces.msg import JointDelta
         from geometry_msgs.msg import PointStamped
 
@@ -33,7 +33,7 @@ class PolicyGraph:
         self.client = GraphClient("test_client", context=context)
         self.sim = self.policy = None
         try:
-            self.sim = SimNode(context=context, parameter_overrides=params(tubes=tubes, seed=sim_seed)) if sim else None
+            self.sim = SimNode(context=context, parameter_overrides=params(tubes=tubes, seed=sim_seed, **(sim_parameters or {}))) if sim else None
             self.policy = PolicyNode(context=context, parameter_overrides=params(tubes=tubes, **policy_parameters))
             for node in (self.sim, self.policy):
                 if node is not None:
