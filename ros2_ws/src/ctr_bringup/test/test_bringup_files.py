@@ -58,7 +58,8 @@ def test_launch_files_define_a_description_and_name_existing_files(path):
 def test_rviz_config_uses_the_robot_frames_and_topics():
     text = (PACKAGE / "rviz" / "ctr.rviz").read_text()
     config = yaml.safe_load(text)
-    assert config["Visualization Manager"]["Global Options"]["Fixed Frame"] in ("ctr_base", "world")
+    # the goal-plane convention: 2-D goal tools and the grid in policy_node's ctr_goal_plane (3-D goals)
+    assert config["Visualization Manager"]["Global Options"]["Fixed Frame"] == "ctr_goal_plane"
     for topic in ("/robot_markers", "/goal_pose"):
         assert topic in text, topic
 

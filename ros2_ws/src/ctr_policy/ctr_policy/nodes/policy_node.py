@@ -237,6 +237,7 @@ class PolicyNode(Node):
         self._refusal_logged_s: dict[str, float] = {}  # field -> when last logged (monotonic s)
 
         self.goal_frames = GoalFrames(self, self._param("frame_prefix"), float(self._param("goal_plane_z_m")))
+        self._tf_pending, self._tf_deadline, self._tf_timer = None, None, None  # a goal waiting for its transform
         self.command_output = CommandOutput(self, self._param("command_interface"), self.n_tubes, self.goal_frames.base_frame)
         if self._param("state_topic") == "robot_state":
             self.create_subscription(RobotState, "robot_state", self._on_robot_state, qos_profile_sensor_data)
@@ -425,8 +426,43 @@ class PolicyNode(Node):
     def _on_goal_topic(self, msg: PointStamped) -> None:
         self._on_goal_point(msg.point, msg.header, "goal")
 
+    TRANSFORM_WAIT_S = 1.0  # a goal in a frame not heard yet waits this long for /tf or /tf_static (tf2_ros MessageFilter)
+
+    def _wait_for_transform(self, message: str, retry) -> bool:
+        """True when a goal refused only for want of a transform waits for one (up to TRANSFORM_WAIT_S).
+
+        A just-started node may hear a goal before the latched /tf_static of the robot's base (it
+        comes in the same executor pass, after it). ``retry()`` is run again at 20 Hz until the
+        transform arrives or the time is up, then refused as usual. One goal waits at a time: a
+        newer one replaces it (as a newer goal preempts the active one).
+        """
+        if ".header.frame_id: no transform from" not in message:
+            return False
+        now = time.monotonic()
+        deadline = self._tf_deadline if self._tf_deadline is not None else now + self.TRANSFORM_WAIT_S
+        if now >= deadline:
+            return False
+        self._tf_pending = (retry, deadline)
+        if self._tf_timer is None:
+            self._tf_timer = self.create_timer(0.05, self._retry_pending_goal)
+        self._tf_timer.reset()
+        return True
+
+    def _retry_pending_goal(self) -> None:
+        pending, self._tf_pending = self._tf_pending, None
+        if pending is not None:
+            retry, self._tf_deadline = pending
+            try:
+                retry()
+            finally:
+                self._tf_deadline = None
+        if self._tf_pending is None:
+            self._tf_timer.cancel()
+
     def _on_goal_point(self, point, header, topic: str) -> None:
         check = self._check_point(point, header, topic)
+        if self._wait_for_transform(check.message, lambda: self._on_goal_point(point, header, topic)):
+            return
         message = check.message if topic != "goal_pose" else check.message.replace("goal_pose.point", "goal_pose.pose.position")
         message = message if not check.accepted else self._conflict()
         if message:
@@ -440,6 +476,8 @@ class PolicyNode(Node):
 
     def _on_path_topic(self, msg: Path) -> None:
         points, message = self._check_path(msg)
+        if self._wait_for_transform(message, lambda: self._on_path_topic(msg)):
+            return
         message = message if points is None else self._conflict()
         if message:
             self._refuse(message)
@@ -454,6 +492,8 @@ class PolicyNode(Node):
     def _accept_reach(self, goal_handle) -> None:
         request = goal_handle.request
         check = self._check_point(request.goal.point, request.goal.header, "goal")
+        if self._wait_for_transform(check.message, lambda: self._accept_reach(goal_handle)):
+            return
         message = check.message or self._request_problem(request, "goal_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
@@ -465,6 +505,8 @@ class PolicyNode(Node):
     def _accept_path(self, goal_handle) -> None:
         request = goal_handle.request
         points, message = self._check_path(request.path)
+        if self._wait_for_transform(message, lambda: self._accept_path(goal_handle)):
+            return
         message = message or self._request_problem(request, "path_timeout_s") or self._conflict()
         if message:
             self._refuse(message)
