@@ -134,7 +134,9 @@ def main() -> int:
     followed = np.array([[p.x, p.y, p.z] for p in result.followed_tips]).reshape(-1, 3)
     errors = np.linalg.norm(followed - waypoints[: len(followed)], axis=1)
     stats = tracking_stats_mm(errors)
-    png = plot_tracking(waypoints, followed, out / f"{args.shape}_{args.tubes}.png",
+    # a tube file's stem, not its path: --tubes /path/to/set.yaml writes circle_set.png into the output folder
+    tubes_name = Path(args.tubes).stem if args.tubes.endswith((".yaml", ".yml")) else args.tubes
+    png = plot_tracking(waypoints, followed, out / f"{args.shape}_{tubes_name}.png",
                         f"{args.shape}, {args.tubes}, via ROS: mean {stats['mean_mm']:.2f} mm, std {stats['std_mm']:.2f} mm")
     code, verdict = outcome(status, len(waypoints), errors, args.tolerance_mm * 1e-3, args.require_tolerance)
     summary = {"outcome": verdict, "exit_status": code, "status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,

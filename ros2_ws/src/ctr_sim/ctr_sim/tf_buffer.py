@@ -165,6 +165,7 @@ class TransformBuffer:
         if stamp_s == 0.0:  # tf2's Time(): the latest time all dynamic edges of the chain have
             latest = [self._edges[c].times[-1] for c in edges if not self._edges[c].static]
             stamp_s = min(latest) if latest else 0.0
+
         def to_common(chain):
             m = np.eye(4)
             for child in chain[:chain.index(common)]:

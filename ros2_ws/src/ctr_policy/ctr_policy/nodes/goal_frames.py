@@ -19,7 +19,6 @@ at that height above the base, inside the workspace; changing ``goal_plane_z_m``
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
