@@ -45,18 +45,20 @@ def main() -> int:
         Parameter("control_rate_hz", value=2000.0), Parameter("goal_tolerance_m", value=1e-9),
         Parameter("goal_timeout_s", value=3600.0), Parameter("state_topic", value=args.state_topic)])
     commands = []
-    publish = policy._delta_pub.publish
+    publish = policy.command_output._pub.publish
 
     def capture(msg):  # the command goes out on DDS as usual and is kept for sim_node's callback
         publish(msg)
         commands.append(msg)
 
-    policy._delta_pub.publish = capture
+    policy.command_output._pub.publish = capture
     try:
         from geometry_msgs.msg import Point
 
         goal = sim.tip_m + [0.0, 0.0, -0.01]
-        policy._on_goal_point(Point(x=float(goal[0]), y=float(goal[1]), z=float(goal[2])), "ctr_base", "goal")
+        from std_msgs.msg import Header
+
+        policy._on_goal_point(Point(x=float(goal[0]), y=float(goal[1]), z=float(goal[2])), Header(frame_id="ctr_base"), "goal")
         if policy.task is None:
             print(f"bench_node_callbacks: goal refused: {policy.last_refusal}", file=sys.stderr)
             return 1
