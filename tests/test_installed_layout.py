@@ -53,8 +53,9 @@ def test_interface_definitions_are_installed():
 # Every dependency must be a ROS package or a rosdep key, for `rosdep install`. These keys were looked
 # up by hand in ros/rosdistro's rosdep/python.yaml (snapshot of 2026-08-22): rosdep cannot be
 # queried offline here. mcap has no key of its own; the mcap-ros2-support key installs it.
+# python3-pytorch-pip is an end-of-life alias there (migrate_eol_2025_04_30, torch + torchvision): python3-torch.
 ROSDEP_NAMES = {
-    "python3-numpy", "python3-yaml", "python3-pytest", "python3-hypothesis", "python3-matplotlib", "python3-pytorch-pip",
+    "python3-numpy", "python3-yaml", "python3-pytest", "python3-hypothesis", "python3-matplotlib", "python3-torch",
     "python3-tqdm", "python3-gymnasium-pip", "mcap-ros2-support",
     # ROS packages that a full install has and the wheels do not (ctr_bringup's launch files need them).
     "launch", "launch_ros",

@@ -24,8 +24,9 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- torch, mcap-ros2-support and gymnasium (through ctr_sim) are pip-type rosdep keys, which
-       install whatever version pip picks: docker/Dockerfile and scripts/setup.sh skip them
+  <!-- torch (python3-torch: the distribution's build; python3-pytorch-pip is an end-of-life alias
+       since 2025-04-30 that also pulls torchvision), mcap-ros2-support and gymnasium (through ctr_sim,
+       pip-type keys) install other versions than the tested ones: docker/Dockerfile and scripts/setup.sh skip them
        (rosdep install with skip-keys) and pip-install the pins of requirements/python.txt instead
        (torch==2.13.0 is the CPU wheel; an unpinned torch pulls a CUDA build of several GB).
        Keys as in ros/rosdistro rosdep/python.yaml: the mcap-ros2-support key is spelled so (no
@@ -35,7 +36,7 @@
        requirements/python.txt pins it; without it policy_node runs the NumPy path (same actions).
        Optuna (ctr_policy.experiments and ctr_policy.learning.search, ROS-free tools) has no rosdep key;
        requirements/python.txt pins it with sqlalchemy and psycopg2-binary. -->
-  <exec_depend>python3-pytorch-pip</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
   <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
