@@ -261,6 +261,9 @@ def test_path_follower_advances_on_tolerance_or_step_budget():
         follower.count_step()
     assert follower.update([0.0, 0.0, 0.1]) and follower.done
     assert len(follower.followed_m) == 3 and not follower.reached_all()
+    # the result message names the waypoints left beyond tolerance (all were followed)
+    assert follower.beyond_tolerance_text() == "2 of 3 waypoints beyond the 1.000 mm tolerance: #0 at 50.000 mm, #2 at 20.000 mm"
+    assert follower.beyond_tolerance_text(limit=1).endswith("#0 at 50.000 mm (the 1 worst named)")
     stats = error_stats_m(follower.errors_m)
     assert stats["max_m"] == pytest.approx(0.05) and stats["mean_m"] > 0
 

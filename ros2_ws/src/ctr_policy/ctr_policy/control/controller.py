@@ -354,6 +354,18 @@ class PathFollower:
         """True when every waypoint was left within tolerance."""
         return self.done and all(e <= self.tolerance_m for e in self.errors_m)
 
+    def beyond_tolerance_text(self, limit: int = 5) -> str:
+        """Which waypoints were left beyond tolerance, e.g. ``1 of 100 waypoints beyond the 1.000 mm
+        tolerance: #37 at 1.070 mm`` (the worst ``limit`` named), or "" when none."""
+        beyond = [(i, e) for i, e in enumerate(self.errors_m) if not e <= self.tolerance_m]
+        if not beyond:
+            return ""
+        worst = sorted(beyond, key=lambda ie: -ie[1])[:limit]
+        named = ", ".join(f"#{i} at {e * 1e3:.3f} mm" for i, e in sorted(worst))
+        more = f" (the {limit} worst named)" if len(beyond) > limit else ""
+        return (f"{len(beyond)} of {len(self.errors_m)} waypoints beyond the {self.tolerance_m * 1e3:.3f} mm tolerance: "
+                f"{named}{more}")
+
 
 def error_stats_m(errors_m) -> dict[str, float]:
     """Mean, standard deviation and maximum (m) of tracking errors (zeros for none)."""

@@ -591,7 +591,7 @@ class PolicyNode(Node):
                 stats = error_stats_m(follower.errors_m)
                 ok = follower.reached_all()
                 self._finish(ok, f"followed {len(follower.errors_m)} waypoints: mean error {stats['mean_m'] * 1e3:.3f} mm, "
-                             f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else " (some beyond tolerance)"))
+                             f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else f"; {follower.beyond_tolerance_text()}"))
                 return
             goal = follower.goal_m
         else:
