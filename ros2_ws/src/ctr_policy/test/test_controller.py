@@ -271,3 +271,12 @@ def test_path_follower_advances_on_tolerance_or_step_budget():
 def test_path_follower_refuses_an_empty_path():
     with pytest.raises(ValueError, match="no waypoints"):
         PathFollower(np.zeros((0, 3)), 1e-3)
+
+
+def test_an_undiscovered_publisher_is_not_named_by_the_rmw_placeholder():
+    from ctr_policy.nodes.command_arbiter import publisher_name
+
+    assert publisher_name("policy_node", "/robot1") == "/robot1/policy_node"
+    assert publisher_name("trainer_node", "/") == "/trainer_node"
+    text = publisher_name("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_")
+    assert "_UNKNOWN_" not in text and "not yet named" in text

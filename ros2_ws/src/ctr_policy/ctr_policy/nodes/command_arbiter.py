@@ -29,8 +29,22 @@ def other_publishers(node, topic: str = COMMAND_TOPIC) -> list[str]:
         if (info.node_name, info.node_namespace) == me and own > 0:
             own -= 1
             continue
-        others.append(f"{info.node_namespace.rstrip('/')}/{info.node_name}")
+        others.append(publisher_name(info.node_name, info.node_namespace))
     return sorted(others)
+
+
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # what the rmw reports for an endpoint whose node is not discovered yet
+
+
+def publisher_name(node_name: str, namespace: str) -> str:
+    """``/ns/name`` of a publisher's node, or a readable stand-in while the graph has not named it yet.
+
+    Right after start-up DDS may know a publisher before the node that owns it: the rmw then says
+    ``_NODE_NAME_UNKNOWN_`` (namespace ``_NODE_NAMESPACE_UNKNOWN_``), which must not reach a user as a name.
+    """
+    if node_name == UNKNOWN_NODE or not node_name:
+        return "a node not yet named by discovery (ros2 node list / ctr node-list shows it within a second)"
+    return f"{namespace.rstrip('/')}/{node_name}"
 
 
 def joint_delta_conflict(node, topic: str = COMMAND_TOPIC) -> str:
