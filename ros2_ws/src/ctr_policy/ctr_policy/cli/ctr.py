@@ -232,7 +232,8 @@ def cmd_param(args) -> int:
             for name in sorted(future.result().result.names):
                 print(name)
             return 0
-        value = parameter_value_to_python(future.result().values[0])
+        values = future.result().values  # empty, or one NOT_SET value, for a name the node does not have
+        value = parameter_value_to_python(values[0]) if values else None
         if value is None:
             print(f"error: {node_name} has no parameter {args.name!r}", file=sys.stderr)
             return 1
