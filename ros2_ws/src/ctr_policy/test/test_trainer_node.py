@@ -222,3 +222,17 @@ def test_invalid_parameters_are_refused_with_the_reason(ros_context):
                                 ("state_qos", "fast", "state_qos")):
         with pytest.raises(Exception, match=reason):
             TrainerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
+
+
+def test_the_tolerance_decay_follows_the_episode_budget(ros_context):
+    """A short run on the graph reaches the final tolerance: the decay is a fraction of episodes x steps."""
+    from ctr_policy.nodes.trainer_node import UNBOUNDED_DECAY_STEPS, TrainerNode
+
+    for values, expected in (({"episodes": 10, "episode_steps": 15}, round(0.6 * 150)),
+                             ({"episodes": 0, "episode_steps": 15}, UNBOUNDED_DECAY_STEPS),
+                             ({"episodes": 10, "tolerance_decay_steps": 5000}, 5000)):
+        trainer = TrainerNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+        try:
+            assert trainer.train_config().tolerance_decay_steps == expected, values
+        finally:
+            trainer.destroy_node()

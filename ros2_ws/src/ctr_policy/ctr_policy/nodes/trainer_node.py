@@ -86,8 +86,11 @@ RANDOMIZATION_FIELDS = {f.name for f in dataclasses.fields(TrainConfig) if f.nam
 SIMULATOR_ONLY_FIELDS = RANDOMIZATION_FIELDS | {"workspace_goal_fraction"}
 EXCLUDED_FIELDS = {"num_envs", "total_steps", "eval_interval", "eval_goals", "eval_seed", "eval_tolerance_mm",
                    "checkpoint_interval", "out_dir", "progress"} | SIMULATOR_ONLY_FIELDS
-# sim_node's default tube set; a run here has no step budget, so the tolerance decay has a fixed length
-FIELD_DEFAULTS = {"tubes": "paper3", "tolerance_decay_steps": 300_000}
+# sim_node's default tube set. tolerance_decay_steps 0: tolerance_decay_fraction of the run's steps
+# (episodes x episode steps), so a short run on the graph ends at the final tolerance too; with
+# episodes 0 (until a signal) there is no budget, and the decay takes UNBOUNDED_DECAY_STEPS.
+FIELD_DEFAULTS = {"tubes": "paper3", "tolerance_decay_steps": 0}
+UNBOUNDED_DECAY_STEPS = 300_000
 NODE_PARAMETERS = {
     "episodes": NodeParameter(20, "episodes to train for; 0 = until SIGINT/SIGTERM", "int", low=0),
     "output_dir": NodeParameter("", "run folder (default runs/ros-<tubes>-<noise>-<preset>-seed<seed>)", "str"),
@@ -116,8 +119,6 @@ NODE_PARAMETERS = {
 def _config_rule(name: str):
     """TrainConfig's own rule on field ``name`` (:func:`ctr_policy.learning.config.field_problems`)."""
     def check(value) -> str | None:
-        if name == "tolerance_decay_steps" and value == 0:
-            return "must be an integer >= 1 here (no step budget to take a fraction of), got 0"
         return field_problems(dataclasses.replace(TrainConfig(), **{name: value})).get(name)
     return check
 
@@ -284,6 +285,11 @@ class TrainerNode(Node):
             values[f.name] = float(value) if f.type in (float, "float") else value
         c = TrainConfig(**values, num_envs=1, total_steps=2**62, progress=False)
         c.out_dir = self.param("output_dir") or f"runs/ros-{c.run_name()}"
+        if c.tolerance_decay_steps == 0:  # the curriculum follows the episode budget (issue 33)
+            from ctr_sim.limits import DEFAULT_EPISODE_STEPS
+
+            run_steps = int(self.param("episodes")) * (c.episode_steps or DEFAULT_EPISODE_STEPS[c.step_preset])
+            c.tolerance_decay_steps = max(1, round(c.tolerance_decay_fraction * run_steps)) if run_steps else UNBOUNDED_DECAY_STEPS
         return c
 
     # -- bag
