@@ -44,6 +44,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tubes", default="paper2", help="tube set of sim and policy (default paper2; tracking figures of every set in docs/learning.md)")
     parser.add_argument("--policy", default="", help="policy file (default: the shipped policy for --tubes)")
+    parser.add_argument("--controller", default="policy", choices=("policy", "jacobian", "fine", "policy+fine"),
+                        help="policy_node's controller; jacobian and fine need no policy (a tube file before any training)")
     parser.add_argument("--shape", default="circle", choices=("circle", "square", "triangle"))
     parser.add_argument("--points", type=int, default=100, help="waypoints of the shape")
     parser.add_argument("--out", default=str(ROOT / "demo_output"), help="output folder")
@@ -59,10 +61,12 @@ def main() -> int:
     from ctr_policy.testing.processes import NodeProcess
     from ctr_policy.control.trajectories import plot_tracking, shape_waypoints, tracking_stats_mm
 
-    policy = args.policy or str(default_policy_for(args.tubes))
-    if not Path(policy).exists():
+    from ctr_policy.control.controllers import NEEDS_POLICY
+
+    policy = (args.policy or str(default_policy_for(args.tubes))) if args.controller in NEEDS_POLICY else ""
+    if policy and not Path(policy).exists():
         print(f"demo: policy {policy} not found; train one (python -m ctr_policy.train --tubes {args.tubes}) "
-              f"and pass --policy PATH", file=sys.stderr)
+              f"and pass --policy PATH, or use --controller jacobian (no policy needed)", file=sys.stderr)
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -85,7 +89,7 @@ def main() -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
-    print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}", flush=True)
+    print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, controller {args.controller}, policy {policy or '(none)'}", flush=True)
     from ctr_policy.nodes.graph_client import GraphClient
 
     # The recorder subscribes before the nodes start, so the bag holds the run from its first message.
@@ -94,7 +98,8 @@ def main() -> int:
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
     # settle_s 0.1 as in ctr_bringup's policy.yaml: on a loaded machine sim_node can take over the node's default
     # 20 ms to apply a command, and the policy then sends more from the same state (the tip overshoots).
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1}, domain_id,
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1,
+                                                    "controller": args.controller}, domain_id,
                       out / "policy_node.log")
     status, result = "not started", None
     try:

@@ -87,3 +87,15 @@ def _is_descendant(child: int, ancestor: int) -> bool:
         except OSError:
             return False
     return False
+
+
+def test_a_custom_tube_file_runs_with_the_jacobian_controller_and_no_policy(tmp_path, domain_id):
+    """--tubes FILE.yaml --controller jacobian: no policy is needed, and the plot is named by the file's stem."""
+    tubes = tmp_path / "my_lab_tubes.yaml"
+    tubes.write_text("tubes:\n  - {name: tube_1, length_m: 0.16, curvature_per_m: 15.0, straight_length_m: 0.0}\n"
+                     "  - {name: tube_2, length_m: 0.1, curvature_per_m: 9.0, straight_length_m: 0.0}\n")
+    proc = start_demo(tmp_path, domain_id, "--tubes", str(tubes), "--controller", "jacobian", "--points", "6", "--timeout-s", "150")
+    output, _ = proc.communicate(timeout=170)
+    assert "controller jacobian, policy (none)" in output, output
+    assert (tmp_path / "out" / "circle_my_lab_tubes.png").is_file(), output
+    assert proc.returncode == 0, output

@@ -31,14 +31,15 @@ SMALL = dict(episode_steps=15, warmup_steps=15, batch_size=32, hidden_sizes="32,
              checkpoint_interval_episodes=2, tubes="paper3", randomize_start=True)
 
 
-def run_in_process(context, out_dir: Path, prepare=None, **parameters) -> dict:
+def run_in_process(context, out_dir: Path, prepare=None, sim_parameters: dict | None = None, **parameters) -> dict:
     """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here.
 
     ``prepare(graph_trainer)``, if given, runs just before ``run()`` (to inject events)."""
     from ctr_sim.sim_node import SimNode
     from ctr_policy.nodes.trainer_node import GraphTrainer, TrainerNode
 
-    sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)])
+    sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)]
+                  + [Parameter(k, value=v) for k, v in (sim_parameters or {}).items()])
     values = {**SMALL, "output_dir": str(out_dir), **parameters}
     trainer = TrainerNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
     executor = SingleThreadedExecutor(context=context)
@@ -236,3 +237,14 @@ def test_the_tolerance_decay_follows_the_episode_budget(ros_context):
             assert trainer.train_config().tolerance_decay_steps == expected, values
         finally:
             trainer.destroy_node()
+
+
+def test_the_trainer_trains_a_robot_with_a_frame_prefix(ros_context, tmp_path):
+    """One robot of several (sim_node frame_prefix robot2/): its goals are in robot2/ctr_base, and training runs."""
+    summary = run_in_process(ros_context, tmp_path / "run", episodes=1, sim_parameters={"frame_prefix": "robot2/"})
+    assert summary["error"] == "" and summary["episodes"] == 1
+    from ctr_policy.bags import read_messages
+
+    (bag,) = summary["bags"]
+    frames = {msg.header.frame_id for _t, _ns, msg in read_messages(bag, ["/trainer/goal"], allow_truncated=True)}
+    assert frames == {"robot2/ctr_base"}

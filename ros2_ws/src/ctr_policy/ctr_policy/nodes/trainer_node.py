@@ -409,11 +409,12 @@ class TrainerNode(Node):
         if len(response.rotation_rad) != self.n_tubes:
             raise GraphError(f"sample_goal: the robot has {len(response.rotation_rad)} tubes, the trainer is configured "
                              f"for {self.n_tubes} (parameter tubes)")
-        if response.goal.header.frame_id not in ("", BASE_FRAME):
-            raise GraphError(f"sample_goal: goal in frame {response.goal.header.frame_id!r}, expected {BASE_FRAME!r}")
+        frame = response.goal.header.frame_id  # the driver's base frame: ctr_base, or <frame_prefix>ctr_base of one robot of several
+        if frame and not frame.endswith(BASE_FRAME):
+            raise GraphError(f"sample_goal: goal in frame {frame!r}, expected the robot's base frame ({BASE_FRAME!r}, or prefixed)")
         goal = PointStamped()
         goal.header.stamp = self.get_clock().now().to_msg()
-        goal.header.frame_id = BASE_FRAME
+        goal.header.frame_id = frame or BASE_FRAME
         goal.point = response.goal.point
         self._publish(self._goal_pub, goal)
         return np.array([goal.point.x, goal.point.y, goal.point.z])
