@@ -98,8 +98,8 @@ def main() -> int:
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
     # settle_s 0.1 as in ctr_bringup's policy.yaml: on a loaded machine sim_node can take over the node's default
     # 20 ms to apply a command, and the policy then sends more from the same state (the tip overshoots).
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1,
-                                                    "controller": args.controller}, domain_id,
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "settle_s": 0.1, "controller": args.controller,
+                                                    **({"policy_path": policy} if policy else {})}, domain_id,
                       out / "policy_node.log")
     status, result = "not started", None
     try:

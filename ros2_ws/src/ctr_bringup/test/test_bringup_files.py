@@ -68,5 +68,7 @@ def test_foxglove_layout_is_json_with_the_robot_topics():
     text = (PACKAGE / "foxglove" / "ctr_layout.json").read_text()
     layout = json.loads(text)
     assert "layout" in layout and layout["configById"]
-    for topic in ("/robot_markers", "/tip_pose", "/joint_states"):
+    for topic in ("/robot_markers", "/tip_pose", "/joint_states", "/diagnostics"):
         assert topic in text, topic
+    # the goal-plane convention: Foxglove's publish tools click on the display frame's z = 0 plane
+    assert layout["configById"]["3D!ctr"]["followTf"] == "ctr_goal_plane"
