@@ -11,6 +11,7 @@ import json
 import signal
 import subprocess
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -237,6 +238,25 @@ def test_the_tolerance_decay_follows_the_episode_budget(ros_context):
             assert trainer.train_config().tolerance_decay_steps == expected, values
         finally:
             trainer.destroy_node()
+
+
+def test_the_trainer_reports_on_diagnostics(ros_context):
+    """trainer_node's /diagnostics status: OK idle; WARN when commands go out and no state comes back."""
+    from ctr_policy.nodes.trainer_node import TrainerNode
+
+    trainer = TrainerNode(context=ros_context, parameter_overrides=[Parameter("tubes", value="paper3")])
+    try:
+        status = trainer._diagnostics.status()
+        values = {kv.key: kv.value for kv in status.values}
+        assert status.name == "/trainer_node" and status.level == b"\x00" and values["tubes"] == "paper3"
+        trainer.published["/joint_delta"] += 10  # ten commands in this period, no joint_states
+        time.sleep(0.05)
+        status = trainer._diagnostics.status()
+        assert status.level == b"\x01" and "no joint_states received" in status.message
+        trainer._diagnostics.publish()
+        assert trainer._diagnostics.published == 1
+    finally:
+        trainer.destroy_node()
 
 
 def test_the_trainer_trains_a_robot_with_a_frame_prefix(ros_context, tmp_path):

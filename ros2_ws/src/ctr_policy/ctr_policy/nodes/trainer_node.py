@@ -260,6 +260,9 @@ class TrainerNode(Node):
         self._step_pub = self.create_publisher(TrainingStep, "training_step", QoSProfile(depth=100))
         self._sample_goal = self.create_client(SampleGoal, "sample_goal")
         self._reset_robot = self.create_client(ResetRobot, "reset_robot")
+        from ctr_policy.nodes.trainer_diagnostics import trainer_diagnostics
+
+        self._diagnostics = trainer_diagnostics(self)  # /diagnostics at 1 Hz
 
     # -- parameters
     def param(self, name: str):
