@@ -107,7 +107,10 @@ def test_every_node_declares_from_its_table_with_ranges_where_bounds_are_closed(
     assert gamma.problem("gamma", 1.5).startswith("gamma: must be")
     assert trainer_node.PARAMETERS["noise_type"].problem("noise_type", "type9") == \
         "noise_type: " + field_problems(dataclasses.replace(TrainConfig(), noise_type="type9"))["noise_type"]
-    assert trainer_node.PARAMETERS["tolerance_decay_steps"].problem("tolerance_decay_steps", 0).startswith("tolerance_decay_steps: must be")
+    # 0 = a fraction of the episode budget (trainer_node.train_config), as TrainConfig's 0 = a fraction of total_steps
+    decay = trainer_node.PARAMETERS["tolerance_decay_steps"]
+    assert decay.default == 0 and decay.problem("tolerance_decay_steps", 0) is None
+    assert decay.problem("tolerance_decay_steps", -1).startswith("tolerance_decay_steps: must be")
 
 
 def test_trainer_node_refuses_a_step_preset_other_than_the_robots_limits(ros_context):
