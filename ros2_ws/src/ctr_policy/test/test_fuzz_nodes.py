@@ -36,7 +36,7 @@ from ctr_sim.testing import open_ros_context  # noqa: E402
 pytestmark = pytest.mark.timeout(300)
 FUZZ = settings(max_examples=20, deadline=None, suppress_health_check=list(HealthCheck))
 N = 3
-FRAMES = st.one_of(st.sampled_from(["ctr_base", "", "world", "CTR_BASE", "x" * 5000, "\x00", "ctr_base\x00x", "x\x00ctr_base"]),
+FRAMES = st.one_of(st.sampled_from(["ctr_base", "", "world", "ctr_goal_plane", "CTR_BASE", "x" * 5000, "\x00", "ctr_base\x00x", "x\x00ctr_base"]),
                    st.text(max_size=12))  # a NUL ends a ROS string in transit: see received_string
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True)
 
@@ -245,12 +245,23 @@ def received_string(text: str) -> str:
 
 
 def expected_goal_field(graph, frame, xyz) -> str | None:
-    if received_string(frame) not in ("ctr_base", ""):
-        return "header.frame_id"
+    """The field a refusal must name, or None. Frames: ctr_base / empty as they are; any other is
+    transformed with the transform the graph publishes (sim_node's world -> ctr_base, policy_node's
+    goal plane), looked up in the tf buffer (ctr_sim.tf_buffer, tested on its own); none: refused."""
+    from ctr_sim.tf_buffer import TransformError
+
+    frame = received_string(frame)
+    matrix = None
+    if frame not in ("ctr_base", ""):
+        try:
+            matrix = graph.policy.goal_frames.buffer.lookup("ctr_base", frame, 0.0)
+        except TransformError:
+            return "header.frame_id"
     for axis, v in zip("xyz", xyz):
         if not math.isfinite(v):
             return f"point.{axis}"
-    if not graph.policy.workspace.contains(np.asarray(xyz)[None])[0]:
+    point = np.asarray(xyz, dtype=float) if matrix is None else matrix[:3, :3] @ np.asarray(xyz, dtype=float) + matrix[:3, 3]
+    if not graph.policy.workspace.contains(point[None])[0]:
         return "outside the workspace"
     return None
 

@@ -29,6 +29,16 @@ class TransformError(LookupError):
     """No transform between two frames at the requested stamp; the message says why."""
 
 
+def short_name(name: str, limit: int = 60) -> str:
+    """``repr`` of a frame name, cut to ``limit`` characters (a huge or hostile name is not echoed in full)."""
+    return repr(name) if len(name) <= limit else repr(name[:limit]) + f"... ({len(name)} characters)"
+
+
+def _names(names, limit: int = 12) -> str:
+    shown = ", ".join(n if len(n) <= 60 else short_name(n) for n in names[:limit])
+    return (shown + f", ... ({len(names) - limit} more)") if len(names) > limit else (shown or "none")
+
+
 def quaternion_matrix(xyzw) -> np.ndarray:
     """3x3 rotation matrix of a quaternion (x, y, z, w); normalised first (ValueError when zero)."""
     x, y, z, w = (float(v) for v in xyzw)
@@ -134,7 +144,7 @@ class TransformBuffer:
         if stamp_s < times[0] or stamp_s > times[-1]:
             side = "past" if stamp_s < times[0] else "future"
             raise TransformError(
-                f"no transform from {source!r} to {target!r} at stamp {stamp_s:.6f} s: extrapolation into the {side} "
+                f"no transform from {short_name(source)} to {short_name(target)} at stamp {stamp_s:.6f} s: extrapolation into the {side} "
                 f"(the edge {edge.parent} -> {child} has data from {times[0]:.6f} to {times[-1]:.6f} s; stamp 0 takes the latest)")
         i = bisect.bisect_left(times, stamp_s)
         if times[i] == stamp_s:
@@ -154,13 +164,14 @@ class TransformBuffer:
         known = set(self.frames())
         for name in (source, target):
             if name not in known:
-                heard = ", ".join(sorted(known)) or "none"
-                raise TransformError(f"no transform from {source!r} to {target!r}: frame {name!r} is unknown (frames heard: {heard})")
+                raise TransformError(f"no transform from {short_name(source)} to {short_name(target)}: frame {short_name(name)} "
+                                     f"is unknown (frames heard: {_names(sorted(known))})")
         up_source, up_target = self._chain(source), self._chain(target)
         common = next((f for f in up_source if f in up_target), None)
         if common is None:
-            raise TransformError(f"no transform from {source!r} to {target!r}: the frames are not connected "
-                                 f"({source!r} is under {up_source[-1]!r}, {target!r} under {up_target[-1]!r})")
+            raise TransformError(f"no transform from {short_name(source)} to {short_name(target)}: the frames are not connected "
+                                 f"({short_name(source)} is under {short_name(up_source[-1])}, {short_name(target)} under "
+                                 f"{short_name(up_target[-1])})")
         edges = up_source[:up_source.index(common)] + up_target[:up_target.index(common)]
         if stamp_s == 0.0:  # tf2's Time(): the latest time all dynamic edges of the chain have
             latest = [self._edges[c].times[-1] for c in edges if not self._edges[c].static]
@@ -192,11 +203,16 @@ class TfListener:
 
         self.buffer = buffer if buffer is not None else TransformBuffer()
         self.ignored, self.last_problem = 0, ""
+        self.first_heard_s: float | None = None  # time.monotonic() of the first message (a young listener may lack latched ones)
         node.create_subscription(TFMessage, "/tf", lambda m: self._on_tf(m, False), QoSProfile(depth=100))
         static_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         node.create_subscription(TFMessage, "/tf_static", lambda m: self._on_tf(m, True), static_qos)
 
     def _on_tf(self, msg, static: bool) -> None:
+        if self.first_heard_s is None:
+            import time
+
+            self.first_heard_s = time.monotonic()
         for tr in msg.transforms:
             t, r = tr.transform.translation, tr.transform.rotation
             try:

@@ -64,3 +64,13 @@ def test_cache_drops_old_samples_and_bad_input_is_refused():
         buf.set_transform("a", "b", 6.0, (math.nan, 0, 0), (0, 0, 0, 1))
     with pytest.raises(ValueError, match="zero quaternion"):
         buf.set_transform("a", "b", 6.0, (0, 0, 0), (0, 0, 0, 0))
+
+
+def test_huge_or_many_frame_names_are_not_echoed_in_full():
+    buf = _two_robots()
+    for i in range(40):
+        buf.set_transform("world", f"camera_{i}", 0.0, (0, 0, 0), (0, 0, 0, 1), static=True)
+    with pytest.raises(TransformError) as info:
+        buf.lookup("robot1/ctr_base", "x" * 10_000)
+    text = str(info.value)
+    assert len(text) < 600 and "(10000 characters)" in text and "more)" in text

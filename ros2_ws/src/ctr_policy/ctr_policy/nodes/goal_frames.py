@@ -24,7 +24,7 @@ import numpy as np
 
 from ctr_sim.frames import BASE_FRAME, GOAL_PLANE_FRAME, frame_prefix_problem, prefixed
 from ctr_sim.node_parameters import NodeParameter
-from ctr_sim.tf_buffer import TfListener, TransformBuffer, TransformError
+from ctr_sim.tf_buffer import TfListener, TransformBuffer, TransformError, short_name
 
 DEFAULT_GOAL_PLANE_Z_M = 0.07
 
@@ -37,8 +37,7 @@ PARAMETERS = {
 }
 
 
-def short(text: str, limit: int = 60) -> str:
-    return repr(text if len(text) <= limit else text[:limit] + "...")
+YOUNG_LISTENER_S = 2.0  # a listener this new may not have every latched /tf_static yet
 
 
 class GoalFrames:
@@ -85,12 +84,19 @@ class GoalFrames:
         if frame_id in ("", self.base_frame):
             return None, ""
         if self.listener is None:
-            return None, f"must be {self.base_frame!r} (or empty): tf2_msgs is not installed, so no other frame can be transformed, got {short(frame_id)}"
+            return None, f"must be {self.base_frame!r} (or empty): tf2_msgs is not installed, so no other frame can be transformed, got {short_name(frame_id)}"
         stamp_s = stamp.sec + stamp.nanosec * 1e-9
         try:
             return self.buffer.lookup(self.base_frame, frame_id, stamp_s), ""
         except TransformError as exc:
             return None, str(exc)
+
+    def may_still_arrive(self, now_s: float) -> bool:
+        """Whether a missing transform may still be on its way: the listener heard nothing yet or
+        started less than YOUNG_LISTENER_S ago (the latched /tf_static of the base can come in the same
+        executor pass as a first goal). Later a missing transform is refused at once."""
+        heard = None if self.listener is None else self.listener.first_heard_s
+        return self.listener is not None and (heard is None or now_s - heard < YOUNG_LISTENER_S)
 
     def point(self, xyz, header, field_prefix: str) -> tuple[np.ndarray | None, str]:
         """``xyz`` (m) of a message with ``header`` in the base frame, or (None, a refusal naming the field)."""

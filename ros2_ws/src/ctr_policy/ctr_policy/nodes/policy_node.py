@@ -433,12 +433,13 @@ class PolicyNode(Node):
 
         A just-started node may hear a goal before the latched /tf_static of the robot's base (it
         comes in the same executor pass, after it). ``retry()`` is run again at 20 Hz until the
-        transform arrives or the time is up, then refused as usual. One goal waits at a time: a
+        transform arrives or the time is up, then refused as usual. Only while the tf listener is
+        young (:meth:`GoalFrames.may_still_arrive`): later an unknown frame is refused at once. One goal waits at a time: a
         newer one replaces it (as a newer goal preempts the active one).
         """
-        if ".header.frame_id: no transform from" not in message:
-            return False
         now = time.monotonic()
+        if ".header.frame_id: no transform from" not in message or (self._tf_deadline is None and not self.goal_frames.may_still_arrive(now)):
+            return False
         deadline = self._tf_deadline if self._tf_deadline is not None else now + self.TRANSFORM_WAIT_S
         if now >= deadline:
             return False
