@@ -18,7 +18,7 @@ Subscribes
         pose only the position is used (the tip's orientation is not controlled: the policy reaches
         positions, Eq. 8). With RViz's fixed frame ``ctr_goal_plane`` (published by this node,
         ``goal_plane_z_m`` above the base) the 2-D tools give goals at that height in the workspace.
-    ``path`` (nav_msgs/Path, frame ``ctr_base`` or empty): follow its positions in order.
+    ``path`` (nav_msgs/Path, any frame as ``goal``): follow its positions in order.
 Publishes
     ``joint_delta`` (ctr_interfaces/JointDelta, reliable, stamped with the node clock), or with
         ``command_interface:=joint_commands`` absolute targets on ``joint_commands`` (sensor_msgs/JointState,
