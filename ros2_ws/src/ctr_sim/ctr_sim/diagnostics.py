@@ -22,11 +22,16 @@ PERIOD_S = 1.0
 
 
 class RateMeter:
-    """Events counted between two :meth:`rate_hz` calls, as a rate over the time between them (Hz)."""
+    """Events counted between two :meth:`rate_hz` calls, as a rate over the time between them (Hz).
+
+    ``periods``: how many rates it has reported. The first window starts at construction, so it
+    holds the node's start-up (imports, the other nodes of a process) and is not a rate to warn on.
+    """
 
     def __init__(self, clock=time.monotonic):
         self._clock = clock
         self.count = 0
+        self.periods = 0
         self._since, self._since_count = clock(), 0
 
     def tick(self, n: int = 1) -> None:
@@ -37,6 +42,7 @@ class RateMeter:
         elapsed = now - self._since
         rate = (self.count - self._since_count) / elapsed if elapsed > 0 else 0.0
         self._since, self._since_count = now, self.count
+        self.periods += 1
         return rate
 
 

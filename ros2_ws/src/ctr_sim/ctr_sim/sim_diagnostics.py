@@ -29,7 +29,7 @@ def sim_diagnostics(node) -> NodeDiagnostics:
             problems.append(f"{rejected} commands rejected, {stale} stale in the last second: {node.last_problem}")
         if getattr(node, "clock_stalled", False):
             problems.append("use_sim_time is on and the clock stands still")
-        elif state_rate < MISSED_RATE_FRACTION * target:
+        elif states.periods > 1 and state_rate < MISSED_RATE_FRACTION * target:  # (the first window holds the start-up)
             problems.append(f"state rate {state_rate:.1f} Hz below rate_hz {target:g} Hz")
         values = {"state_rate_hz": state_rate, "rate_hz": target, "commands_per_s": command_rate,
                   "commands_applied": node.commands_applied, "commands_rejected": node.commands_rejected,
