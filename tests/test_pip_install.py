@@ -89,7 +89,8 @@ def test_evaluate_runs_the_shipped_policy_from_the_pip_install(fresh_venv):
 
 
 ROS_MODULES = {"rclpy", "rcl_interfaces", "ament_index_python", "builtin_interfaces", "action_msgs", "ctr_interfaces",
-               "geometry_msgs", "nav_msgs", "sensor_msgs", "std_msgs", "visualization_msgs", "tf2_msgs", "launch", "launch_ros"}
+               "geometry_msgs", "nav_msgs", "sensor_msgs", "std_msgs", "visualization_msgs", "tf2_msgs", "diagnostic_msgs",
+               "launch", "launch_ros"}
 
 
 def _imported_top_levels(path: Path) -> set[str]:

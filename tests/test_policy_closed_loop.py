@@ -155,7 +155,7 @@ def test_invalid_goals_are_refused_with_nothing_applied(tmp_path, domain_id, unt
     try:
         before = nodes.latest_joints()
         cases = [((math.nan, 0.0, 0.1), "ctr_base", "goal.point.x: must be finite"),
-                 ((0.02, 0.0, 0.12), "world", "goal.header.frame_id: must be 'ctr_base'"),
+                 ((0.02, 0.0, 0.12), "map", "goal.header.frame_id: no transform from 'map' to 'ctr_base'"),
                  ((0.0, 0.0, 0.5), "ctr_base", "outside the workspace")]
         for xyz, frame, text in cases:
             # the topic goal: its refusal is in the node's log before the action goal is sent (the log
