@@ -48,6 +48,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tubes", default="paper2", help="tube set of sim and policy (default paper2; tracking figures of every set in docs/learning.md)")
     parser.add_argument("--policy", default="", help="policy file (default: the shipped policy for --tubes)")
+    parser.add_argument("--controller", default="policy", choices=("policy", "jacobian", "fine", "policy+fine"),
+                        help="policy_node's controller; jacobian and fine need no policy (a tube file before any training)")
     parser.add_argument("--shape", default="circle", choices=("circle", "square", "triangle"))
     parser.add_argument("--points", type=int, default=100, help="waypoints of the shape")
     parser.add_argument("--out", default=str(ROOT / "demo_output"), help="output folder")
@@ -68,10 +70,12 @@ def main() -> int:
     from ctr_policy.testing.processes import NodeProcess
     from ctr_policy.control.trajectories import plot_tracking, shape_waypoints, tracking_stats_mm
 
-    policy = args.policy or str(default_policy_for(args.tubes))
-    if not Path(policy).exists():
+    from ctr_policy.control.controllers import NEEDS_POLICY
+
+    policy = (args.policy or str(default_policy_for(args.tubes))) if args.controller in NEEDS_POLICY else ""
+    if policy and not Path(policy).exists():
         print(f"demo: policy {policy} not found; train one (python -m ctr_policy.train --tubes {args.tubes}) "
-              f"and pass --policy PATH", file=sys.stderr)
+              f"and pass --policy PATH, or use --controller jacobian (no policy needed)", file=sys.stderr)
         return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -94,7 +98,7 @@ def main() -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
-    print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, policy {policy}, controller {args.controller}", flush=True)
+    print(f"demo: ROS_DOMAIN_ID={domain_id}, tubes {args.tubes}, controller {args.controller}, policy {policy or '(none)'}", flush=True)
     from ctr_policy.nodes.graph_client import GraphClient
 
     # The recorder subscribes before the nodes start, so the bag holds the run from its first message.
@@ -103,8 +107,8 @@ def main() -> int:
     sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
     # settle_s 0.1 as in ctr_bringup's policy.yaml: on a loaded machine sim_node can take over the node's default
     # 20 ms to apply a command, and the policy then sends more from the same state (the tip overshoots).
-    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "policy_path": policy, "settle_s": 0.1,
-                                                       "controller": args.controller}, domain_id,
+    pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "settle_s": 0.1, "controller": args.controller,
+                                                    **({"policy_path": policy} if policy else {})}, domain_id,
                       out / "policy_node.log")
     status, result = "not started", None
     try:
@@ -150,7 +154,9 @@ def main() -> int:
     followed = np.array([[p.x, p.y, p.z] for p in result.followed_tips]).reshape(-1, 3)
     errors = np.linalg.norm(followed - waypoints[: len(followed)], axis=1)
     stats = tracking_stats_mm(errors)
-    png = plot_tracking(waypoints, followed, out / f"{args.shape}_{args.tubes}.png",
+    # a tube file's stem, not its path: --tubes /path/to/set.yaml writes circle_set.png into the output folder
+    tubes_name = Path(args.tubes).stem if args.tubes.endswith((".yaml", ".yml")) else args.tubes
+    png = plot_tracking(waypoints, followed, out / f"{args.shape}_{tubes_name}.png",
                         f"{args.shape}, {args.tubes}, via ROS: mean {stats['mean_mm']:.2f} mm, std {stats['std_mm']:.2f} mm")
     code, verdict = outcome(status, len(waypoints), errors, args.tolerance_mm * 1e-3, args.require_tolerance)
     summary = {"outcome": verdict, "exit_status": code, "status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,

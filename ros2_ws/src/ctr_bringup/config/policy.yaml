@@ -1,11 +1,18 @@
 # policy_node parameters. policy_path empty = the shipped policy for `tubes`.
-policy_node:
+# Keyed '/**' (every node name, every namespace): the file also applies under -r __ns:=/robot1
+# or a launch namespace (a 'policy_node:' key would be silently ignored there).
+/**:
   ros__parameters:
     tubes: paper3
     policy_path: ""
-    # policy+fine: the learned policy far from the goal, the model-free fine stage near it; the best controller
-    # by measurement (settles at 0.000 mm median on held-out goals, policy alone 0.27-0.40 mm). policy: the policy alone.
+    # What computes the commands (docs/ros_graph.md): policy+fine, the learned policy far from the goal and the
+    # model-free fine stage near it (the best by measurement: settles at 0.000 mm median on held-out goals, the
+    # policy alone at 0.27-0.40 mm); policy, jacobian, fine or jacobian-cosserat. jacobian and fine need no policy
+    # file: a custom tube set works before any training.
     controller: policy+fine
+    frame_prefix: ""              # e.g. robot1/ beside sim_node's frame_prefix: goals are transformed into robot1/ctr_base
+    goal_plane_z_m: 0.07          # RViz's 2-D goal tools with fixed frame ctr_goal_plane give goals this high above the base
+    command_interface: joint_delta   # or joint_commands (sensor_msgs/JointState absolute targets, topic_based_ros2_control)
     control_rate_hz: 100.0
     catch_up_periods: 1           # periods of lateness made up for after a stall (docs/ros_graph.md)
     executor: single_threaded     # or events (rclpy EventsExecutor) for control_rate_hz of 500-1000

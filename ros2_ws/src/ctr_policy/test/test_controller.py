@@ -261,6 +261,9 @@ def test_path_follower_advances_on_tolerance_or_step_budget():
         follower.count_step()
     assert follower.update([0.0, 0.0, 0.1]) and follower.done
     assert len(follower.followed_m) == 3 and not follower.reached_all()
+    # the result message names the waypoints left beyond tolerance (all were followed)
+    assert follower.beyond_tolerance_text() == "2 of 3 waypoints beyond the 1.000 mm tolerance: #0 at 50.000 mm, #2 at 20.000 mm"
+    assert follower.beyond_tolerance_text(limit=1).endswith("#0 at 50.000 mm (the 1 worst named)")
     stats = error_stats_m(follower.errors_m)
     assert stats["max_m"] == pytest.approx(0.05) and stats["mean_m"] > 0
 
@@ -268,3 +271,12 @@ def test_path_follower_advances_on_tolerance_or_step_budget():
 def test_path_follower_refuses_an_empty_path():
     with pytest.raises(ValueError, match="no waypoints"):
         PathFollower(np.zeros((0, 3)), 1e-3)
+
+
+def test_an_undiscovered_publisher_is_not_named_by_the_rmw_placeholder():
+    from ctr_policy.nodes.command_arbiter import publisher_name
+
+    assert publisher_name("policy_node", "/robot1") == "/robot1/policy_node"
+    assert publisher_name("trainer_node", "/") == "/trainer_node"
+    text = publisher_name("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_")
+    assert "_UNKNOWN_" not in text and "not yet named" in text

@@ -11,6 +11,7 @@ import json
 import signal
 import subprocess
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -31,14 +32,15 @@ SMALL = dict(episode_steps=15, warmup_steps=15, batch_size=32, hidden_sizes="32,
              checkpoint_interval_episodes=2, tubes="paper3", randomize_start=True)
 
 
-def run_in_process(context, out_dir: Path, prepare=None, **parameters) -> dict:
+def run_in_process(context, out_dir: Path, prepare=None, sim_parameters: dict | None = None, **parameters) -> dict:
     """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here.
 
     ``prepare(graph_trainer)``, if given, runs just before ``run()`` (to inject events)."""
     from ctr_sim.sim_node import SimNode
     from ctr_policy.nodes.trainer_node import GraphTrainer, TrainerNode
 
-    sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)])
+    sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)]
+                  + [Parameter(k, value=v) for k, v in (sim_parameters or {}).items()])
     values = {**SMALL, "output_dir": str(out_dir), **parameters}
     trainer = TrainerNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
     executor = SingleThreadedExecutor(context=context)
@@ -222,3 +224,47 @@ def test_invalid_parameters_are_refused_with_the_reason(ros_context):
                                 ("state_qos", "fast", "state_qos")):
         with pytest.raises(Exception, match=reason):
             TrainerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
+
+
+def test_the_tolerance_decay_follows_the_episode_budget(ros_context):
+    """A short run on the graph reaches the final tolerance: the decay is a fraction of episodes x steps."""
+    from ctr_policy.nodes.trainer_node import UNBOUNDED_DECAY_STEPS, TrainerNode
+
+    for values, expected in (({"episodes": 10, "episode_steps": 15}, round(0.6 * 150)),
+                             ({"episodes": 0, "episode_steps": 15}, UNBOUNDED_DECAY_STEPS),
+                             ({"episodes": 10, "tolerance_decay_steps": 5000}, 5000)):
+        trainer = TrainerNode(context=ros_context, parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])
+        try:
+            assert trainer.train_config().tolerance_decay_steps == expected, values
+        finally:
+            trainer.destroy_node()
+
+
+def test_the_trainer_reports_on_diagnostics(ros_context):
+    """trainer_node's /diagnostics status: OK idle; WARN when commands go out and no state comes back."""
+    from ctr_policy.nodes.trainer_node import TrainerNode
+
+    trainer = TrainerNode(context=ros_context, parameter_overrides=[Parameter("tubes", value="paper3")])
+    try:
+        status = trainer._diagnostics.status()
+        values = {kv.key: kv.value for kv in status.values}
+        assert status.name == "/trainer_node" and status.level == b"\x00" and values["tubes"] == "paper3"
+        trainer.published["/joint_delta"] += 10  # ten commands in this period, no joint_states
+        time.sleep(0.05)
+        status = trainer._diagnostics.status()
+        assert status.level == b"\x01" and "no joint_states received" in status.message
+        trainer._diagnostics.publish()
+        assert trainer._diagnostics.published == 1
+    finally:
+        trainer.destroy_node()
+
+
+def test_the_trainer_trains_a_robot_with_a_frame_prefix(ros_context, tmp_path):
+    """One robot of several (sim_node frame_prefix robot2/): its goals are in robot2/ctr_base, and training runs."""
+    summary = run_in_process(ros_context, tmp_path / "run", episodes=1, sim_parameters={"frame_prefix": "robot2/"})
+    assert summary["error"] == "" and summary["episodes"] == 1
+    from ctr_policy.bags import read_messages
+
+    (bag,) = summary["bags"]
+    frames = {msg.header.frame_id for _t, _ns, msg in read_messages(bag, ["/trainer/goal"], allow_truncated=True)}
+    assert frames == {"robot2/ctr_base"}

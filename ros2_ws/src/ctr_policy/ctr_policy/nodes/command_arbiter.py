@@ -12,6 +12,7 @@ ago may still be missed.
 from __future__ import annotations
 
 from ctr_sim import graph_checks
+from ctr_sim.graph_checks import UNKNOWN_NODE, publisher_name  # noqa: F401 - the names of publishers, re-exported
 
 COMMAND_TOPIC = "joint_delta"
 
