@@ -127,10 +127,10 @@ class RandomizedCtrReach(BatchedCtrReach):
         super().__init__(tubes, num_envs=num_envs, step_preset=step_preset, max_episode_steps=max_episode_steps,
                          goal_tolerance_m=goal_tolerance_m, full_reset=full_reset, terminate_on_success=terminate_on_success, seed=seed,
                          workspace_goal_fraction=workspace_goal_fraction, plant=plant)
-        if randomization.manufacturing_error and plant != "cosserat":
-            raise ValueError("manufacturing_error: perturbs diameters and moduli, which only the cosserat plant uses")
         if not isinstance(randomization, DomainRandomization):
             raise ValueError(f"randomization: must be a DomainRandomization, got {type(randomization).__name__}")
+        if randomization.manufacturing_error and plant != "cosserat":
+            raise ValueError("manufacturing_error: perturbs diameters and moduli, which only the cosserat plant uses")
         randomization.check_plant(self.tubes, self.max_episode_steps)
         if self.workspace_goal_fraction > 0.0 and (randomization.curvature_scale_range > 0.0 or randomization.length_offset_m > 0.0):
             raise ValueError("workspace_goal_fraction: the workspace-goal pool is of the nominal tubes, so with the tube parameters "

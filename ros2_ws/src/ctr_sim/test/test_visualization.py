@@ -115,7 +115,7 @@ def test_tube_file_diameters_are_drawn_and_do_not_change_the_kinematics(tmp_path
     # display-only: the same robot as Table 1's, so a paper2 policy may drive it
     assert tubes.kinematic_dict() == paper_tubes(2).kinematic_dict()
     assert tubes.to_dict() != paper_tubes(2).to_dict()
-    assert "outer_diameter_m" not in paper_tubes(2).to_dict()["tubes"][0]  # older files stay byte-identical
+    assert "outer_diameter_m" not in tubes.without_mechanics().to_dict()["tubes"][0]  # geometry-only files stay byte-identical
 
 
 @pytest.mark.parametrize("diameters, field", [
