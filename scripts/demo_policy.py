@@ -48,8 +48,6 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tubes", default="paper2", help="tube set of sim and policy (default paper2; tracking figures of every set in docs/learning.md)")
     parser.add_argument("--policy", default="", help="policy file (default: the shipped policy for --tubes)")
-    parser.add_argument("--controller", default="policy", choices=("policy", "jacobian", "fine", "policy+fine"),
-                        help="policy_node's controller; jacobian and fine need no policy (a tube file before any training)")
     parser.add_argument("--shape", default="circle", choices=("circle", "square", "triangle"))
     parser.add_argument("--points", type=int, default=100, help="waypoints of the shape")
     parser.add_argument("--out", default=str(ROOT / "demo_output"), help="output folder")
@@ -58,7 +56,8 @@ def main() -> int:
     from ctr_policy.control.controllers import CONTROLLERS, DEFAULT_CONTROLLER
 
     parser.add_argument("--controller", choices=CONTROLLERS, default=DEFAULT_CONTROLLER,
-                        help=f"policy_node's controller (default {DEFAULT_CONTROLLER}, the best measured)")
+                        help=f"policy_node's controller (default {DEFAULT_CONTROLLER}, the best measured); jacobian and fine "
+                             "need no policy (a tube file before any training)")
     parser.add_argument("--settle-s", type=float, default=3.0, help="time allowed to settle on the last waypoint after the path (s)")
     parser.add_argument("--require-tolerance", action="store_true",
                         help="exit 3 when the path was completed but some waypoints were left beyond the tolerance")

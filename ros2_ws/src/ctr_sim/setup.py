@@ -21,7 +21,7 @@ setup(
     description='Simulated concentric tube robot: dominant-stiffness kinematics and sim_node.',
     license='MIT',
     # colcon runs pytest only when pytest is declared here (see ROS2_WHEELS.md).
-    extras_require={'test': ['pytest', 'hypothesis']},
+    extras_require={'test': ['pytest', 'hypothesis'], 'cosserat': ['numba']},  # numba: the compiled Cosserat plant
     entry_points={
         'console_scripts': [
             'sim_node = ctr_sim.sim_node:main',

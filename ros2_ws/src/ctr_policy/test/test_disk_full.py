@@ -91,11 +91,12 @@ def test_trainer_node_on_a_full_disk_ends_cleanly_and_resumes_once_space_is_free
     from ctr_policy.learning.checkpoint_io import load_checkpoint_state
 
     run = small_fs / "run"
-    first = run_in_process(ros_context, run, episodes=2)  # room: one checkpoint, at episode 2
+    first = run_in_process(ros_context, run, episodes=2, tolerance_decay_steps=300)  # room: one checkpoint, at episode 2
+    # (a fixed tolerance decay: the default follows the episode budget, which differs between these resumes)
     assert first["error"] == "" and first["episodes"] == 2
     filler = fill(small_fs, leave_bytes=96 * 1024)  # the reserve (64 kB) and a bag fit, a checkpoint does not
 
-    second = run_in_process(ros_context, run, episodes=6, resume=True)
+    second = run_in_process(ros_context, run, episodes=6, resume=True, tolerance_decay_steps=300)
     error = second["error"]
     assert error.startswith("checkpoint not written: writing ") and "no space left" in error, error
     assert str(run / "checkpoints") in error  # the file is named
@@ -108,7 +109,7 @@ def test_trainer_node_on_a_full_disk_ends_cleanly_and_resumes_once_space_is_free
     assert bag.is_dir() and list(bag.glob("*.mcap"))
 
     filler.unlink()  # space freed: the run resumes from the kept checkpoint
-    third = run_in_process(ros_context, run, episodes=2, resume=True)
+    third = run_in_process(ros_context, run, episodes=2, resume=True, tolerance_decay_steps=300)
     assert third["error"] == "" and third["episodes"] == 4, third["error"]
     assert load_checkpoint_state(run)[1]["episodes"] == 4
 

@@ -60,7 +60,8 @@ def test_nan_state_during_a_goal_is_ignored_and_the_goal_ends_with_a_result(grap
         graph.client.spin_for(0.02)  # the flood's pace (part of the input), not a wait
     response = graph.result(handle)
     assert graph.policy.states_ignored >= 1  # best effort: some may be dropped under load
-    assert response.result.steps > 0 and "timed out" in response.result.message
+    # a result either way: the policy alone times out at 0.01 mm, the default policy+fine may reach it
+    assert response.result.steps > 0 and ("timed out" in response.result.message or "reached" in response.result.message)
     status, result = graph.client.reach(graph.sampled(), timeout_s=20.0)  # still serving
     assert status == "succeeded" and result.success, result.message
 

@@ -85,7 +85,7 @@ def test_policy_fine_is_the_default_controller_of_the_node_the_launch_file_and_t
     assert DEFAULT_CONTROLLER == "policy+fine"
     assert PARAMETERS["controller"].default == DEFAULT_CONTROLLER
     bringup = Path(__file__).resolve().parents[2] / "ctr_bringup"
-    params = yaml.safe_load((bringup / "config" / "policy.yaml").read_text())["policy_node"]["ros__parameters"]
+    params = yaml.safe_load((bringup / "config" / "policy.yaml").read_text())["/**"]["ros__parameters"]
     assert params["controller"] == DEFAULT_CONTROLLER
     launch = (bringup / "launch" / "sim_policy.launch.py").read_text()
     assert f'DeclareLaunchArgument("controller", default_value="{DEFAULT_CONTROLLER}"' in launch
