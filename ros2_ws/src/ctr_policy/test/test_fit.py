@@ -80,7 +80,10 @@ def test_fit_resumes_after_ctrl_c(tmp_path, capsys):
     out = tmp_path / "fit"
     argv = [str(tubes), "--out", str(out), "--total-steps", "1920", "--eval-interval", "320", *TINY]
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
-    proc = subprocess.Popen([sys.executable, "-m", "ctr_policy.fit", *argv], stderr=subprocess.PIPE, text=True, env=env)
+    # SIGINT at its default in the child: Python installs KeyboardInterrupt only where SIGINT is not ignored at
+    # start-up, and an earlier test of the same pytest process may leave it ignored (inherited across exec)
+    proc = subprocess.Popen([sys.executable, "-m", "ctr_policy.fit", *argv], stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120.0
         # the first evaluation's row is written: training is under way
