@@ -337,17 +337,7 @@ def _shape(v, alpha, beta, lengths, straights, kappa, k_bend, gj, step_m, n_poin
                     for q in range(size):
                         tmp[q] = y[q] + h * ks[2, q]
                 dy = ks[stage]
-                for i in range(n):
-                    if not present[i]:
-                        dy[i] = 0.0
-                        dy[n + i] = 0.0
-                        continue
-                    acc = 0.0
-                    for j in range(n):
-                        if b[j] != 0.0:
-                            acc += b[j] * math.sin(tmp[i] - tmp[j])
-                    dy[i] = tmp[n + i]
-                    dy[n + i] = a[i] * acc
+                _rhs(tmp, a, b, present, n, False, dy)  # the torsion part: dy[:2n]
                 ux = 0.0
                 uy = 0.0
                 for j in range(n):

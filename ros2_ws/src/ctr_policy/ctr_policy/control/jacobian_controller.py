@@ -81,31 +81,29 @@ def tip_jacobian(tubes: TubeSet, alpha_rad: np.ndarray, beta_m: np.ndarray, rota
     alpha = np.asarray(alpha_rad, dtype=float)
     beta = np.asarray(beta_m, dtype=float)
     count, n = alpha.shape
+    a, b, steps = _shifted_joints(alpha, beta, rotation_step_m, extension_step_m)
     if cosserat_tracker is not None:
-        return _cosserat_jacobian(cosserat_tracker, alpha, beta, rotation_step_m, extension_step_m)
-    base = tip_positions(tubes, alpha, beta)
-    steps = np.tile([rotation_step_m, extension_step_m], n)
-    a = np.broadcast_to(alpha, (2 * n, count, n)).copy()
-    b = np.broadcast_to(beta, (2 * n, count, n)).copy()
-    for j in range(n):
-        a[2 * j, :, j] += rotation_step_m
-        b[2 * j + 1, :, j] += extension_step_m
-    shifted = tip_positions(tubes, a.reshape(-1, n), b.reshape(-1, n)).reshape(2 * n, count, 3)
-    return np.transpose((shifted - base[None]) / steps[:, None, None], (1, 2, 0))
+        solution = cosserat_tracker.solve(alpha, beta)
+        base = solution.tips_m
+        guess = np.broadcast_to(solution.base_torsion_per_m, (2 * n, count, n)).reshape(-1, n)
+        shifted = cosserat_tracker.model.solve(a, b, guess).tips_m
+    else:
+        base = tip_positions(tubes, alpha, beta)
+        shifted = tip_positions(tubes, a, b)
+    return np.transpose((shifted.reshape(2 * n, count, 3) - base[None]) / steps[:, None, None], (1, 2, 0))
 
 
-def _cosserat_jacobian(tracker, alpha, beta, rotation_step_m, extension_step_m) -> np.ndarray:
+def _shifted_joints(alpha, beta, rotation_step_m, extension_step_m):
+    """The 2n forward-difference copies of a batch of joints, flattened to (2n * N, n) each, in the order
+    of Eq. 7 (rotation j, extension j), and the step of each column."""
     count, n = alpha.shape
-    solution = tracker.solve(alpha, beta)
     steps = np.tile([rotation_step_m, extension_step_m], n)
     a = np.broadcast_to(alpha, (2 * n, count, n)).copy()
     b = np.broadcast_to(beta, (2 * n, count, n)).copy()
     for j in range(n):
         a[2 * j, :, j] += rotation_step_m
         b[2 * j + 1, :, j] += extension_step_m
-    guess = np.broadcast_to(solution.base_torsion_per_m, (2 * n, count, n)).reshape(-1, n)
-    shifted = tracker.model.solve(a.reshape(-1, n), b.reshape(-1, n), guess).tips_m.reshape(2 * n, count, 3)
-    return np.transpose((shifted - solution.tips_m[None]) / steps[:, None, None], (1, 2, 0))
+    return a.reshape(-1, n), b.reshape(-1, n), steps
 
 
 def damped_least_squares(jacobian: np.ndarray, error: np.ndarray, damping: float) -> tuple[np.ndarray, np.ndarray]:

@@ -120,7 +120,7 @@ def run_rung(rung: Rung, nominal, policy, controller_name: str, goals: int, seed
     from ctr_sim.limits import StepLimits
     from ctr_sim.plants import with_preset_mechanics
 
-    limits = StepLimits.preset(policy.env.get("step_preset", "release") if policy else "release")
+    limits = StepLimits.preset(limits_name(policy))
     controller = make_controller(controller_name, with_preset_mechanics(nominal), limits, policy)
     disturbance = Disturbance(rung.tip_noise_mm * 1e-3, rung.command_delay_steps, seed=seed,
                               joint_noise_rad=float(np.radians(rung.joint_noise_deg)), deadband=rung.deadband)
@@ -131,6 +131,7 @@ def run_rung(rung: Rung, nominal, policy, controller_name: str, goals: int, seed
 
 
 def limits_name(policy) -> str:
+    """The step preset a policy was trained with (release without a policy)."""
     return policy.env.get("step_preset", "release") if policy else "release"
 
 
