@@ -28,7 +28,7 @@ Nothing in the nodes is instrumented; everything is derived from the messages:
   (the first and last 0.5 s dropped), with the gaps between command stamps.
 * **under load**: ``--cpu-hogs N`` runs N busy Python processes (normal priority) for the whole
   goal, as a training run or a build beside the loop would; ``--realtime-priority P`` starts both
-  nodes with ``realtime_priority:=P`` (SCHED_FIFO, :mod:`ctr_sim.realtime`).
+  nodes with ``realtime_priority:=P`` (SCHED_FIFO, :mod:`ctr_sim.ros_common.realtime`).
 * **load**: ``os.getloadavg()`` before and after and the CPU count, and the CPU time each node
   process used per command in the window (from /proc), which shows what limits the rate, and the
   share of a core this recording process used (it shares the machine with the nodes).
@@ -54,11 +54,11 @@ from ctr_policy.control.controller import policy_increments, policy_step_sizes
 from ctr_policy.deploy.numpy_policy import load_numpy_policy
 from ctr_policy.deploy.policy_paths import default_policy_for
 from ctr_policy.testing.processes import NodeProcess
-from ctr_sim import kinematics
-from ctr_sim.command_validation import validate_joint_delta
-from ctr_sim.ros_conversions import joints_from_joint_state, stamp_to_s
-from ctr_sim.realtime import thread_policies
-from ctr_sim.tubes import resolve_tubes
+from ctr_sim.core import kinematics
+from ctr_sim.driver.command_validation import validate_joint_delta
+from ctr_sim.ros_common.ros_conversions import joints_from_joint_state, stamp_to_s
+from ctr_sim.ros_common.realtime import thread_policies
+from ctr_sim.core.tubes import resolve_tubes
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 
@@ -185,7 +185,7 @@ def main() -> int:
     parser.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
                         help="extra sim_node parameter (repeatable), e.g. state_qos=sensor_data")
     parser.add_argument("--executor", choices=("single_threaded", "events"), default="single_threaded",
-                        help="the executor parameter of sim_node and policy_node (ctr_sim.executors)")
+                        help="the executor parameter of sim_node and policy_node (ctr_sim.ros_common.executors)")
     parser.add_argument("--measure-executor", choices=("events", "single_threaded"), default="events",
                         help="executor of this recording process")
     parser.add_argument("--node-source", default="",

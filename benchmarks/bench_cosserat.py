@@ -4,7 +4,7 @@
 
 Prints, for robots that move by one Eq. 7 step (5 deg, 1 mm at most per joint) per solve:
 the warm-started Cosserat solve per robot in a batch of ``--batch`` (the env's and sim_node's
-path, :class:`ctr_sim.cosserat.CosseratTracker`), a cold solve per robot (random joints), and
+path, :class:`ctr_sim.core.cosserat.CosseratTracker`), a cold solve per robot (random joints), and
 the dominant-stiffness tip of the same batch, with the ratio. The process is pinned to one CPU.
 Figures go to docs/cosserat.md with the command that made them.
 """
@@ -22,8 +22,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ctr_sim import kinematics  # noqa: E402
-from ctr_sim.cosserat import CosseratModel, CosseratTracker  # noqa: E402
-from ctr_sim.tubes import resolve_tubes  # noqa: E402
+from ctr_sim.core.cosserat import CosseratModel, CosseratTracker  # noqa: E402
+from ctr_sim.core.tubes import resolve_tubes  # noqa: E402
 
 
 def main() -> None:

@@ -40,7 +40,7 @@ from ctr_policy.control.controller import policy_increments, policy_step_sizes  
 from ctr_policy.deploy.numpy_policy import NumpyPolicy  # noqa: E402
 from ctr_policy.deploy.policy_io import load_policy  # noqa: E402
 from ctr_policy.deploy.policy_paths import default_policy_for  # noqa: E402
-from ctr_sim.env import CtrReachEnv  # noqa: E402
+from ctr_sim.envs.env import CtrReachEnv  # noqa: E402
 
 
 def per_call_us(fn, inputs, calls: int, repeats: int) -> float:

@@ -2,8 +2,8 @@
 
     python benchmarks/bench_kinematics.py [--samples 1000000] [--loop-samples 3000] [--repeats 5]
 
-Prints tips per second of ``ctr_sim.kinematics.tip_positions`` (float64 and float32) and of
-``ctr_sim.kinematics_reference.tip_positions_loop`` measured in the same run, and their ratio.
+Prints tips per second of ``ctr_sim.core.kinematics.tip_positions`` (float64 and float32) and of
+``ctr_sim.core.kinematics_reference.tip_positions_loop`` measured in the same run, and their ratio.
 BLAS/OpenMP threads are limited to 1 and the process is pinned to one CPU, so the figures are
 for one core. Needs ``ctr_sim`` importable (``source scripts/env.sh`` or PYTHONPATH).
 """
@@ -22,7 +22,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ctr_sim import kinematics  # noqa: E402
-from ctr_sim.kinematics_reference import tip_positions_loop  # noqa: E402
+from ctr_sim.core.kinematics_reference import tip_positions_loop  # noqa: E402
 
 
 def best_time_s(fn, repeats: int) -> float:

@@ -30,7 +30,7 @@ from torch import nn  # noqa: E402
 
 from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings  # noqa: E402
 from ctr_policy.learning.her_buffer import HerReplayBuffer  # noqa: E402
-from ctr_sim.env import BatchedCtrReach  # noqa: E402
+from ctr_sim.envs.env import BatchedCtrReach  # noqa: E402
 
 
 def mlp(i, o, hidden):

@@ -36,7 +36,7 @@ def main() -> int:
     from rclpy.parameter import Parameter
 
     from ctr_policy.nodes.policy_node import PolicyNode
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
 
     rclpy.init()
     params = [Parameter("tubes", value=args.tubes)]

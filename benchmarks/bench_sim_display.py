@@ -7,7 +7,7 @@ Measured in-process (the callbacks called directly, the messages sent on DDS as 
 * nobody subscribes (a loop without a display);
 * a subscriber to ``backbone`` and ``robot_markers`` in this process (as RViz would be), joints
   changing every tick, the marker throttle cleared so that every tick also builds the markers;
-* the kinematics alone: :func:`ctr_sim.kinematics.backbone_points` for one robot.
+* the kinematics alone: :func:`ctr_sim.core.kinematics.backbone_points` for one robot.
 
 The baseline is the same script run on an earlier commit's nodes (``PYTHONPATH`` of an export), in the
 same minutes: ``git archive 644c636 ros2_ws/src | tar -x -C /tmp/ab_head``, then
@@ -52,8 +52,8 @@ def main() -> int:
     from visualization_msgs.msg import MarkerArray
 
     import ctr_sim
-    from ctr_sim import kinematics
-    from ctr_sim.sim_node import BACKBONE_POINTS_PER_SECTION, SimNode
+    from ctr_sim.core import kinematics
+    from ctr_sim.driver.sim_node import BACKBONE_POINTS_PER_SECTION, SimNode
 
     rclpy.init()
     sim = SimNode(parameter_overrides=[Parameter("tubes", value=args.tubes), Parameter("rate_hz", value=1.0),

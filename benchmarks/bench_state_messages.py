@@ -34,8 +34,8 @@ def main() -> int:
     from ctr_interfaces.msg import RobotState
     from rclpy.serialization import deserialize_message, serialize_message
 
-    from ctr_sim import kinematics
-    from ctr_sim.ros_conversions import joint_names, joint_state_msg, pose_stamped_msg
+    from ctr_sim.core import kinematics
+    from ctr_sim.ros_common.ros_conversions import joint_names, joint_state_msg, pose_stamped_msg
 
     tubes = kinematics.resolve_tubes(args.tubes)
     rotation, extension = kinematics.sample_joints(tubes, np.random.default_rng(0), 1)

@@ -12,10 +12,10 @@ import argparse
 
 import numpy as np
 
-from ctr_sim.env import BatchedCtrReach
+from ctr_sim.envs.env import BatchedCtrReach
 
-from ctr_sim.limits import DEFAULT_EPISODE_STEPS
-from ctr_sim.kinematics import sample_joints
+from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS
+from ctr_sim.core.kinematics import sample_joints
 
 
 def main():

@@ -25,8 +25,8 @@ import numpy as np
 
 from ctr_policy.evaluation.rollout import held_out_env, rollout
 from ctr_policy.deploy.policy_io import load_policy
-from ctr_sim.mdp import goal_errors_m
-from ctr_sim.tubes import tubes_from_dict
+from ctr_sim.core.mdp import goal_errors_m
+from ctr_sim.core.tubes import tubes_from_dict
 
 FAR_MM = 10.0
 STUCK_WINDOW_STEPS = 50

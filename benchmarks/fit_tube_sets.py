@@ -33,7 +33,7 @@ COLUMNS = ["set", "tubes", "seed", "recipe", "env_steps", "wall_s", "steps_to_95
 def tube_file(spec: str, folder: Path) -> Path:
     if Path(spec).is_file():
         return Path(spec)
-    from ctr_sim.tubes import resolve_tubes
+    from ctr_sim.core.tubes import resolve_tubes
 
     path = folder / f"{spec}.yaml"
     folder.mkdir(parents=True, exist_ok=True)

@@ -1,4 +1,4 @@
-"""The garbage collector's full pass in a node process, without and with ``gc.freeze`` (ctr_sim.executors.spin_node).
+"""The garbage collector's full pass in a node process, without and with ``gc.freeze`` (ctr_sim.ros_common.executors.spin_node).
 
     python benchmarks/gc_pause.py [--repeats 5]
 
@@ -24,7 +24,7 @@ def main() -> int:
     import rclpy
 
     from ctr_policy.nodes.policy_node import PolicyNode
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID") or os.getpid() % 100 + 1))

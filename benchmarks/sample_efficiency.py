@@ -4,7 +4,7 @@
         [--seeds 1] [--learners ours,sb3-ddpg,sb3-td3] [--eval-goals 1000] [--eval-seed 7]
         [--ours key=value ...] [--ours-recipe auto|base|...] [--sb3-setup table2|zoo] [--sb3-normalize] [--json FILE]
 
-Every learner trains on the same environment (``ctr_sim.env``: the batched env inside our
+Every learner trains on the same environment (``ctr_sim.envs.env``: the batched env inside our
 Trainer, its Gymnasium form ``CtrReachEnv`` for SB3, same tube set, step limits and episode
 length), for the same budgets of environment steps, with the same seeds, one torch thread each,
 and is scored the same way: :func:`ctr_policy.evaluation.rollout.evaluate_actions` on ``--eval-goals``
@@ -59,8 +59,8 @@ import torch  # noqa: E402
 
 from ctr_policy.learning.config import TrainConfig  # noqa: E402
 from ctr_policy.evaluation.rollout import evaluate_actions  # noqa: E402
-from ctr_sim.env import CtrReachEnv  # noqa: E402
-from ctr_sim.limits import StepLimits  # noqa: E402
+from ctr_sim.envs.env import CtrReachEnv  # noqa: E402
+from ctr_sim.core.limits import StepLimits  # noqa: E402
 
 LEARNERS = ("ours", "sb3-ddpg", "sb3-td3", "sb3-sac")
 TABLE2 = {"buffer_size": 10_000, "batch_size": 256, "gamma": 0.95, "tau": 0.001, "learning_rate": 1e-3, "net_arch": [128, 128, 128],

@@ -38,7 +38,7 @@ def burst(sample_goal: int, reset: int, wait_s: float, domain_id: int, depth: in
     env = ros_env(domain_id)
     env.update({k: v for k, v in python_env().items() if k == "PYTHONPATH"})
     ros_args = [] if depth is None else ["--ros-args", "-p", f"service_queue_depth:={int(depth)}"]
-    sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.sim_node import main; main()", *ros_args], env=env,
+    sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.driver.sim_node import main; main()", *ros_args], env=env,
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)

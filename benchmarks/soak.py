@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     parser.add_argument("--sample-s", type=float, default=10.0, help="memory sampling period (s)")
     parser.add_argument("--warmup-s", type=float, default=120.0, help="memory samples before this are not fitted (s)")
     parser.add_argument("--realtime-priority", type=int, default=0,
-                        help="realtime_priority of both nodes (SCHED_FIFO 1-99, ctr_sim.realtime; 0 = normal scheduling)")
+                        help="realtime_priority of both nodes (SCHED_FIFO 1-99, ctr_sim.ros_common.realtime; 0 = normal scheduling)")
     parser.add_argument("--control-rate-hz", type=float, default=0.0, help="policy_node control_rate_hz (0: its default)")
     parser.add_argument("--executor", default="", help="executor parameter of both nodes (empty: their default)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
@@ -102,7 +102,7 @@ def main(argv=None) -> int:
     from ctr_policy.nodes.graph_client import GraphClient
     from ctr_policy.testing.processes import NodeProcess
     from ctr_policy.control.trajectories import circle
-    from ctr_sim.ros_conversions import stamp_to_s
+    from ctr_sim.ros_common.ros_conversions import stamp_to_s
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))

@@ -1,6 +1,6 @@
 """Stable-Baselines3's HER (``HerReplayBuffer``) with SAC on this project's Gymnasium environment.
 
-Shows that :mod:`ctr_sim.env` is a standard goal-conditioned environment: made by id after a plain
+Shows that :mod:`ctr_sim.envs.env` is a standard goal-conditioned environment: made by id after a plain
 ``import ctr_sim`` (no project code in the learner), Dict observation, vectorised
 ``compute_reward`` used by SB3 for hindsight relabelling (Eq. 9, "future" goals, k = 4 as in
 Table 2)::

@@ -1,5 +1,5 @@
 # Issue #10 (workspace goals), 2026-12-22: train with half of the episode goals drawn uniform over the
-# reachable volume (--workspace-goal-fraction 0.5, ctr_sim.goal_sampling) instead of all joint-uniform
+# reachable volume (--workspace-goal-fraction 0.5, ctr_sim.core.goal_sampling) instead of all joint-uniform
 # (the paper's), on the 3 x 256 recipe at 100k steps. The policies trained on joint goals lose 2-5 points
 # on workspace-uniform goals (docs/precision.md). The `h256` cells are those of tubes2_100k (2 tubes) and
 # h256_100k (3 tubes): same keys; copied into this grid's folder, not retrained.

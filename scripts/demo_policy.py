@@ -124,7 +124,7 @@ def main() -> int:
                 print(f"  waypoint {fb.waypoint_index + 1:3d}/{len(waypoints)}: error {fb.error_m * 1e3:6.3f} mm", flush=True)
 
         started = time.monotonic()
-        from ctr_sim.ros_conversions import path_msg
+        from ctr_sim.ros_common.ros_conversions import path_msg
 
         recorder.publish(path_pub, path_msg(client.node.get_clock().now().to_msg(), waypoints))
         status, result = client.follow(waypoints, tolerance_m=args.tolerance_mm * 1e-3, on_feedback=feedback,

@@ -24,8 +24,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from ctr_policy.testing.processes import NodeProcess
-from ctr_sim import kinematics
-from ctr_sim.ros_conversions import joints_from_joint_state
+from ctr_sim.core import kinematics
+from ctr_sim.ros_common.ros_conversions import joints_from_joint_state
 
 STEP_ROT = math.radians(5.0)
 STEP_EXT = 1e-3

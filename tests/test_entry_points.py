@@ -80,7 +80,7 @@ def test_the_command_lists_are_complete():
     assert {"sim_node", "policy_node", "trainer_node", "recorder_node", "ctr", "ctr_cli"} <= names
     # the documented entry points, kept where the layout moved their code, and the packages' own
     documented = {"ctr_policy.train", "ctr_policy.evaluate", "ctr_policy.track_shapes", "ctr_policy.export_policy", "ctr_policy.search",
-                  "ctr_policy.robustness", "ctr_policy.experiments", "ctr_policy.bags", "ctr_policy.cli", "ctr_sim.cli"}
+                  "ctr_policy.robustness", "ctr_policy.experiments", "ctr_policy.bags", "ctr_policy.cli", "ctr_sim.driver.cli"}
     assert documented | {"ctr_policy.learning.train", "ctr_policy.evaluation.evaluate"} <= set(python_modules())
     assert {"ctr_policy.learning.train", "ctr_policy.evaluation.evaluate", "ctr_policy.cli.ctr"} <= shim_targets()
     assert not documented & shim_targets(), "a documented entry point must itself be asked for --help"

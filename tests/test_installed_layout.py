@@ -33,7 +33,7 @@ def test_sim_node_is_where_ros2_run_looks():
 
 
 def test_tube_configs_are_installed_and_load():
-    from ctr_sim.kinematics import load_tubes_yaml, paper_tubes
+    from ctr_sim.core.kinematics import load_tubes_yaml, paper_tubes
 
     config = Path(get_package_share_directory("ctr_sim")) / "config"
     for n in (2, 3, 4):
@@ -74,5 +74,5 @@ def test_package_xml_is_format_3_with_resolvable_dependencies(pkg):
 
 
 def test_imports_need_no_ros_for_the_kinematics():
-    code = "import sys, ctr_sim.kinematics, ctr_sim.command_validation; sys.exit('rclpy' in sys.modules)"
+    code = "import sys, ctr_sim.core.kinematics, ctr_sim.driver.command_validation; sys.exit('rclpy' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0

@@ -72,7 +72,7 @@ def test_the_ros_free_core_runs_from_the_pip_install(fresh_venv):
         "env = gymnasium.make('CtrReach2Tube-v0'); obs, _ = env.reset(seed=0)\n"
         "for _ in range(5): obs, r, term, trunc, info = env.step(env.action_space.sample())\n"
         "v = gymnasium.make_vec('CtrReach3Tube-v0', num_envs=4); v.reset(seed=1); v.step(v.action_space.sample())\n"
-        "from ctr_sim.visualization import tip_transform\n"
+        "from ctr_sim.ros_common.visualization import tip_transform\n"
         "from ctr_policy.deploy.policy_io import load_policy\n"
         "from ctr_policy.evaluation.rollout import evaluate_actions\n"
         "assert 'rclpy' not in sys.modules, 'the ROS-free core imported rclpy'\n"

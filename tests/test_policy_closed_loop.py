@@ -88,7 +88,7 @@ E2E_MIN_REACHED = 4  # the shipped 3-tube policy reaches 99.7 % of held-out goal
 @pytest.mark.parametrize("executor", ["single_threaded", "events"])
 def test_shipped_policy_reaches_held_out_goals_under_1mm(tmp_path, domain_id, executor):
     """Each goal is reached (as sim_node itself reports the tip) to < 1 mm, or the action says it failed;
-    with either executor of both nodes (ctr_sim.executors), and both nodes stop on SIGINT."""
+    with either executor of both nodes (ctr_sim.ros_common.executors), and both nodes stop on SIGINT."""
     policy = default_policy_path(3)
     if not policy.exists():
         pytest.skip(f"shipped policy {policy} is missing (train it and rebuild the workspace)")

@@ -1,13 +1,13 @@
 from glob import glob
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 package_name = 'ctr_sim'
 
 setup(
     name=package_name,
     version='0.1.0',
-    packages=[package_name],
+    packages=find_packages(exclude=['test']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
@@ -24,8 +24,8 @@ setup(
     extras_require={'test': ['pytest', 'hypothesis'], 'cosserat': ['numba']},  # numba: the compiled Cosserat plant
     entry_points={
         'console_scripts': [
-            'sim_node = ctr_sim.sim_node:main',
-            'ctr_cli = ctr_sim.cli:main',
+            'sim_node = ctr_sim.driver.sim_node:main',
+            'ctr_cli = ctr_sim.driver.cli:main',
         ],
     },
 )

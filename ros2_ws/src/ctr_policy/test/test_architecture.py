@@ -109,7 +109,7 @@ def _import_without(packages: list[str], blocked: list[str]) -> subprocess.Compl
 
 
 def test_control_and_deploy_import_without_gymnasium_the_learner_or_rclpy():
-    result = _import_without(["ctr_policy.control", "ctr_policy.deploy"], ["gymnasium", "ctr_policy.learning", "rclpy", "ctr_sim.env"])
+    result = _import_without(["ctr_policy.control", "ctr_policy.deploy"], ["gymnasium", "ctr_policy.learning", "rclpy", "ctr_sim.envs.env"])
     assert result.returncode == 0, result.stderr[-2000:]
 
 

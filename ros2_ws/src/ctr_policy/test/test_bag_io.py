@@ -157,7 +157,7 @@ def test_writer_refuses_misuse(tmp_path):
 
 def test_episodes_from_a_synthetic_trainer_bag(tmp_path):
     """Events in the trainer's order give back the observations, goals and normalised actions."""
-    from ctr_sim.mdp import joint_observation
+    from ctr_sim.core.mdp import joint_observation
 
     n, steps = 2, 3
     rot_step, ext_step = math.radians(5.0), 1e-3

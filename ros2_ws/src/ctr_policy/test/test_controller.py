@@ -11,7 +11,6 @@ from ctr_policy.control.controller import (
     CommandSchedule,
     PathFollower,
     StateGate,
-    action_to_joint_delta,
     check_goal,
     command_moves_joints,
     error_stats_m,
@@ -19,7 +18,8 @@ from ctr_policy.control.controller import (
     policy_tube_problem,
 )
 from ctr_policy.control.workspace import Workspace
-from ctr_sim.kinematics import paper_tubes, project_extensions, sample_joints, tip_positions
+from ctr_sim.core.kinematics import paper_tubes, project_extensions, sample_joints, tip_positions
+from ctr_sim.core.mdp import action_to_joint_delta
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,7 @@ def test_action_scaling_is_bit_for_bit_the_numpy_formula(values, rotation_step, 
        st.lists(st.one_of(st.floats(-0.2, 0.2), st.sampled_from([0.0, -0.0, math.nan, math.inf, 1e-18])), min_size=8, max_size=8))
 def test_command_moves_joints_matches_array_equal(n, seed, deltas):
     """The list comparison decides exactly as np.array_equal of the wrapped and projected joints does."""
-    from ctr_sim import kinematics
+    from ctr_sim.core import kinematics
 
     tubes = paper_tubes(n)
     rotation, extension = sample_joints(tubes, np.random.default_rng(seed))

@@ -119,7 +119,7 @@ def test_recorder_node_on_a_full_disk_exits_with_one_line_naming_the_bag(domain_
 
     env = ros_env(domain_id)
     env["PYTHONPATH"] = python_env()["PYTHONPATH"]
-    sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.sim_node import main; main()", "--ros-args", "-p", "rate_hz:=1000.0"],
+    sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.driver.sim_node import main; main()", "--ros-args", "-p", "rate_hz:=1000.0"],
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     fill(small_fs, leave_bytes=48 * 1024)
     bag = small_fs / "rec"

@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from ctr_policy.deploy.actor import GoalFeatures, extension_window_coordinates
 from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 from ctr_policy.deploy.policy_io import load_policy, policy_payload, save_policy
-from ctr_sim.mdp import joint_observation
-from ctr_sim.kinematics import paper_tubes, project_extensions, sample_joints
+from ctr_sim.core.mdp import joint_observation
+from ctr_sim.core.kinematics import paper_tubes, project_extensions, sample_joints
 
 
 def window_coordinates(tubes, beta_m):

@@ -35,7 +35,7 @@ def _tubes(tmp_path: Path) -> Path:
 
 def _check_outputs(out: Path, tubes: Path, steps: int) -> dict:
     from ctr_policy.deploy.policy_io import load_policy
-    from ctr_sim.tubes import load_tubes_yaml
+    from ctr_sim.core.tubes import load_tubes_yaml
 
     summary = json.loads((out / "summary.json").read_text())
     assert summary["training"]["env_steps"] == steps
@@ -122,7 +122,7 @@ def test_a_missing_tube_file_says_how_to_make_one(tmp_path, capsys):
 
 
 def test_the_template_is_a_valid_commented_tube_file(capsys):
-    from ctr_sim.tubes import load_tubes_yaml
+    from ctr_sim.core.tubes import load_tubes_yaml
 
     assert main(["--template"]) == 0
     text = capsys.readouterr().out

@@ -16,8 +16,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ctr_policy.deploy.policy_io import PolicyFileError, load_policy
-from ctr_sim import kinematics
-from ctr_sim.tubes import TubeSetError, load_tubes_yaml
+from ctr_sim.core import kinematics
+from ctr_sim.core.tubes import TubeSetError, load_tubes_yaml
 from ctr_policy.testing.policy_factories import small_policy_payload
 from ctr_sim.testing import run_bounded
 

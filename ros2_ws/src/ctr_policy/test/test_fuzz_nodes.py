@@ -30,7 +30,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from ctr_policy.deploy import policy_validation as pv  # noqa: E402
 from ctr_policy.testing.policy_graph import PolicyGraph  # noqa: E402
 from ctr_sim import kinematics  # noqa: E402
-from ctr_sim.ros_conversions import joint_names, path_msg  # noqa: E402
+from ctr_sim.ros_common.ros_conversions import joint_names, path_msg  # noqa: E402
 from ctr_sim.testing import open_ros_context  # noqa: E402
 
 pytestmark = pytest.mark.timeout(300)
@@ -247,8 +247,8 @@ def received_string(text: str) -> str:
 def expected_goal_field(graph, frame, xyz) -> str | None:
     """The field a refusal must name, or None. Frames: ctr_base / empty as they are; any other is
     transformed with the transform the graph publishes (sim_node's world -> ctr_base, policy_node's
-    goal plane), looked up in the tf buffer (ctr_sim.tf_buffer, tested on its own); none: refused."""
-    from ctr_sim.tf_buffer import TransformError
+    goal plane), looked up in the tf buffer (ctr_sim.ros_common.tf_buffer, tested on its own); none: refused."""
+    from ctr_sim.ros_common.tf_buffer import TransformError
 
     frame = received_string(frame)
     matrix = None

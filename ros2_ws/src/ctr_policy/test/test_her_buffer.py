@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ctr_policy.learning.her_buffer import HerReplayBuffer
-from ctr_sim.mdp import sparse_reward
+from ctr_sim.core.mdp import sparse_reward
 
 
 def make_buffer(k=4, episodes=6, steps=10, capacity=None):

@@ -11,8 +11,8 @@ import pytest
 from ctr_policy.control.jacobian_controller import JacobianController
 from ctr_policy.evaluation import evaluate, ladder
 from ctr_policy.evaluation.rollout import Disturbance, evaluate_actions
-from ctr_sim.limits import StepLimits
-from ctr_sim.tubes import paper_tubes
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.tubes import paper_tubes
 
 
 def _evaluate(capsys, *args) -> dict:

@@ -12,8 +12,8 @@ from ctr_policy.deploy import mlp_kernel
 from ctr_policy.deploy.numpy_policy import NumpyPolicy, load_numpy_policy
 from ctr_policy.deploy.policy_io import Policy, load_policy, policy_payload
 from ctr_policy.deploy.policy_paths import default_policy_path
-from ctr_sim.mdp import joint_observation
-from ctr_sim.kinematics import paper_tubes
+from ctr_sim.core.mdp import joint_observation
+from ctr_sim.core.kinematics import paper_tubes
 
 SHIPPED = [2, 3, 4]
 

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from ctr_policy.learning.config import TrainConfig, config_problems, field_problems
-from ctr_sim.limits import DEFAULT_LIMITS, STEP_PRESETS_M, StepLimits
+from ctr_sim.core.limits import DEFAULT_LIMITS, STEP_PRESETS_M, StepLimits
 
 
 def test_every_user_of_the_step_limits_reads_the_same_values():
     from ctr_sim import EPISODE_STEPS
-    from ctr_sim.command_validation import validate_joint_delta
-    from ctr_sim.env import BatchedCtrReach
-    from ctr_sim.limits import DEFAULT_EPISODE_STEPS
+    from ctr_sim.driver.command_validation import validate_joint_delta
+    from ctr_sim.envs.env import BatchedCtrReach
+    from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS
 
     assert EPISODE_STEPS is DEFAULT_EPISODE_STEPS
     for preset, extension_m in STEP_PRESETS_M.items():
@@ -71,7 +71,7 @@ def test_policy_node_refuses_a_policy_trained_with_other_step_sizes(ros_context)
 
 
 def test_node_parameter_rules_and_descriptors_come_from_one_table():
-    from ctr_sim.node_parameters import NodeParameter
+    from ctr_sim.ros_common.node_parameters import NodeParameter
 
     rate = NodeParameter(100.0, "rate", unit="Hz", low=0.0, high=10000.0, low_open=True)
     assert rate.problem("rate_hz", 50) is None and rate.problem("rate_hz", 10000.0) is None
@@ -89,7 +89,7 @@ def test_node_parameter_rules_and_descriptors_come_from_one_table():
 
 def test_every_node_declares_from_its_table_with_ranges_where_bounds_are_closed():
     from ctr_policy.nodes import policy_node, trainer_node
-    from ctr_sim import sim_node
+    from ctr_sim.driver import sim_node
 
     for table in (sim_node.PARAMETERS, policy_node.PARAMETERS, trainer_node.PARAMETERS):
         for name, spec in table.items():
@@ -98,7 +98,7 @@ def test_every_node_declares_from_its_table_with_ranges_where_bounds_are_closed(
             assert d.description
             if spec.kind == "float" and spec.low is not None and spec.high is not None:
                 assert d.floating_point_range, name
-    # what spin_node reads (ctr_sim.executors) is one definition in both robot-loop nodes
+    # what spin_node reads (ctr_sim.ros_common.executors) is one definition in both robot-loop nodes
     for name in ("executor", "realtime_priority"):
         assert sim_node.PARAMETERS[name] is policy_node.PARAMETERS[name], name
     # trainer_node's training parameters are TrainConfig's fields with TrainConfig's rules

@@ -6,7 +6,7 @@ import torch
 
 from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 from ctr_policy.deploy.policy_io import PolicyFileError, load_policy, policy_payload, save_policy
-from ctr_sim.kinematics import paper_tubes
+from ctr_sim.core.kinematics import paper_tubes
 
 
 def make_payload():

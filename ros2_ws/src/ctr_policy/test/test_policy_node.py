@@ -65,8 +65,8 @@ def test_a_state_whose_tip_comes_before_its_joints_is_acted_on_at_once(stand_in_
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
 
-    from ctr_sim import kinematics
-    from ctr_sim.ros_conversions import joint_names
+    from ctr_sim.core import kinematics
+    from ctr_sim.ros_common.ros_conversions import joint_names
 
     g = policy_graph(sim=False, control_rate_hz=2000.0, **STAND_IN)
     tubes = g.policy.tubes

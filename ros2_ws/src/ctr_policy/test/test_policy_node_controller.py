@@ -12,7 +12,7 @@ rclpy = pytest.importorskip("rclpy")
 
 from ctr_policy.nodes.policy_node import PolicyNode  # noqa: E402
 from ctr_policy.testing.policy_graph import params  # noqa: E402
-from ctr_sim.kinematics import paper_tubes, project_extensions, tip_positions  # noqa: E402
+from ctr_sim.core.kinematics import paper_tubes, project_extensions, tip_positions  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
 

@@ -23,7 +23,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from ctr_policy.deploy.policy_validation import MAX_PATH_POSES  # noqa: E402
 from ctr_policy.nodes.policy_node import PolicyNode  # noqa: E402
-from ctr_sim.ros_conversions import path_msg  # noqa: E402
+from ctr_sim.ros_common.ros_conversions import path_msg  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
 

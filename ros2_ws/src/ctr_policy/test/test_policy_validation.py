@@ -79,7 +79,7 @@ def test_vectorised_nearest_distance_equals_the_workspace_query(workspace, point
 
 
 def _path(points, frame="ctr_base"):
-    from ctr_sim.ros_conversions import path_msg
+    from ctr_sim.ros_common.ros_conversions import path_msg
 
     return path_msg(None, points, frame_id=frame) if len(points) else _empty_path(frame)
 

@@ -13,12 +13,12 @@ from ctr_policy.evaluation.evaluate import main as evaluate_main
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions, held_out_env, rollout
 from ctr_policy.control.fine_approach import FineApproach, LocalJacobian, FineSettings, PolicyWithFineApproach
 from ctr_policy.evaluation.goal_sampling import workspace_uniform_goals
-from ctr_sim.goal_sampling import occupancy_spread
+from ctr_sim.core.goal_sampling import occupancy_spread
 from ctr_policy.control.jacobian_controller import JacobianController, extension_constraints, tip_jacobian
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.limits import StepLimits
-from ctr_sim.mdp import goal_errors_m
-from ctr_sim.kinematics import extensions_feasible, paper_tubes, project_extensions, sample_joints, tip_positions
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.mdp import goal_errors_m
+from ctr_sim.core.kinematics import extensions_feasible, paper_tubes, project_extensions, sample_joints, tip_positions
 
 
 def test_workspace_goals_fill_the_reachable_volume_evenly():
@@ -66,7 +66,7 @@ def test_jacobian_commands_respect_the_extension_constraints():
     feasible = extensions_feasible(tubes, beta)
     tips = tip_positions(tubes, alpha, beta)
     goals = tip_positions(tubes, *sample_joints(tubes, rng, 300))
-    from ctr_sim.mdp import joint_observation
+    from ctr_sim.core.mdp import joint_observation
 
     controller = JacobianController(tubes)
     action = controller.act(joint_observation(alpha, beta, tips), goals)

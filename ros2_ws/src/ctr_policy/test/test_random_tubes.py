@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from ctr_policy.fitting.random_tubes import main, random_tube_set
-from ctr_sim.tubes import tubes_from_dict
+from ctr_sim.core.tubes import tubes_from_dict
 
 REPO_SETS = Path(__file__).resolve().parents[4] / "experiments" / "tube_sets"
 

@@ -17,14 +17,14 @@ rclpy = pytest.importorskip("rclpy")
 
 from ctr_policy.testing.policy_graph import params  # noqa: E402
 from ctr_sim import kinematics  # noqa: E402
-from ctr_sim.tubes import resolve_tubes  # noqa: E402
+from ctr_sim.core.tubes import resolve_tubes  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
 
 
 def _graph_with_sim(policy_graph, stand_in_policy, policy_tubes: str, sim_tubes: str, **policy_parameters):
     """policy_node on ``policy_tubes`` (a stand-in policy of that tube count) beside a sim_node on ``sim_tubes``."""
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
 
     stand_in_policy.n_tubes = resolve_tubes(policy_tubes).n_tubes
     g = policy_graph(sim=False, tubes=policy_tubes, policy_path="stand-in", **policy_parameters)
@@ -59,7 +59,7 @@ def test_a_goal_in_progress_is_aborted_when_the_robot_changes_tube_count(policy_
     """A goal accepted on a matching robot ends at the first state of another tube count, with the reason."""
     from sensor_msgs.msg import JointState
 
-    from ctr_sim.ros_conversions import joint_names
+    from ctr_sim.ros_common.ros_conversions import joint_names
 
     stand_in_policy.n_tubes = 3
     g = policy_graph(sim=False, policy_path="stand-in", goal_timeout_s=60.0)
@@ -73,7 +73,7 @@ def test_a_goal_in_progress_is_aborted_when_the_robot_changes_tube_count(policy_
 
 
 def _second_sim(g, tubes: str = "paper3"):
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
 
     second = SimNode(context=g.client.node.context, parameter_overrides=params(tubes=tubes, seed=77))  # same name: /sim_node
     g.client.executor.add_node(second)
@@ -122,7 +122,7 @@ def test_a_silent_second_publisher_is_not_a_second_robot(policy_graph, stand_in_
     one that sends valid states beside sim_node does."""
     from sensor_msgs.msg import JointState
 
-    from ctr_sim.ros_conversions import joint_names
+    from ctr_sim.ros_common.ros_conversions import joint_names
 
     g = policy_graph(policy_path="stand-in", sim_seed=99)
     silent = g.publisher(JointState, "joint_states")

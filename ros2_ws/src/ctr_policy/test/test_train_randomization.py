@@ -10,8 +10,8 @@ import math
 import pytest
 
 from ctr_policy.learning.config import TrainConfig, config_from_args, config_problems, field_problems
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.randomization import DomainRandomization, RandomizedCtrReach
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_sim.envs.randomization import DomainRandomization, RandomizedCtrReach
 
 DR_FIELDS = ("dr_curvature_scale", "dr_length_offset_mm", "dr_tip_noise_mm", "dr_command_delay_steps")
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ctr_policy.learning.config import TrainConfig, config_from_args, field_problems
-from ctr_sim.env import BatchedCtrReach
+from ctr_sim.envs.env import BatchedCtrReach
 
 
 @pytest.mark.parametrize("value", [-0.01, 1.01, math.nan, math.inf])
@@ -45,7 +45,7 @@ def test_trainer_node_has_no_such_parameter_and_refuses_one_given_naming_it(ros_
 
 
 def test_the_pool_of_nominal_tubes_is_refused_beside_a_randomised_plant(tmp_path):
-    from ctr_sim.randomization import DomainRandomization, RandomizedCtrReach
+    from ctr_sim.envs.randomization import DomainRandomization, RandomizedCtrReach
 
     for field, value in (("dr_curvature_scale", 0.1), ("dr_length_offset_mm", 2.0)):
         problems = field_problems(TrainConfig(workspace_goal_fraction=0.5, **{field: value}))

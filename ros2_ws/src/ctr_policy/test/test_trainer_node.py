@@ -36,7 +36,7 @@ def run_in_process(context, out_dir: Path, prepare=None, sim_parameters: dict | 
     """sim_node and trainer_node in this process, the executor in a thread, GraphTrainer.run() here.
 
     ``prepare(graph_trainer)``, if given, runs just before ``run()`` (to inject events)."""
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
     from ctr_policy.nodes.trainer_node import GraphTrainer, TrainerNode
 
     sim = SimNode(context=context, parameter_overrides=[Parameter("tubes", value="paper3"), Parameter("seed", value=3)]

@@ -77,7 +77,7 @@ def test_offline_tracker_follows_with_a_jacobian_policy():
     from ctr_policy.testing.policy_factories import JacobianPolicy
 
     from ctr_policy.evaluation.track_shapes import track_offline
-    from ctr_sim.kinematics import paper_tubes
+    from ctr_sim.core.kinematics import paper_tubes
 
     waypoints = circle((0.0, 0.0), 0.05, 0.1, 12)
     follower, tips = track_offline(JacobianPolicy(paper_tubes(2)), paper_tubes(2), waypoints, tolerance_m=1e-3, steps_per_waypoint=20)

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctr_sim import kinematics
-from ctr_sim.command_validation import (
+from ctr_sim.core import kinematics
+from ctr_sim.driver.command_validation import (
     DEFAULT_LIMITS,
     StepLimits,
     default_initial_joints,
@@ -108,7 +108,7 @@ def _commands(limit: float):
 def test_the_python_float_path_of_usual_commands_decides_as_the_full_rules(n, data, policy):
     """validate_joint_delta's shortcut for n finite in-limit values (command_validation._within_limits)
     gives the same outcome, arrays and problems as the full NumPy rules on any input."""
-    from ctr_sim import command_validation
+    from ctr_sim.driver import command_validation
 
     lengths = st.sampled_from([n, n, n, 0, n + 1, max(n - 1, 0)])
     rotation = data.draw(_commands(DEFAULT_LIMITS.rotation_rad), label="rotation")

@@ -1,5 +1,5 @@
 """The Cosserat (torsionally compliant) model: closed-form limits, an independent integration of the
-boundary value problem, warm starts, multiple solutions, errors, tube mechanics and ``ctr_sim.fk``."""
+boundary value problem, warm starts, multiple solutions, errors, tube mechanics and ``ctr_sim.core.fk``."""
 
 from __future__ import annotations
 
@@ -13,10 +13,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ctr_sim import cosserat, kinematics
-from ctr_sim.cosserat import CosseratConvergenceError, CosseratModel, CosseratTracker, solution_branches
-from ctr_sim.plants import make_plant, manufactured_tubes, with_preset_mechanics
-from ctr_sim.tubes import Tube, TubeSet, TubeSetError, paper_tubes, perturbed_mechanics, tubes_from_dict
+from ctr_sim.core import cosserat
+from ctr_sim.core import kinematics
+from ctr_sim.core.cosserat import CosseratConvergenceError, CosseratModel, CosseratTracker, solution_branches
+from ctr_sim.core.plants import make_plant, manufactured_tubes, with_preset_mechanics
+from ctr_sim.core.tubes import Tube, TubeSet, TubeSetError, paper_tubes, perturbed_mechanics, tubes_from_dict
 
 UM = 1e-6
 
@@ -286,7 +287,7 @@ def test_manufactured_tubes_are_reproducible_and_bounded():
 
 
 def _fk(lines: str, *args) -> tuple[int, list[dict]]:
-    done = subprocess.run([sys.executable, "-m", "ctr_sim.fk", *args], input=lines, capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, "-m", "ctr_sim.core.fk", *args], input=lines, capture_output=True, text=True, timeout=120)
     return done.returncode, [json.loads(line) for line in done.stdout.splitlines()]
 
 
@@ -305,7 +306,7 @@ def test_fk_command_prints_tips_and_names_bad_lines():
 def test_fk_command_refuses_a_tube_file_without_mechanics(tmp_path):
     path = tmp_path / "tubes.yaml"
     path.write_text("tubes:\n  - {length_m: 0.15, curvature_per_m: 16.0}\n")
-    done = subprocess.run([sys.executable, "-m", "ctr_sim.fk", "--tubes", str(path), "--model", "cosserat"], input="",
+    done = subprocess.run([sys.executable, "-m", "ctr_sim.core.fk", "--tubes", str(path), "--model", "cosserat"], input="",
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and "tubes[0]" in done.stderr and "cosserat model needs" in done.stderr
 

@@ -1,10 +1,10 @@
-"""ctr_sim.diagnostics: rates over the report period, counter growth (ROS-free parts, with a fake clock)."""
+"""ctr_sim.ros_common.diagnostics: rates over the report period, counter growth (ROS-free parts, with a fake clock)."""
 
 from __future__ import annotations
 
 import pytest
 
-from ctr_sim.diagnostics import CounterDelta, RateMeter
+from ctr_sim.ros_common.diagnostics import CounterDelta, RateMeter
 
 
 def test_rate_meter_reports_events_per_second_of_each_window():

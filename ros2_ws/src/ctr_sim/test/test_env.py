@@ -1,4 +1,4 @@
-"""Behaviour of the goal-conditioned reaching environment (ctr_sim.env)."""
+"""Behaviour of the goal-conditioned reaching environment (ctr_sim.envs.env)."""
 
 import pickle
 
@@ -7,13 +7,10 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from ctr_sim.env import BatchedCtrReach, CtrReachEnv
-
-from ctr_sim.limits import StepLimits
-
-from ctr_sim.mdp import sparse_reward
-from ctr_sim.goal_tolerance import GoalToleranceSchedule
-from ctr_sim.kinematics import extensions_feasible, tip_positions
+from ctr_sim.envs.env import BatchedCtrReach, CtrReachEnv
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.mdp import sparse_reward
+from ctr_sim.core.kinematics import extensions_feasible, tip_positions
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])
@@ -143,26 +140,7 @@ def test_batched_step_matches_single_envs():
             assert r[0] == reward[i]
 
 
-@pytest.mark.parametrize("kind", ["constant", "linear", "exponential"])
-def test_goal_tolerance_schedules(kind):
-    s = GoalToleranceSchedule(kind, 0.01, 0.001, 1000)
-    assert s.tolerance_m(0) == pytest.approx(0.01)
-    end = 0.01 if kind == "constant" else 0.001
-    assert s.tolerance_m(1000) == pytest.approx(end)
-    assert s.tolerance_m(10_000) == pytest.approx(end)
-    values = [s.tolerance_m(k) for k in range(0, 1001, 100)]
-    assert all(a >= b for a, b in zip(values, values[1:]))
-    if kind == "exponential":
-        assert s.tolerance_m(500) == pytest.approx(np.sqrt(0.01 * 0.001))
-    if kind == "linear":
-        assert s.tolerance_m(500) == pytest.approx(0.0055)
-
-
-def test_goal_tolerance_schedule_rejects_bad_values():
-    with pytest.raises(ValueError, match="kind"):
-        GoalToleranceSchedule("cosine")
-    with pytest.raises(ValueError, match="final_m"):
-        GoalToleranceSchedule("linear", 0.01, -1.0, 10)
+def test_goal_tolerance_rejects_non_finite_values():
     env = CtrReachEnv(2)
     with pytest.raises(ValueError, match="goal_tolerance_m"):
         env.goal_tolerance_m = float("nan")

@@ -1,4 +1,4 @@
-"""ctr_sim.executors.spin_node: both executors keep a node's timers firing until its context shuts down,
+"""ctr_sim.ros_common.executors.spin_node: both executors keep a node's timers firing until its context shuts down,
 and start-up objects are frozen out of the garbage collector's scans before the first callback."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import threading
 
 import pytest
 
-from ctr_sim.executors import EXECUTOR_PARAMETER, EXECUTORS, make_executor, spin_node
+from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER, EXECUTORS, make_executor, spin_node
 
 
 @pytest.mark.parametrize("executor", EXECUTORS)

@@ -1,4 +1,4 @@
-"""Workspace-uniform goals (ctr_sim.goal_sampling) and the env's share of them (workspace_goal_fraction)."""
+"""Workspace-uniform goals (ctr_sim.core.goal_sampling) and the env's share of them (workspace_goal_fraction)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.goal_sampling import WorkspaceGoalPool, occupancy_spread, workspace_weights
-from ctr_sim.kinematics import sample_joints, tip_positions
-from ctr_sim.tubes import resolve_tubes
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_sim.core.goal_sampling import WorkspaceGoalPool, occupancy_spread, workspace_weights
+from ctr_sim.core.kinematics import sample_joints, tip_positions
+from ctr_sim.core.tubes import resolve_tubes
 
 
 def test_pool_draws_fill_the_reachable_volume_evenly_and_joint_goals_do_not():

@@ -14,7 +14,7 @@ gym = pytest.importorskip("gymnasium")
 def test_make_works_after_a_plain_import_of_the_package():
     # A fresh interpreter: nothing but `import ctr_sim` before gymnasium.make.
     code = ("import gymnasium, ctr_sim, sys; env = gymnasium.make('CtrReach2Tube-v0'); env.reset(seed=0); "
-            "assert 'ctr_sim.env' in sys.modules; print(env.spec.max_episode_steps)")
+            "assert 'ctr_sim.envs.env' in sys.modules; print(env.spec.max_episode_steps)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "150"
@@ -22,7 +22,7 @@ def test_make_works_after_a_plain_import_of_the_package():
 
 def test_episode_steps_of_the_spec_match_the_environment():
     import ctr_sim
-    from ctr_sim.limits import DEFAULT_EPISODE_STEPS
+    from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS
 
     assert ctr_sim.EPISODE_STEPS == DEFAULT_EPISODE_STEPS
     for env_id, kwargs in ctr_sim.gym_ids().items():
@@ -44,7 +44,7 @@ def test_an_episode_made_by_id_is_truncated_at_the_spec_length():
 
 
 def test_make_vec_uses_the_batched_simulator_and_autoresets():
-    from ctr_sim.vector_env import CtrReachVectorEnv
+    from ctr_sim.envs.vector_env import CtrReachVectorEnv
 
     venv = gym.make_vec("CtrReach2Tube-v0", num_envs=5, max_episode_steps=3)
     assert isinstance(venv.unwrapped, CtrReachVectorEnv)

@@ -8,8 +8,8 @@ import time
 import numpy as np
 import pytest
 
-from ctr_sim.joint_commands import command_positions, increments_towards
-from ctr_sim.ros_conversions import joint_names
+from ctr_sim.driver.joint_commands import command_positions, increments_towards
+from ctr_sim.ros_common.ros_conversions import joint_names
 
 NAMES = joint_names(3)
 
@@ -44,7 +44,7 @@ def test_sim_node_moves_one_limited_step_per_command_towards_a_far_target(ros_co
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
 
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
 
     sim = SimNode(context=ros_context, parameter_overrides=[Parameter("tubes", value="paper3")])
     client = Node("joint_commands_client", context=ros_context)

@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from ctr_sim import kinematics
-from ctr_sim.kinematics import Tube, TubeSet, TubeSetError
-from ctr_sim.kinematics_reference import tip_frame_one, tip_positions_loop
+from ctr_sim.core import kinematics
+from ctr_sim.core.kinematics import Tube, TubeSet, TubeSetError
+from ctr_sim.core.kinematics_reference import tip_frame_one, tip_positions_loop
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 STRAIGHT_PARTS = TubeSet(
@@ -125,7 +125,7 @@ def test_backbone_ends_at_the_tip_and_starts_at_the_base(tubes):
 
 def _backbone_reference(tubes, alpha, beta, points_per_section):
     """Backbone points of one configuration from kinematics_reference's 4x4 transforms, one product per point."""
-    from ctr_sim.kinematics_reference import arc_transform, straight_transform
+    from ctr_sim.core.kinematics_reference import arc_transform, straight_transform
 
     n = tubes.n_tubes
     tip_s = [tubes.tubes[i].length_m + float(beta[i]) for i in range(n)]
@@ -294,7 +294,7 @@ def test_unreadable_tube_file_names_the_path(tmp_path):
 
 def test_a_subnormal_curvature_is_a_straight_tube_not_nan():
     """Found by test_fuzz_files: curvature 5e-324 per m made 1 / kappa overflow and the tip NaN."""
-    from ctr_sim.kinematics import Tube, TubeSet, tip_positions
+    from ctr_sim.core.kinematics import Tube, TubeSet, tip_positions
 
     for kappa in (5e-324, 1e-310, 1e-12):
         tubes = TubeSet(tubes=(Tube(length_m=0.25, curvature_per_m=kappa, straight_length_m=0.0, name="tube_1"),))

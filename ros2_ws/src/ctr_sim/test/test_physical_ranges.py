@@ -11,8 +11,8 @@ import math
 
 import pytest
 
-from ctr_sim import kinematics
-from ctr_sim.command_validation import MAX_ABS_ROTATION_RAD, SIM_NODE_PARAMETERS, validate_joint_delta, validate_joints
+from ctr_sim.core import kinematics
+from ctr_sim.driver.command_validation import MAX_ABS_ROTATION_RAD, SIM_NODE_PARAMETERS, validate_joint_delta, validate_joints
 
 TUBES = kinematics.paper_tubes(3)
 GOOD_EXTENSION = [-0.05, -0.03, -0.01]
@@ -66,7 +66,7 @@ def test_set_joints_service_refuses_1e308_rad_and_a_float_for_an_integer_paramet
     from rclpy.node import Node
     from rclpy.parameter import Parameter
 
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
     from ctr_sim.testing import spin_until
 
     sim = SimNode(context=ros_context)

@@ -1,4 +1,4 @@
-"""Training-time domain randomisation (ctr_sim.randomization): off is the plain env, draws stay in range."""
+"""Training-time domain randomisation (ctr_sim.envs.randomization): off is the plain env, draws stay in range."""
 
 import math
 
@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.kinematics import extensions_feasible, tip_positions
-from ctr_sim.randomization import DomainRandomization, RandomizedCtrReach, max_length_offset_m
-from ctr_sim.tubes import TubeSetError, paper_tubes, resolve_tubes, scaled_tubes
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_sim.core.kinematics import extensions_feasible, tip_positions
+from ctr_sim.envs.randomization import DomainRandomization, RandomizedCtrReach, max_length_offset_m
+from ctr_sim.core.tubes import TubeSetError, paper_tubes, resolve_tubes, scaled_tubes
 
 EPISODE = 12
 

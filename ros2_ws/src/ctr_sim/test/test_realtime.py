@@ -1,4 +1,4 @@
-"""ctr_sim.realtime: the ``realtime_priority`` parameter puts every thread of a node's process on
+"""ctr_sim.ros_common.realtime: the ``realtime_priority`` parameter puts every thread of a node's process on
 SCHED_FIFO, or, where the OS refuses, changes nothing and says why; bad values are refused by name."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import sys
 
 import pytest
 
-from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority, thread_policies
+from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority, thread_policies
 from ctr_sim.testing import installed_executable, python_env, ros_env, stop_processes, wait_until
 
 
@@ -28,7 +28,7 @@ needs_setpriv = pytest.mark.skipif(os.geteuid() != 0 or shutil.which("setpriv") 
 # A child with three extra threads: applies the priority to the listed threads (plus EXTRA) and prints the outcome.
 CHILD = r"""
 import json, sys, threading
-from ctr_sim.realtime import apply_realtime_priority, process_thread_ids, thread_policies
+from ctr_sim.ros_common.realtime import apply_realtime_priority, process_thread_ids, thread_policies
 release = threading.Event()
 threads = [threading.Thread(target=release.wait) for _ in range(3)]
 for t in threads:
@@ -87,7 +87,7 @@ def test_bad_values_are_refused_naming_the_parameter(value):
 
 
 def test_sim_node_declares_it():  # policy_node's table: ctr_policy/test/test_policy_node_parameters.py
-    from ctr_sim.command_validation import SIM_NODE_PARAMETERS
+    from ctr_sim.driver.command_validation import SIM_NODE_PARAMETERS
 
     assert SIM_NODE_PARAMETERS["realtime_priority"] is REALTIME_PRIORITY_PARAMETER
 

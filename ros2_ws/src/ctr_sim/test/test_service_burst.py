@@ -26,7 +26,7 @@ def _burst(context, sample_goal: int, reset: int, **sim_parameters) -> tuple[int
     from rclpy.parameter import Parameter
     from rclpy.qos import QoSProfile
 
-    from ctr_sim.sim_node import SimNode
+    from ctr_sim.driver.sim_node import SimNode
     from ctr_sim.testing import spin_until
 
     sim = SimNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in sim_parameters.items()])

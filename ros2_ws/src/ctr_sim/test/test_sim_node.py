@@ -21,9 +21,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 
-from ctr_sim import kinematics
-from ctr_sim.ros_conversions import joints_from_joint_state
-from ctr_sim.sim_node import SimNode
+from ctr_sim.core import kinematics
+from ctr_sim.ros_common.ros_conversions import joints_from_joint_state
+from ctr_sim.driver.sim_node import SimNode
 from ctr_sim.testing import installed_executable, ros_env, spin_for, spin_until
 
 pytestmark = pytest.mark.timeout(60)

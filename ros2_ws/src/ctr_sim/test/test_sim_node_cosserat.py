@@ -11,10 +11,10 @@ from nav_msgs.msg import Path as PathMsg
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
-from ctr_sim import kinematics
-from ctr_sim.cosserat import CosseratModel
-from ctr_sim.ros_conversions import joints_from_joint_state
-from ctr_sim.sim_node import SimNode
+from ctr_sim.core import kinematics
+from ctr_sim.core.cosserat import CosseratModel
+from ctr_sim.ros_common.ros_conversions import joints_from_joint_state
+from ctr_sim.driver.sim_node import SimNode
 from ctr_sim.testing import spin_until
 
 from test_sim_node import Harness  # the same harness as the dominant-stiffness tests

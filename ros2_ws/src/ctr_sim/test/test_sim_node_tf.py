@@ -20,9 +20,9 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-from ctr_sim.sim_node import SimNode  # noqa: E402
+from ctr_sim.driver.sim_node import SimNode  # noqa: E402
 from ctr_sim.testing import ros_env, spin_until  # noqa: E402
-from ctr_sim.visualization import quaternion_xyzw, tip_transform  # noqa: E402
+from ctr_sim.ros_common.visualization import quaternion_xyzw, tip_transform  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -102,9 +102,9 @@ def test_bad_base_pose_is_refused_with_the_field_named(ros_context):
 
 @pytest.mark.parametrize("topic", ["tip_pose", "robot_state"])
 def test_cli_echo_hears_a_best_effort_sim_node(ros_context, topic):
-    """`python -m ctr_sim.cli echo tip_pose` (or robot_state) matches sim_node's state_qos:=sensor_data (best effort)."""
+    """`python -m ctr_sim.driver.cli echo tip_pose` (or robot_state) matches sim_node's state_qos:=sensor_data (best effort)."""
     sim, client, executor = _graph(ros_context, state_qos="sensor_data")
-    proc = subprocess.Popen([sys.executable, "-m", "ctr_sim.cli", "--wait-s", "60", "echo", topic, "--count", "2"],
+    proc = subprocess.Popen([sys.executable, "-m", "ctr_sim.driver.cli", "--wait-s", "60", "echo", topic, "--count", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ros_env(ros_context.test_domain_id))
     try:
         spin_until(executor, lambda: proc.poll() is not None, 90.0)  # sim_node serves until the echo has its messages

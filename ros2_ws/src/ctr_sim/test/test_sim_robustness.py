@@ -10,11 +10,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from ctr_sim import kinematics
-from ctr_sim.command_validation import command_stamp_problem
-from ctr_sim.dds_defaults import apply_local_discovery_default
+from ctr_sim.core import kinematics
+from ctr_sim.driver.command_validation import command_stamp_problem
+from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
 from ctr_sim.testing import installed_executable, run_bounded, spin_until
-from ctr_sim.tubes import MAX_TUBE_FILE_BYTES, MAX_TUBES, Tube, TubeSet, TubeSetError, load_tubes_yaml
+from ctr_sim.core.tubes import MAX_TUBE_FILE_BYTES, MAX_TUBES, Tube, TubeSet, TubeSetError, load_tubes_yaml
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -118,7 +118,7 @@ rclpy = pytest.importorskip("rclpy")
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from ctr_sim.sim_node import SimNode  # noqa: E402
+from ctr_sim.driver.sim_node import SimNode  # noqa: E402
 
 
 @pytest.mark.parametrize("lengths", [(0.1, 0.1), tuple(0.2 - 0.02 * i for i in range(8))])
@@ -218,7 +218,7 @@ def test_installed_nodes_log_localhost_discovery_by_default(domain_id):
 
 def test_booleans_are_not_numbers_for_sim_node_parameters():
     """Found by test_fuzz_parameters: backbone_rate_hz=False was accepted as 0 Hz."""
-    from ctr_sim.command_validation import parameter_problem
+    from ctr_sim.driver.command_validation import parameter_problem
 
     for name in ("backbone_rate_hz", "command_timeout_s", "rate_hz", "seed"):
         for value in (False, True):

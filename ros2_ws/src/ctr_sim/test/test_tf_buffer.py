@@ -1,4 +1,4 @@
-"""ctr_sim.tf_buffer: lookups through a frame tree at a stamp, with tf2's refusals."""
+"""ctr_sim.ros_common.tf_buffer: lookups through a frame tree at a stamp, with tf2's refusals."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from ctr_sim.tf_buffer import TransformBuffer, TransformError, quaternion_matrix
-from ctr_sim.visualization import quaternion_xyzw, rpy_matrix
+from ctr_sim.ros_common.tf_buffer import TransformBuffer, TransformError, quaternion_matrix
+from ctr_sim.ros_common.visualization import quaternion_xyzw, rpy_matrix
 
 
 def _two_robots() -> TransformBuffer:

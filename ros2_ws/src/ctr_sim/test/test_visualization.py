@@ -1,4 +1,4 @@
-"""TF and marker geometry of ctr_sim.visualization: the tip frame is the kinematics' (Eqs. 10, 11)."""
+"""TF and marker geometry of ctr_sim.ros_common.visualization: the tip frame is the kinematics' (Eqs. 10, 11)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from ctr_sim import kinematics
-from ctr_sim.tubes import paper_tubes
-from ctr_sim import visualization as vis
+from ctr_sim.core import kinematics
+from ctr_sim.core.tubes import paper_tubes
+from ctr_sim.ros_common import visualization as vis
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])
@@ -73,7 +73,7 @@ def test_markers_updated_in_place_equal_a_fresh_array():
 def test_path_updated_in_place_equals_a_fresh_path():
     from builtin_interfaces.msg import Time
 
-    from ctr_sim.ros_conversions import path_msg, set_path_points
+    from ctr_sim.ros_common.ros_conversions import path_msg, set_path_points
 
     tubes = paper_tubes(2)
     rng = np.random.default_rng(4)
@@ -100,7 +100,7 @@ def test_base_parameters_are_checked_with_the_field_named():
 
 
 def test_tube_file_diameters_are_drawn_and_do_not_change_the_kinematics(tmp_path):
-    from ctr_sim.tubes import load_tubes_yaml
+    from ctr_sim.core.tubes import load_tubes_yaml
 
     path = tmp_path / "with_diameters.yaml"
     path.write_text(
@@ -124,7 +124,7 @@ def test_tube_file_diameters_are_drawn_and_do_not_change_the_kinematics(tmp_path
     ((float("nan"), 0.002), "tubes[0].outer_diameter_m"),
 ])
 def test_bad_diameters_are_refused_naming_the_field(diameters, field):
-    from ctr_sim.tubes import TubeSetError, tubes_from_dict
+    from ctr_sim.core.tubes import TubeSetError, tubes_from_dict
 
     data = {"tubes": [{"length_m": 0.15, "curvature_per_m": 16.0, "outer_diameter_m": diameters[0]},
                       {"length_m": 0.10, "curvature_per_m": 9.0, "outer_diameter_m": diameters[1]}]}

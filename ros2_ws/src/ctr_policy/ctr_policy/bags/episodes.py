@@ -2,7 +2,7 @@
 
 Hand-written: this is the project's own rule for what an episode is (trainer_node's order of
 events) and what a valid one holds; reading and decoding are :func:`ctr_policy.bags.reader.read_messages`
-(mcap + mcap_ros2), joint parsing is :func:`ctr_sim.ros_conversions.joints_from_joint_state`
+(mcap + mcap_ros2), joint parsing is :func:`ctr_sim.ros_common.ros_conversions.joints_from_joint_state`
 (shared with the nodes; needs the ROS message packages, so :func:`episodes_from_bags` runs in a
 sourced ROS environment).
 """
@@ -46,7 +46,7 @@ def _finite(values, field: str) -> np.ndarray:
 
 
 def _joints(msg, n_tubes: int, lengths_m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    from ctr_sim.ros_conversions import joints_from_joint_state
+    from ctr_sim.ros_common.ros_conversions import joints_from_joint_state
 
     try:
         alpha, beta = joints_from_joint_state(msg, n_tubes)
@@ -87,7 +87,7 @@ def episodes_from_bags(paths: Iterable[str | Path], n_tubes: int, rotation_step_
     :meth:`HerReplayBuffer.add_episodes` takes them. The trainer's order of events defines the
     episode: a ``goal`` starts it; each ``joint_delta`` is one action, taken in the state of the latest
     ``joint_states`` and ``tip_pose`` before it; each ``training_step`` follows the state that
-    resulted. Observations are :func:`ctr_sim.mdp.joint_observation` of those states (Eq. 2); actions
+    resulted. Observations are :func:`ctr_sim.core.mdp.joint_observation` of those states (Eq. 2); actions
     are the increments divided by the step limits (interleaved rotation/extension as Eq. 7), so they
     are the clipped actions the robot executed. ``paths`` are read in the order given and the latest
     state carries over from one file to the next, so give the bags of one run in recording order.
@@ -101,7 +101,7 @@ def episodes_from_bags(paths: Iterable[str | Path], n_tubes: int, rotation_step_
     ``skipped`` (reason -> count) and ``examples`` (reason -> the first message naming the field
     and value). Raises :class:`BagError` naming the reasons when no usable episode remains.
     """
-    from ctr_sim.mdp import joint_observation
+    from ctr_sim.core.mdp import joint_observation
 
     scale = np.array([rotation_step_rad, extension_step_m], dtype=float)
     limit = np.array([rotation_step_rad, extension_step_m]) * (1.0 + LIMIT_SLACK)

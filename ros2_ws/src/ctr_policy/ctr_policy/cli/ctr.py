@@ -6,7 +6,7 @@ Subcommands (``ctr <subcommand> --help`` for options)::
     ctr follow circle         follow_path action with a paper trajectory (circle|square|triangle)
     ctr sample-goal           sim_node's sample_goal service: a reachable goal (optionally reach it)
     ctr echo joint_states     print N messages of joint_states, tip_pose, robot_state or backbone (-n N)
-    ctr pub-delta / reset / set-joints / param-set   robot side (ctr_sim.cli): a JointDelta, sim_node's services, a parameter
+    ctr pub-delta / reset / set-joints / param-set   robot side (ctr_sim.driver.cli): a JointDelta, sim_node's services, a parameter
     ctr goal-pose X Y Z       publish a PoseStamped on goal_pose (RViz's 2D Goal Pose) and wait until the tip is there
     ctr clicked-point X Y Z   the same on clicked_point (RViz's Publish Point); both say why policy_node refused a goal
     ctr topic-list / node-list / param-list NODE / param-get NODE NAME   what ros2 topic/node/param list/get print
@@ -127,7 +127,7 @@ def cmd_goal_pose(args) -> int:
     from geometry_msgs.msg import PointStamped, PoseStamped
     from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 
-    from ctr_sim.ros_conversions import stamp_to_s
+    from ctr_sim.ros_common.ros_conversions import stamp_to_s
 
     topic = getattr(args, "topic", "goal_pose")
     xyz = np.asarray([args.x, args.y, args.z], dtype=float)
@@ -319,7 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance-mm", type=float, default=0.0, help="goal tolerance in mm (0: the node's)")
     p.set_defaults(func=cmd_sample_goal)
 
-    from ctr_sim.cli import add_sim_commands
+    from ctr_sim.driver.cli import add_sim_commands
 
     add_sim_commands(sub, skip=("sample-goal",))  # robot side: pub-delta, echo, reset, set-joints, param-set
 
@@ -366,11 +366,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from ctr_sim.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
 
     apply_local_discovery_default()
     from ctr_policy.nodes import graph_client
-    from ctr_sim import cli as sim_cli
+    from ctr_sim.driver import cli as sim_cli
 
     argv, ros_args = sim_cli.split_ros_args(sys.argv[1:] if argv is None else list(argv))
     graph_client.ROS_ARGS[:] = sim_cli.ROS_ARGS[:] = ros_args

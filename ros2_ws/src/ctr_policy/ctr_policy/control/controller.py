@@ -4,8 +4,8 @@ Pieces, one per concern:
 
 * :func:`check_goal`: a Cartesian goal is accepted only in frame ``ctr_base`` (or an empty frame),
   with finite coordinates, inside the workspace; the refusal names the field.
-* :func:`action_to_joint_delta`: a policy action in [-1, 1]^(2n), ordered as Eq. 7
-  (d_alpha_1, d_beta_1, ..., d_alpha_n, d_beta_n), to per-tube increments in rad and m.
+* :func:`policy_increments`: one control step of a policy, its action turned into per-tube
+  increments in rad and m by the MDP's :func:`ctr_sim.core.mdp.action_to_joint_delta` (Eq. 7).
 * :class:`StateGate`: which robot state may be acted on. The state is fresh while the last
   ``joint_states`` arrived within ``state_timeout_s``; a new command is computed only from a
   state *newer than the last command*: joints and tip received after that command was sent, the
@@ -34,10 +34,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ctr_policy.deploy.policy_validation import format_xyz_m, short_repr
-from ctr_sim.frames import BASE_FRAME  # noqa: F401 - the goal frame policy_node accepts
-from ctr_sim.limits import StepLimits
-from ctr_sim.mdp import joint_observation
-from ctr_sim.tubes import TubeSet, TubeSetError, tubes_from_dict
+from ctr_sim.core.frames import BASE_FRAME  # noqa: F401 - the goal frame policy_node accepts
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.mdp import action_to_joint_delta, apply_increment, joint_observation
+from ctr_sim.core.tubes import TubeSet, TubeSetError, tubes_from_dict
 
 ACCEPTED_FRAMES = (BASE_FRAME, "")
 
@@ -83,22 +83,6 @@ def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None
     return GoalCheck(True, goal_m=goal)
 
 
-def action_to_joint_delta(action: np.ndarray, rotation_step_rad: float, extension_step_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 7: an action (2n,) in [-1, 1] ordered (d_alpha_1, d_beta_1, ...) to increments.
-
-    Returns ``(rotation_delta_rad, extension_delta_m)``, each (n,), innermost tube first. The
-    action is clipped to [-1, 1] first; a non-finite action raises ValueError.
-    """
-    action = np.asarray(action, dtype=float).reshape(-1)
-    if action.size % 2:
-        raise ValueError(f"action: expected 2n entries (rotation, extension per tube), got {action.size}")
-    values = action.tolist()  # 2n Python floats: a quarter of the cost of the NumPy calls for one robot
-    if not all(map(math.isfinite, values)):
-        raise ValueError("action: must be finite (the policy produced NaN or inf)")
-    clipped = np.array([-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values])  # np.clip's values, signed zeros kept
-    return clipped[0::2] * rotation_step_rad, clipped[1::2] * extension_step_m
-
-
 def policy_tube_problem(policy, tubes: TubeSet) -> str | None:
     """Why ``policy`` cannot drive a robot with ``tubes`` (None when it can): the tube set stored in
     the policy file must equal the robot's, field by field."""
@@ -128,12 +112,10 @@ def policy_step_sizes(policy) -> tuple[float, float]:
 def command_moves_joints(tubes: TubeSet, rotation_rad, extension_m, rotation_delta_rad, extension_delta_m) -> bool:
     """Whether applying the increments to the joints changes them, as sim_node applies them
     (rotations wrapped to (-pi, pi], extensions projected onto Eqs. 4 and 5)."""
-    from ctr_sim import kinematics
-
     rotation = np.asarray(rotation_rad, dtype=float)
     extension = np.asarray(extension_m, dtype=float)
-    new_rotation = kinematics.wrap_angle_rad(rotation + np.asarray(rotation_delta_rad, dtype=float))
-    new_extension = kinematics.project_extensions(tubes, extension + np.asarray(extension_delta_m, dtype=float))
+    new_rotation, new_extension = apply_increment(tubes, rotation, extension, np.asarray(rotation_delta_rad, dtype=float),
+                                                  np.asarray(extension_delta_m, dtype=float))
     # lists of Python floats compare as np.array_equal does (NaN unequal, -0.0 == 0.0), in a fraction of its time
     return new_rotation.tolist() != rotation.tolist() or new_extension.tolist() != extension.tolist()
 

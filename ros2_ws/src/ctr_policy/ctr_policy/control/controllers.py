@@ -2,7 +2,7 @@
 
 * ``policy``: the learned DDPG + HER policy (needs a policy file).
 * ``jacobian``: damped least squares on the nominal kinematics (:mod:`ctr_policy.control.jacobian_controller`).
-* ``jacobian-cosserat``: the same on the Cosserat model with nominal parameters (:mod:`ctr_sim.cosserat`;
+* ``jacobian-cosserat``: the same on the Cosserat model with nominal parameters (:mod:`ctr_sim.core.cosserat`;
   the tubes need mechanics): the strongest model-based baseline a user could build.
 * ``fine``: the model-free local-Jacobian controller on its own, from a cold start
   (:mod:`ctr_policy.control.fine_approach`).
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from ctr_policy.control.fine_approach import FineApproach, FineSettings, PolicyWithFineApproach
 from ctr_policy.control.jacobian_controller import JacobianController, JacobianSettings
-from ctr_sim.limits import StepLimits
+from ctr_sim.core.limits import StepLimits
 
 CONTROLLERS = ("policy", "jacobian", "fine", "policy+fine", "jacobian-cosserat")
 NEEDS_POLICY = ("policy", "policy+fine")

@@ -41,9 +41,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ctr_policy.control.jacobian_controller import damped_least_squares, joints_from_observation
-from ctr_sim.limits import StepLimits
-from ctr_sim.kinematics import wrap_angle_rad
+from ctr_policy.control.jacobian_controller import damped_least_squares
+from ctr_sim.core.mdp import joints_from_observation
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.kinematics import wrap_angle_rad
 
 
 @dataclass

@@ -7,7 +7,7 @@ a in [-1, 1]^(2n) (an increment of a * the per-step limit, exactly what the envi
 1. ``e = goal - measured_tip`` (m), shortened to at most ``max_error_step_m`` so that far from the
    goal every step stays where the linearisation holds.
 2. ``J_a = d tip / d q * diag(step limits)``: forward differences of the dominant-stiffness tip of
-   Eq. 11 (:func:`ctr_sim.kinematics.tip_positions`) with the controller's own (nominal) tube set,
+   Eq. 11 (:func:`ctr_sim.core.kinematics.tip_positions`) with the controller's own (nominal) tube set,
    so ``J_a a`` is the tip motion (m) of action ``a``.
 3. Damped least squares, ``a = J_a^T (J_a J_a^T + lambda^2 I)^-1 (gain e)`` plus a null-space
    term ``(I - J_a^# J_a) z`` whose ``z`` moves the extensions away from the constraints of
@@ -30,17 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ctr_sim.limits import StepLimits
-from ctr_sim.kinematics import tip_positions
-from ctr_sim.tubes import TubeSet, resolve_tubes
-
-
-def joints_from_observation(obs: np.ndarray, n_tubes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(alpha_rad, beta_m, tip_m)`` from observations (..., 3n + 3) laid out as Eq. 2 + tip."""
-    obs = np.asarray(obs, dtype=float)
-    trig = obs[..., : 3 * n_tubes].reshape(obs.shape[:-1] + (n_tubes, 3))
-    alpha = np.arctan2(trig[..., 1], trig[..., 0])
-    return alpha, trig[..., 2], obs[..., 3 * n_tubes : 3 * n_tubes + 3]
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.mdp import action_size, joints_from_observation
+from ctr_sim.core.kinematics import tip_positions
+from ctr_sim.core.tubes import TubeSet, resolve_tubes
 
 
 def extension_constraints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
@@ -74,7 +67,7 @@ def tip_jacobian(tubes: TubeSet, alpha_rad: np.ndarray, beta_m: np.ndarray, rota
     """d tip / d q (m per rad or m per m), shape (N, 3, 2n), columns in the order of Eq. 7.
 
     Forward differences of Eq. 11 in float64 (one batched kinematics call of N * 2n samples). With
-    ``cosserat_tracker`` (:class:`ctr_sim.cosserat.CosseratTracker`) the model is the Cosserat one:
+    ``cosserat_tracker`` (:class:`ctr_sim.core.cosserat.CosseratTracker`) the model is the Cosserat one:
     the base solve is warm-started from the tracker's last solution and every shifted solve from the
     base's, so all 2n + 1 tips lie on one branch.
     """
@@ -165,7 +158,7 @@ class JacobianController:
         self.model = model
         self._tracker = None
         if model == "cosserat":  # the strongest model-based baseline: the Cosserat model, nominal parameters
-            from ctr_sim.plants import make_plant
+            from ctr_sim.core.plants import make_plant
 
             self._tracker = make_plant(self.tubes, "cosserat").tracker()
         elif model != "dominant_stiffness":
@@ -187,9 +180,9 @@ class JacobianController:
         # null-space direction z: away from extension constraints closer than the margin
         slack = self._h[None] - beta @ self._g.T  # (N, rows), m
         push = np.maximum(0.0, s.limit_margin_m - slack)  # m of violation of the margin
-        z = np.zeros((len(beta), 2 * self.n_tubes))
+        z = np.zeros((len(beta), action_size(self.n_tubes)))
         z[:, 1::2] = -s.limit_gain * (push @ self._g) / s.limit_margin_m
-        m = 2 * self.n_tubes
+        m = action_size(self.n_tubes)
         active = np.zeros((len(beta), len(self._h)), dtype=bool)  # constraint rows held as equalities
         allowed = np.broadcast_to(np.eye(m), (len(beta), m, m))
         for _ in range(s.projection_passes):

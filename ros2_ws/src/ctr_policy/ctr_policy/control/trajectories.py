@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ctr_sim.frames import BASE_FRAME
-from ctr_sim.tubes import resolve_tubes
+from ctr_sim.core.frames import BASE_FRAME
+from ctr_sim.core.tubes import resolve_tubes
 
 SHAPES = ("circle", "square", "triangle")
 PAPER_PLANE_Z_M = {2: 0.100, 3: 0.125, 4: 0.125}

@@ -18,8 +18,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ctr_sim.kinematics import sample_joints, tip_positions
-from ctr_sim.tubes import TubeSet, resolve_tubes
+from ctr_sim.core.kinematics import sample_joints, tip_positions
+from ctr_sim.core.tubes import TubeSet, resolve_tubes
 
 DEFAULT_SAMPLES = 200_000
 DEFAULT_SEED = 7_000_001

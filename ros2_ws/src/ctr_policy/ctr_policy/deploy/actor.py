@@ -47,7 +47,7 @@ class Actor(nn.Module):
 def extension_window_coordinates(beta_m: torch.Tensor, lengths_m: torch.Tensor) -> torch.Tensor:
     """Each extension's place in its feasible window (Eqs. 4 and 5), mapped to [-1, 1].
 
-    The windows are those of :func:`ctr_sim.kinematics.project_extensions`: beta_n in
+    The windows are those of :func:`ctr_sim.core.kinematics.project_extensions`: beta_n in
     [-L_n, 0]; beta_i in [beta_{i+1} - (L_i - L_{i+1}), beta_{i+1}] for i < n. -1 is the lower
     end (tube i retracted as far as the constraints allow), +1 the upper end. A window of zero
     width (two tubes of equal length) gives 0.

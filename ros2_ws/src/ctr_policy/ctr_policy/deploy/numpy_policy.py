@@ -245,7 +245,7 @@ class NumpyPolicy:
     def act_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray, tip_m: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
         """:meth:`act_one` on joints (rad, m; (n,) each, innermost first), tip and goal (m): the Eq. 2
         observation (cos a_i, sin a_i, beta_i per tube, then the tip) is written in place, with the
-        same float32 rounding as :func:`ctr_sim.env.joint_observation`."""
+        same float32 rounding as :func:`ctr_sim.envs.env.joint_observation`."""
         obs = self._obs32
         k = 3 * self.n_tubes
         np.cos(rotation_rad, out=self._trig)

@@ -36,6 +36,6 @@ def default_policy_path(n_tubes: int) -> Path:
 
 def default_policy_for(tubes_spec: str) -> Path:
     """The shipped policy for a tube-set spec (preset name or YAML path), by its number of tubes."""
-    from ctr_sim.tubes import resolve_tubes
+    from ctr_sim.core.tubes import resolve_tubes
 
     return default_policy_path(resolve_tubes(tubes_spec).n_tubes)

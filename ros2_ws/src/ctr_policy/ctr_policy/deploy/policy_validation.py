@@ -24,7 +24,7 @@ MIN_TOLERANCE_M = 1e-6
 MAX_TOLERANCE_M = 0.02
 MAX_PATH_POSES = 10_000
 ECHO_CHARS = 64
-from ctr_sim.frames import BASE_FRAME  # noqa: E402
+from ctr_sim.core.frames import BASE_FRAME  # noqa: E402
 ACCEPTED_FRAMES = (BASE_FRAME, "")
 
 

@@ -14,12 +14,12 @@ import numpy as np
 from ctr_policy.control.controllers import CONTROLLERS, DEFAULT_CONTROLLER, NEEDS_POLICY, make_controller
 from ctr_policy.evaluation.goal_sampling import GOAL_SAMPLERS
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
-from ctr_sim.plants import PLANTS, manufactured_tubes, with_preset_mechanics
+from ctr_sim.core.plants import PLANTS, manufactured_tubes, with_preset_mechanics
 
 
 def main(argv=None) -> int:
-    from ctr_sim.limits import StepLimits
-    from ctr_sim.tubes import TubeSetError, resolve_tubes, tubes_from_dict
+    from ctr_sim.core.limits import StepLimits
+    from ctr_sim.core.tubes import TubeSetError, resolve_tubes, tubes_from_dict
 
     parser = argparse.ArgumentParser(description="Evaluate a controller (a saved policy by default) on held-out goals; prints one JSON object last.")
     parser.add_argument("--policy", default="", help="policy file (.pt) written by python -m ctr_policy.train (needed for --controller policy and policy+fine)")

@@ -4,7 +4,7 @@
   environment, training and sim_node's ``sample_goal`` use by default. Its goals crowd near the
   insertion axis and the base, where many joint values map to nearby tips.
 * ``workspace``: goals spread evenly over the reachable volume, by inverse-density resampling on
-  a voxel histogram (:mod:`ctr_sim.goal_sampling`, the one home of the method, which training's
+  a voxel histogram (:mod:`ctr_sim.core.goal_sampling`, the one home of the method, which training's
   ``--workspace-goal-fraction`` uses too). ``tests`` check that the voxel occupancy of workspace
   goals is flat.
 """
@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ctr_sim.goal_sampling import DEFAULT_MIN_COUNT, DEFAULT_POOL_SIZE, DEFAULT_VOXEL_M, voxel_ids, workspace_uniform_goals
-from ctr_sim.kinematics import sample_joints, tip_positions
-from ctr_sim.tubes import resolve_tubes
+from ctr_sim.core.goal_sampling import DEFAULT_MIN_COUNT, DEFAULT_POOL_SIZE, DEFAULT_VOXEL_M, voxel_ids, workspace_uniform_goals
+from ctr_sim.core.kinematics import sample_joints, tip_positions
+from ctr_sim.core.tubes import resolve_tubes
 
 __all__ = ["DEFAULT_MIN_COUNT", "DEFAULT_POOL_SIZE", "DEFAULT_VOXEL_M", "GOAL_SAMPLERS", "sample_goals", "voxel_ids",
            "workspace_uniform_goals"]

@@ -67,8 +67,8 @@ def rungs(manufacturing_error: float = 0.05) -> dict[str, Rung]:
 
 def rung_plant_tubes(rung: Rung, nominal, plant_seed: int):
     """The tube set of the rung's plant."""
-    from ctr_sim.plants import manufactured_tubes, with_preset_mechanics
-    from ctr_sim.tubes import scaled_tubes
+    from ctr_sim.core.plants import manufactured_tubes, with_preset_mechanics
+    from ctr_sim.core.tubes import scaled_tubes
 
     tubes = with_preset_mechanics(nominal)
     if rung.curvature_scale != 1.0:
@@ -80,8 +80,8 @@ def rung_plant_tubes(rung: Rung, nominal, plant_seed: int):
 
 def model_gap_mm(rung: Rung, nominal, plant_seed: int, samples: int, seed: int) -> dict:
     """Tip distance (mm) of the rung's plant to the nominal dominant-stiffness model at the same joints."""
-    from ctr_sim.kinematics import sample_joints, tip_positions
-    from ctr_sim.plants import make_plant
+    from ctr_sim.core.kinematics import sample_joints, tip_positions
+    from ctr_sim.core.plants import make_plant
 
     plant_tubes = rung_plant_tubes(rung, nominal, plant_seed)
     alpha, beta = sample_joints(plant_tubes, np.random.default_rng([seed, 31]), samples)
@@ -110,15 +110,15 @@ def evaluate_command(rung: Rung, tubes_spec: str, policy: str, controller: str, 
     if rung.command_delay_steps:
         parts.append(f"--command-delay-steps {rung.command_delay_steps}")
     if rung.curvature_scale != 1.0:
-        parts.append(f"(tubes: curvature x{rung.curvature_scale:g}, ctr_sim.tubes.scaled_tubes)")
+        parts.append(f"(tubes: curvature x{rung.curvature_scale:g}, ctr_sim.core.tubes.scaled_tubes)")
     return " ".join(parts)
 
 
 def run_rung(rung: Rung, nominal, policy, controller_name: str, goals: int, seed: int, plant_seed: int, goal_sampler: str) -> dict:
     from ctr_policy.control.controllers import make_controller
     from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
-    from ctr_sim.limits import StepLimits
-    from ctr_sim.plants import with_preset_mechanics
+    from ctr_sim.core.limits import StepLimits
+    from ctr_sim.core.plants import with_preset_mechanics
 
     limits = StepLimits.preset(limits_name(policy))
     controller = make_controller(controller_name, with_preset_mechanics(nominal), limits, policy)
@@ -196,7 +196,7 @@ def main(argv=None) -> int:
 
     from ctr_policy.deploy.policy_io import load_policy
     from ctr_policy.deploy.policy_paths import default_policy_for
-    from ctr_sim.tubes import resolve_tubes
+    from ctr_sim.core.tubes import resolve_tubes
 
     nominal = resolve_tubes(args.tubes)
     policy_path = args.policy or str(default_policy_for(args.tubes))

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from ctr_policy.evaluation.goal_sampling import GOAL_SAMPLERS
 from ctr_policy.evaluation.rollout import Disturbance, StopRule, evaluate_actions
-from ctr_sim.tubes import TubeSet, resolve_tubes, scaled_tubes
+from ctr_sim.core.tubes import TubeSet, resolve_tubes, scaled_tubes
 
 
 def robustness_cases(tubes: TubeSet, curvature_scales, one_tube_scales, length_offsets_mm, noise_mm, delays, drop_rates) -> list[dict]:
@@ -97,8 +97,8 @@ def main(argv=None) -> int:
     from ctr_policy.control.controllers import CONTROLLERS, NEEDS_POLICY, make_controller
     from ctr_policy.deploy.policy_io import PolicyFileError, load_policy
     from ctr_policy.deploy.policy_paths import default_policy_for
-    from ctr_sim.limits import StepLimits
-    from ctr_sim.tubes import TubeSetError, tubes_from_dict
+    from ctr_sim.core.limits import StepLimits
+    from ctr_sim.core.tubes import TubeSetError, tubes_from_dict
 
     parser = argparse.ArgumentParser(description="Robustness table: controllers with the nominal model on perturbed plants.")
     parser.add_argument("--tubes", default="paper3", help="nominal tube set (preset or YAML)")

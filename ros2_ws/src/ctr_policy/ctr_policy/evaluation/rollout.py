@@ -22,8 +22,8 @@ import numpy as np
 
 from ctr_policy.control.controllers import as_controller
 from ctr_policy.evaluation.goal_sampling import sample_goals
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.mdp import goal_errors_m
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_sim.core.mdp import goal_errors_m
 
 
 def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: int | None, goal_sampler: str = "joint",
@@ -33,9 +33,9 @@ def held_out_env(tubes, goals: int, seed: int, step_preset: str, episode_steps: 
     ``goal_sampler="joint"`` keeps the env's own joint-uniform goals; ``"workspace"`` replaces them
     with goals uniform over the reachable volume (:mod:`ctr_policy.evaluation.goal_sampling`) drawn from a
     generator of their own, so the start joints are the same for both samplers. ``plant`` is the
-    robot's kinematic model (:mod:`ctr_sim.plants`); goals are tips of that plant, so every goal is
+    robot's kinematic model (:mod:`ctr_sim.core.plants`); goals are tips of that plant, so every goal is
     reachable by the robot being scored (workspace goals on the Cosserat plant: the rejection sampler
-    of :mod:`ctr_sim.goal_sampling` on the plant's own tips).
+    of :mod:`ctr_sim.core.goal_sampling` on the plant's own tips).
     """
     env = BatchedCtrReach(tubes, num_envs=goals, step_preset=step_preset, max_episode_steps=episode_steps, seed=seed, full_reset=True,
                           plant=plant)
@@ -51,7 +51,7 @@ def _held_out_goals(goal_sampler: str, tubes, goals: int, seed: int, plant: str 
     process (the workspace sampler's pool costs seconds, and every evaluation builds two envs per controller)."""
     tips_fn = None
     if plant != "dominant_stiffness":
-        from ctr_sim.plants import make_plant
+        from ctr_sim.core.plants import make_plant
 
         tips_fn = make_plant(tubes, plant).tip_positions
     return sample_goals(goal_sampler, tubes, goals, np.random.default_rng([seed, 2]), tips_fn=tips_fn)

@@ -1,7 +1,7 @@
 """Offline (ROS-free) trajectory following: Table 3 / Fig. 7 figures from a policy and the simulator.
 
 Runs the same schedule as policy_node's ``follow_path`` (:class:`ctr_policy.control.controller.PathFollower`)
-on :class:`ctr_sim.env.BatchedCtrReach`, starting from sim_node's default joints (all rotations
+on :class:`ctr_sim.envs.env.BatchedCtrReach`, starting from sim_node's default joints (all rotations
 0, every tube half extended), one shape after another (each from that start). Prints a table of
 the per-waypoint tracking errors (mean and std in mm, as Table 3), writes a Fig. 7-style PNG per
 shape and a markdown table (waypoints reached within ``--tolerance-mm``, the error settled on the
@@ -26,8 +26,8 @@ import numpy as np
 
 from ctr_policy.control.controller import PathFollower
 from ctr_policy.control.trajectories import DEFAULT_POINTS, SHAPES, distance_to_path_m, plot_tracking, shape_waypoints, tracking_stats_mm
-from ctr_sim.command_validation import default_initial_joints
-from ctr_sim.env import BatchedCtrReach
+from ctr_sim.driver.command_validation import default_initial_joints
+from ctr_sim.envs.env import BatchedCtrReach
 
 
 def track_offline(policy, tubes, waypoints_m: np.ndarray, tolerance_m: float = 1e-3, steps_per_waypoint: int = 10,
@@ -96,7 +96,7 @@ def markdown_table(rows: list[dict], title: str) -> str:
 def main(argv=None) -> int:
     from ctr_policy.deploy.policy_io import PolicyFileError, load_policy
     from ctr_policy.deploy.policy_paths import default_policy_for
-    from ctr_sim.tubes import TubeSetError, resolve_tubes, tubes_from_dict
+    from ctr_sim.core.tubes import TubeSetError, resolve_tubes, tubes_from_dict
 
     parser = argparse.ArgumentParser(description="Follow circle, square and triangle offline; Table 3-like errors and Fig. 7-like plots.")
     parser.add_argument("--policy", default="", help="policy file (default: the shipped policy for --tubes)")
@@ -127,7 +127,7 @@ def main(argv=None) -> int:
         print(f"error: --tubes differs from the tube set the policy was trained on ({path})", file=sys.stderr)
         return 2
     from ctr_policy.control.controllers import make_controller
-    from ctr_sim.limits import StepLimits
+    from ctr_sim.core.limits import StepLimits
 
     controller = make_controller(args.controller, tubes, StepLimits.preset((policy.env or {}).get("step_preset", "release")), policy)
     label = (args.tubes or f"paper{tubes.n_tubes}") + ("" if args.controller == "policy" else "_" + args.controller.replace("+", "_"))

@@ -20,7 +20,7 @@ CACHE_VERSION = 1
 def _load(policy_path: Path):
     from ctr_policy.deploy.numpy_policy import NumpyPolicy
     from ctr_policy.deploy.policy_io import load_policy
-    from ctr_sim.tubes import tubes_from_dict
+    from ctr_sim.core.tubes import tubes_from_dict
 
     policy = load_policy(policy_path)
     return NumpyPolicy.from_policy(policy), tubes_from_dict(policy.tubes, source=str(policy_path))
@@ -138,8 +138,8 @@ def evaluate_baselines(out_cache: Path, tube_sets, tolerances_mm, goals: int, se
     from ctr_policy.control.jacobian_controller import JacobianController
     from ctr_policy.deploy.policy_paths import default_policy_for
     from ctr_policy.learning.checkpoint_io import sha256_of
-    from ctr_sim.limits import StepLimits
-    from ctr_sim.tubes import resolve_tubes
+    from ctr_sim.core.limits import StepLimits
+    from ctr_sim.core.tubes import resolve_tubes
 
     paths = {name: default_policy_for(name) for name in tube_sets}
     settings = {"version": CACHE_VERSION, "tolerances_mm": [float(t) for t in tolerances_mm], "goals": int(goals), "seed": int(seed),

@@ -118,8 +118,8 @@ def fig3_goal_sampling(out: Path, tube_sets=("paper2", "paper3", "paper4"), coun
 
 
 def fig4_workspace(out: Path, tube_sets=("paper2", "paper3", "paper4"), seed: int = 4) -> list[Path]:
-    from ctr_sim.kinematics import backbone_points, sample_joints, tip_positions
-    from ctr_sim.tubes import resolve_tubes
+    from ctr_sim.core.kinematics import backbone_points, sample_joints, tip_positions
+    from ctr_sim.core.tubes import resolve_tubes
 
     plt = _plt()
     fig, axes = plt.subplots(1, len(tube_sets), figsize=(5 * len(tube_sets), 5), squeeze=False)

@@ -99,7 +99,7 @@ def _main(argv=None) -> int:
         return _fail("--goals must be >= 1 and --tolerance-mm > 0")
 
     from ctr_policy.fitting.tube_check import check_tubes
-    from ctr_sim.tubes import TubeSetError
+    from ctr_sim.core.tubes import TubeSetError
 
     tubes_file = Path(args.tubes).resolve()
     try:
@@ -181,7 +181,7 @@ def evaluate_all(policy_path: Path, tubes, goals: int, seed: int, tolerance_m: f
     from ctr_policy.control.controllers import make_controller
     from ctr_policy.deploy.policy_io import load_policy
     from ctr_policy.evaluation.rollout import evaluate_actions
-    from ctr_sim.limits import StepLimits
+    from ctr_sim.core.limits import StepLimits
 
     policy = load_policy(str(policy_path))
     env = policy.env or {}

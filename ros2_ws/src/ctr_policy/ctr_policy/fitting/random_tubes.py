@@ -5,7 +5,7 @@
 Each set has 2-4 tubes (drawn), fully curved (as Table 1), curvatures uniform in 2-20 1/m and lengths
 in 20-200 mm. Feasible by construction: the lengths fall from the innermost tube outwards with at
 least ``MIN_GAP_M`` (10 mm) between neighbours, so every tube's extension window (Eqs. 4-5) is at
-least 10 mm wide and :func:`ctr_sim.tubes.validate_tubes` accepts the set; the innermost tube is
+least 10 mm wide and :func:`ctr_sim.core.tubes.validate_tubes` accepts the set; the innermost tube is
 drawn first from the range that leaves room for the others. Values are rounded to 0.1 mm and
 0.01 1/m, so that the YAML file is the set exactly. The same seed gives the same set.
 """

@@ -4,7 +4,7 @@
 # One entry per pre-curved super-elastic tube, the INNERMOST tube first (tube 1), the outermost last.
 # Units are SI: metres and 1/m. Each tube is straight for straight_length_m from its base, then curved
 # with the constant pre-curvature curvature_per_m up to its tip (the dominant-stiffness kinematics of
-# Iyengar et al. 2020, Eqs. 1-11; ctr_sim.kinematics).
+# Iyengar et al. 2020, Eqs. 1-11; ctr_sim.core.kinematics).
 #
 # Rules the check enforces (it names the field that breaks one):
 #   - 1 to 10 tubes (the measured recipes cover 2, 3 and 4; other counts use the nearest one);

@@ -1,6 +1,6 @@
 """The tube check of ``python -m ctr_policy.fit``: a user's tube file, read and judged before training.
 
-Errors (the file does not load, or :func:`ctr_sim.tubes.validate_tubes` refuses it) end the command
+Errors (the file does not load, or :func:`ctr_sim.core.tubes.validate_tubes` refuses it) end the command
 with the message naming the field; warnings say where learning is known to be harder and go on.
 """
 
@@ -20,7 +20,7 @@ MIN_LENGTH_GAP_M = 0.005
 class TubeCheck:
     """What the check found: the tube set, its warnings, and a few facts for the report."""
 
-    tubes: object  # ctr_sim.tubes.TubeSet
+    tubes: object  # ctr_sim.core.tubes.TubeSet
     warnings: list[str] = field(default_factory=list)
     workspace_extent_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
@@ -37,9 +37,9 @@ class TubeCheck:
 
 
 def check_tubes(path: str | Path) -> TubeCheck:
-    """Load and check the tube file ``path``; raises :class:`ctr_sim.tubes.TubeSetError` naming the field."""
-    from ctr_sim.kinematics import sample_joints, tip_positions
-    from ctr_sim.tubes import TubeSetError, load_tubes_yaml
+    """Load and check the tube file ``path``; raises :class:`ctr_sim.core.tubes.TubeSetError` naming the field."""
+    from ctr_sim.core.kinematics import sample_joints, tip_positions
+    from ctr_sim.core.tubes import TubeSetError, load_tubes_yaml
 
     path = Path(path)
     if not path.is_file():

@@ -61,13 +61,13 @@ class TrainConfig:
     tolerance_final_mm: float = _f(1.0, "training goal tolerance at the end of the decay (mm)")
     tolerance_decay_steps: int = _f(0, "environment steps over which the tolerance decays (0 = tolerance_decay_fraction x total_steps, so the curriculum follows the run's budget; the shipped policies used 300000 of 500000)")
     tolerance_decay_fraction: float = _f(0.6, "with tolerance_decay_steps 0: the fraction of total_steps over which the tolerance decays")
-    workspace_goal_fraction: float = _f(0.0, "share of the training episodes' goals drawn uniform over the reachable volume (ctr_sim.goal_sampling) instead of joint-uniform as the paper (0 = the paper's; addition to the paper, for #10's workspace goals)")
-    dr_curvature_scale: float = _f(0.0, "domain randomisation: each training episode batch multiplies every tube's curvature by its own U[1 - s, 1 + s] draw, s in [0, 1) (0 = off; addition to the paper, ctr_sim.randomization)")
+    workspace_goal_fraction: float = _f(0.0, "share of the training episodes' goals drawn uniform over the reachable volume (ctr_sim.core.goal_sampling) instead of joint-uniform as the paper (0 = the paper's; addition to the paper, for #10's workspace goals)")
+    dr_curvature_scale: float = _f(0.0, "domain randomisation: each training episode batch multiplies every tube's curvature by its own U[1 - s, 1 + s] draw, s in [0, 1) (0 = off; addition to the paper, ctr_sim.envs.randomization)")
     dr_length_offset_mm: float = _f(0.0, "domain randomisation: every tube's length plus its own U[-d, d] draw per episode batch (mm; 0 = off; at most half the smallest length gap or curved length of the tubes)")
     dr_tip_noise_mm: float = _f(0.0, "domain randomisation: std of Gaussian noise per axis on the tip in the policy's observation; rewards and HER goals stay on the true tip (mm; 0 = off)")
     dr_command_delay_steps: int = _f(0, "domain randomisation: each episode batch's commands reach the robot k steps late, k drawn from 0..this (steps; 0 = off; less than the episode length)")
-    plant: str = _f("dominant_stiffness", "the simulated robot's kinematic model: dominant_stiffness (the paper's) or cosserat (torsionally compliant; needs tube mechanics, ctr_sim.cosserat); training and its evaluations use it")
-    dr_manufacturing_error: float = _f(0.0, "domain randomisation on the cosserat plant: each episode batch's robot has every tube's diameters, E, G and curvature times its own U[1 - f, 1 + f] draw (0 = off; ctr_sim.plants.manufactured_tubes)")
+    plant: str = _f("dominant_stiffness", "the simulated robot's kinematic model: dominant_stiffness (the paper's) or cosserat (torsionally compliant; needs tube mechanics, ctr_sim.core.cosserat); training and its evaluations use it")
+    dr_manufacturing_error: float = _f(0.0, "domain randomisation on the cosserat plant: each episode batch's robot has every tube's diameters, E, G and curvature times its own U[1 - f, 1 + f] draw (0 = off; ctr_sim.core.plants.manufactured_tubes)")
     eval_interval: int = _f(25_000, "environment steps between evaluations")
     eval_goals: int = _f(500, "held-out evaluation goals")
     eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
@@ -97,8 +97,8 @@ class TrainConfig:
         return 1.0 + progress * (self.lr_final_scale - 1.0)
 
     def domain_randomization(self):
-        """The ``dr_*`` options as a :class:`ctr_sim.randomization.DomainRandomization` (SI units)."""
-        from ctr_sim.randomization import DomainRandomization
+        """The ``dr_*`` options as a :class:`ctr_sim.envs.randomization.DomainRandomization` (SI units)."""
+        from ctr_sim.envs.randomization import DomainRandomization
 
         return DomainRandomization(curvature_scale_range=self.dr_curvature_scale, length_offset_m=self.dr_length_offset_mm * 1e-3,
                                    tip_noise_m=self.dr_tip_noise_mm * 1e-3, command_delay_steps=self.dr_command_delay_steps,
@@ -170,8 +170,8 @@ def field_range(name: str) -> tuple[float | None, float | None, bool, bool] | No
 def field_problems(config: TrainConfig) -> dict[str, str]:
     """Every invalid field of ``config``: ``{field name: "must be ..., got ..."}`` (empty when it is valid)."""
     from ctr_policy.learning.noise import NOISE_TYPES
-    from ctr_sim.goal_tolerance import SCHEDULE_KINDS
-    from ctr_sim.limits import STEP_PRESETS_M
+    from ctr_policy.learning.goal_tolerance import SCHEDULE_KINDS
+    from ctr_sim.core.limits import STEP_PRESETS_M
 
     c, problems = config, {}
     for name, choices in (("noise_type", NOISE_TYPES), ("tolerance_schedule", SCHEDULE_KINDS), ("step_preset", tuple(STEP_PRESETS_M)),
@@ -199,7 +199,7 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
     if not widths or min(widths) < 1:
         problems["hidden_sizes"] = f"must be comma-separated positive widths like '128,128,128', got {c.hidden_sizes!r}"
     if isinstance(c.tubes, str) and c.tubes:
-        from ctr_sim.tubes import resolve_tubes
+        from ctr_sim.core.tubes import resolve_tubes
 
         try:
             tubes = resolve_tubes(c.tubes)
@@ -213,9 +213,9 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
 
 
 def _randomization_problems(c: TrainConfig, tubes, problems: dict[str, str]) -> None:
-    """The ``dr_*`` rules that depend on the tube set and the episode length (ctr_sim.randomization's)."""
-    from ctr_sim.limits import DEFAULT_EPISODE_STEPS
-    from ctr_sim.randomization import max_length_offset_m
+    """The ``dr_*`` rules that depend on the tube set and the episode length (ctr_sim.envs.randomization's)."""
+    from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS
+    from ctr_sim.envs.randomization import max_length_offset_m
 
     bound_mm = max_length_offset_m(tubes) * 1e3
     if "dr_length_offset_mm" not in problems and c.dr_length_offset_mm > bound_mm:

@@ -4,7 +4,7 @@ Episodes are stored whole, in arrays indexed ``[episode, t]``. :meth:`HerReplayB
 draws transitions uniformly and, with probability ``future_p = 1 - 1 / (1 + k)`` (k = 4 in the
 paper, Table 2 "Future sampled goals"), replaces the desired goal by an achieved goal from later
 in the same episode ("future" strategy). Rewards are recomputed for the whole batch in one call
-of the pure reward function (Eq. 9, :func:`ctr_sim.mdp.sparse_reward`, at the tolerance the caller
+of the pure reward function (Eq. 9, :func:`ctr_sim.core.mdp.sparse_reward`, at the tolerance the caller
 passes: the curriculum's current one), so relabelled and original transitions share Eq. 9 exactly.
 Episodes end by time limit only, so every transition bootstraps (no done flag is stored).
 """
@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from ctr_sim.mdp import sparse_reward
+from ctr_sim.core.mdp import sparse_reward
 
 
 @dataclass

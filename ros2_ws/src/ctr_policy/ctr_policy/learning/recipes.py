@@ -69,7 +69,7 @@ def resolve_recipe(name: str, tubes: str) -> tuple[str, dict, str]:
         raise ValueError(f"--recipe: must be one of {', '.join(RECIPE_CHOICES)}, got {name!r}")
     if name != AUTO:
         return name, dict(RECIPES[name]), f"recipe {name} (given): {RECIPE_NOTES[name]}"
-    from ctr_sim.tubes import resolve_tubes
+    from ctr_sim.core.tubes import resolve_tubes
 
     try:
         n_tubes = resolve_tubes(tubes).n_tubes

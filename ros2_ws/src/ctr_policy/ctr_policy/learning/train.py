@@ -43,11 +43,11 @@ from ctr_policy.learning.her_buffer import HerReplayBuffer
 from ctr_policy.learning.tb_log import ScalarLog
 from ctr_policy.learning.noise import AdaptiveParameterNoise, NoiseSettings, make_action_noise
 from ctr_policy.deploy.policy_io import policy_payload, save_policy
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.goal_tolerance import GoalToleranceSchedule
-from ctr_sim.limits import StepLimits
-from ctr_sim.randomization import RandomizedCtrReach
-from ctr_sim.tubes import TubeSet
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_policy.learning.goal_tolerance import GoalToleranceSchedule
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.envs.randomization import RandomizedCtrReach
+from ctr_sim.core.tubes import TubeSet
 
 CSV_FIELDS = [
     "env_steps", "episodes", "updates", "wall_s", "train_tolerance_mm", "train_success_rate",
@@ -61,10 +61,10 @@ CSV_FIELDS = [
 class TrainingEnv(Protocol):
     """What :class:`Trainer` trains on: ``num_envs`` robots whose episodes start and end in lock step.
 
-    :class:`ctr_sim.env.BatchedCtrReach` (simulated; :class:`ctr_sim.randomization.RandomizedCtrReach`
+    :class:`ctr_sim.envs.env.BatchedCtrReach` (simulated; :class:`ctr_sim.envs.randomization.RandomizedCtrReach`
     with domain randomisation) and
     :class:`ctr_policy.nodes.trainer_node.GraphEnv` (one robot over the ROS graph) implement it.
-    Observations are the Dict of :mod:`ctr_sim.env` (Eq. 2 + tip, achieved and desired goal, m).
+    Observations are the Dict of :mod:`ctr_sim.envs.env` (Eq. 2 + tip, achieved and desired goal, m).
     """
 
     tubes: TubeSet
@@ -89,7 +89,7 @@ class TrainingEnv(Protocol):
 
 def simulated_env(c: TrainConfig) -> BatchedCtrReach:
     """The simulated :class:`TrainingEnv` of ``c``: the batched simulator, or with any ``dr_*`` option on,
-    :class:`ctr_sim.randomization.RandomizedCtrReach` (a new perturbed plant every episode batch)."""
+    :class:`ctr_sim.envs.randomization.RandomizedCtrReach` (a new perturbed plant every episode batch)."""
     kwargs = {"num_envs": c.num_envs, "step_preset": c.step_preset, "max_episode_steps": c.episode_steps or None, "seed": c.seed,
               "workspace_goal_fraction": c.workspace_goal_fraction}
     if c.plant != "dominant_stiffness":

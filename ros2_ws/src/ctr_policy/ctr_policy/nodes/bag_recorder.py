@@ -267,11 +267,11 @@ class RecorderNode(Node):
 
 
 def main(args=None) -> None:
-    from ctr_sim.node_help import exit_if_help
+    from ctr_sim.ros_common.node_help import exit_if_help
 
     exit_if_help("recorder_node", __doc__, [("output", "", "bag folder or .mcap file; empty = bags/recording_<time>"),
                  ("topics", ["/joint_states", "/tip_pose"], "topics to record"), ("flush_interval_s", 1.0, "seconds between flushes")], args)
-    from ctr_sim.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
 
     apply_local_discovery_default()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

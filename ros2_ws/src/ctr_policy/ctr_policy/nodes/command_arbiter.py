@@ -11,14 +11,14 @@ ago may still be missed.
 
 from __future__ import annotations
 
-from ctr_sim import graph_checks
-from ctr_sim.graph_checks import UNKNOWN_NODE, publisher_name  # noqa: F401 - the names of publishers, re-exported
+from ctr_sim.ros_common import graph_checks
+from ctr_sim.ros_common.graph_checks import UNKNOWN_NODE, publisher_name  # noqa: F401 - the names of publishers, re-exported
 
 COMMAND_TOPIC = "joint_delta"
 
 
 def other_publishers(node, topic: str = COMMAND_TOPIC) -> list[str]:
-    """The other publishers of ``topic`` (:func:`ctr_sim.graph_checks.other_publishers`, the one home of the graph query)."""
+    """The other publishers of ``topic`` (:func:`ctr_sim.ros_common.graph_checks.other_publishers`, the one home of the graph query)."""
     return graph_checks.other_publishers(node, topic)
 
 

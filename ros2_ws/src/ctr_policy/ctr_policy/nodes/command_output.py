@@ -6,7 +6,7 @@
         (``tube_<i>_rotation`` rad, ``tube_<i>_extension`` m), the state the command was computed
         from plus its increment (rotation wrapped to (-pi, pi]): topic_based_ros2_control's command
         topic, so policy_node can drive a robot behind a ros2_control hardware interface (or sim_node,
-        which takes both; :mod:`ctr_sim.joint_commands`). The increments are within the step limits,
+        which takes both; :mod:`ctr_sim.driver.joint_commands`). The increments are within the step limits,
         so a driver that limits per step moves exactly as with JointDelta.
 Each message is stamped with the node clock. The one-controller-at-a-time check
 (:mod:`ctr_policy.nodes.command_arbiter`) watches the topic in use.
@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from rclpy.qos import QoSProfile
 
-from ctr_sim.joint_commands import command_positions
-from ctr_sim.node_parameters import NodeParameter
-from ctr_sim.ros_conversions import joint_names
+from ctr_sim.driver.joint_commands import command_positions
+from ctr_sim.ros_common.node_parameters import NodeParameter
+from ctr_sim.ros_common.ros_conversions import joint_names
 
 INTERFACES = ("joint_delta", "joint_commands")
 PARAMETER = NodeParameter("joint_delta", "where commands go: joint_delta (ctr_interfaces/JointDelta increments) or joint_commands "

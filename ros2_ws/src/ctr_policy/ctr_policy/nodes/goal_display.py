@@ -5,7 +5,7 @@ All three are transient local (a display or recorder that starts later still get
 input holds now: the goal of ``reach_goal`` / ``goal`` / ``goal_pose`` / ``clicked_point``, or the
 current waypoint of a path (republished when the follower advances); ``current_path``
 (nav_msgs/Path) the active path; ``goal_markers`` both as markers
-(:func:`ctr_sim.visualization.goal_markers`: a green sphere and a green line).
+(:func:`ctr_sim.ros_common.visualization.goal_markers`: a green sphere and a green line).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from ctr_sim.ros_conversions import BASE_FRAME, path_msg, point_msg
+from ctr_sim.ros_common.ros_conversions import BASE_FRAME, path_msg, point_msg
 
 
 class GoalDisplay:
@@ -33,7 +33,7 @@ class GoalDisplay:
 
     def show(self, goal_m, path_m: np.ndarray | None | bool = False) -> None:
         """Publish ``goal_m`` (m); ``path_m`` a new path (k, 3), None for none, False to keep the current one."""
-        from ctr_sim.visualization import goal_markers
+        from ctr_sim.ros_common.visualization import goal_markers
 
         stamp = self.node.get_clock().now().to_msg()
         if path_m is not False:

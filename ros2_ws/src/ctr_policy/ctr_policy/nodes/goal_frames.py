@@ -4,7 +4,7 @@ policy_node takes goals (``goal``, ``goal_pose``, ``clicked_point``, ``path``, t
 frame with a transform to its base frame ``<frame_prefix>ctr_base`` on ``/tf`` / ``/tf_static``
 (e.g. ``world``, another robot's frames, the goal plane below). Each point is transformed at its
 message's stamp (a pose's own header, else the path's; stamp 0 = the latest transform), as
-``tf2_ros.Buffer.transform`` does; :class:`ctr_sim.tf_buffer.TransformBuffer` is the lookup
+``tf2_ros.Buffer.transform`` does; :class:`ctr_sim.ros_common.tf_buffer.TransformBuffer` is the lookup
 (tf2_ros has no wheel here). Without a transform the goal is refused with the field and the reason,
 e.g. ``goal.header.frame_id: no transform from 'map' to 'robot1/ctr_base': frame 'map' is unknown
 (frames heard: ...)``. An empty frame_id means the base frame.
@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ctr_sim.frames import BASE_FRAME, GOAL_PLANE_FRAME, frame_prefix_problem, prefixed
-from ctr_sim.node_parameters import NodeParameter
-from ctr_sim.tf_buffer import TfListener, TransformBuffer, TransformError, short_name
+from ctr_sim.core.frames import BASE_FRAME, GOAL_PLANE_FRAME, frame_prefix_problem, prefixed
+from ctr_sim.ros_common.node_parameters import NodeParameter
+from ctr_sim.ros_common.tf_buffer import TfListener, TransformBuffer, TransformError, short_name
 
 DEFAULT_GOAL_PLANE_Z_M = 0.07
 

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from ctr_sim.frames import BASE_FRAME
+from ctr_sim.core.frames import BASE_FRAME
 
 
 ROS_ARGS: list[str] = []  # rclpy arguments of the command line (``ctr ... --ros-args -r __ns:=/robot1``): its nodes' remaps
@@ -105,7 +105,7 @@ class GraphClient:
                frame_id: str = ""):
         """follow_path action through ``points_m`` (k, 3) in ``frame_id`` (empty: the robot's base frame)."""
         from ctr_interfaces.action import FollowPath
-        from ctr_sim.ros_conversions import path_msg
+        from ctr_sim.ros_common.ros_conversions import path_msg
 
         goal = FollowPath.Goal()
         goal.path = path_msg(self.node.get_clock().now().to_msg(), np.asarray(points_m, dtype=float), frame_id)
@@ -191,7 +191,7 @@ def publish_path(points_m) -> int:
     from nav_msgs.msg import Path
     from rclpy.qos import QoSProfile
 
-    from ctr_sim.ros_conversions import path_msg
+    from ctr_sim.ros_common.ros_conversions import path_msg
 
     client = GraphClient("ctr_path_publisher")
     try:

@@ -1,4 +1,4 @@
-"""policy_node's status on ``/diagnostics`` (:mod:`ctr_sim.diagnostics`).
+"""policy_node's status on ``/diagnostics`` (:mod:`ctr_sim.ros_common.diagnostics`).
 
 Values: ``controller``, ``policy_file``, ``command_interface``, ``control_rate_hz`` (the cap) and
 ``commands_per_s`` (achieved in the last second), ``task`` (idle / reach / path), ``state_age_s``
@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 
-from ctr_sim.diagnostics import OK, WARN, CounterDelta, NodeDiagnostics, RateMeter
+from ctr_sim.ros_common.diagnostics import OK, WARN, CounterDelta, NodeDiagnostics, RateMeter
 
 MISSED_RATE_FRACTION = 0.5
 

@@ -58,10 +58,10 @@ returns the stored result in the same executor pass. So no coroutine waits while
 rclpy's tasks that await a future are resumed on every ``spin_once`` (ros2/rclpy#1405), which under
 the EventsExecutor was a busy loop costing a whole core. The goal's status is therefore ACCEPTED
 while it runs (feedback is published as usual) and becomes EXECUTING and final in one step.
-Which one is the ``executor`` parameter (:mod:`ctr_sim.executors`): rclpy's Python
+Which one is the ``executor`` parameter (:mod:`ctr_sim.ros_common.executors`): rclpy's Python
 SingleThreadedExecutor by default, or its C++ EventsExecutor for control rates of 500 Hz-1 kHz.
 With ``realtime_priority`` above 0 every thread of the node runs on SCHED_FIFO once it spins
-(:mod:`ctr_sim.realtime`), so other busy processes no longer delay the control step.
+(:mod:`ctr_sim.ros_common.realtime`), so other busy processes no longer delay the control step.
 """
 
 from __future__ import annotations
@@ -100,13 +100,13 @@ from ctr_policy.control.controller import (
     policy_step_sizes,
     policy_tube_problem,
 )
-from ctr_sim.executors import EXECUTOR_PARAMETER
-from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
-from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
-from ctr_sim.node_parameters import NodeParameter, declare, help_rows
-from ctr_sim.node_parameters import problem as parameter_problem
-from ctr_sim.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
-from ctr_sim.tubes import TubeSetError, resolve_tubes
+from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER
+from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
+from ctr_sim.core.limits import DEFAULT_LIMITS, StepLimits
+from ctr_sim.ros_common.node_parameters import NodeParameter, declare, help_rows
+from ctr_sim.ros_common.node_parameters import problem as parameter_problem
+from ctr_sim.ros_common.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
+from ctr_sim.core.tubes import TubeSetError, resolve_tubes
 
 STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
 
@@ -675,8 +675,8 @@ class PolicyNode(Node):
 
 
 def main(args=None) -> None:
-    from ctr_sim.executors import spin_node
-    from ctr_sim.node_help import exit_if_help, run_node
+    from ctr_sim.ros_common.executors import spin_node
+    from ctr_sim.ros_common.node_help import exit_if_help, run_node
 
     exit_if_help("policy_node", __doc__, help_rows(PARAMETERS), args)
 

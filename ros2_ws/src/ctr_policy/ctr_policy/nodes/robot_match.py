@@ -9,14 +9,14 @@ Two faults made policy_node drive a robot it did not match, with no word of why:
   "succeeded" while the commanded robot was 44 mm away.
 
 :class:`RobotMatch` holds the current reason not to drive, naming both sides: a state that names
-the joints of another tube count (:class:`ctr_sim.ros_conversions.JointSetMismatch`, or a RobotState
+the joints of another tube count (:class:`ctr_sim.ros_common.ros_conversions.JointSetMismatch`, or a RobotState
 with another number of entries), and valid states of two publishers on one topic. The latter is
 seen in the stream itself: each DDS writer numbers its messages, so the publication sequence numbers
 of one publisher only grow, while two publishers' numbers interleave and step back again and again
 (``INTERLEAVE_BACKSTEPS`` times within ``INTERLEAVE_WINDOW_S``). The graph alone cannot decide it: a
 driver killed with SIGKILL stays listed until its DDS lease ends (about 20 s), and a restarted
 sim_node must be driven at once (one step back, then growing again, is a restart, not a second
-robot). The graph's publisher list (:func:`ctr_sim.graph_checks.publishers_problem`, looked up at
+robot). The graph's publisher list (:func:`ctr_sim.ros_common.graph_checks.publishers_problem`, looked up at
 most every ``GRAPH_CHECK_PERIOD_S``) names the publishers in the message. policy_node refuses goals
 while :meth:`problem` is not empty and aborts the active one with it. A state of the right tube
 count clears the mismatch (the right robot came back); the interleaving clears
@@ -33,7 +33,7 @@ from __future__ import annotations
 import time
 from collections import deque
 
-from ctr_sim.graph_checks import publishers_problem
+from ctr_sim.ros_common.graph_checks import publishers_problem
 
 
 class RobotMatch:

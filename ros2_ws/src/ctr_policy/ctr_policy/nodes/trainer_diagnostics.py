@@ -1,4 +1,4 @@
-"""trainer_node's status on ``/diagnostics`` (:mod:`ctr_sim.diagnostics`): training through the graph at a glance.
+"""trainer_node's status on ``/diagnostics`` (:mod:`ctr_sim.ros_common.diagnostics`): training through the graph at a glance.
 
 Values: ``commands_per_s`` (joint_delta sent in the last second: the training's step rate),
 ``states_per_s`` (joint_states received), ``goals`` (episodes started: goals on trainer/goal),
@@ -9,7 +9,7 @@ state was malformed.
 
 from __future__ import annotations
 
-from ctr_sim.diagnostics import OK, WARN, NodeDiagnostics, RateMeter
+from ctr_sim.ros_common.diagnostics import OK, WARN, NodeDiagnostics, RateMeter
 
 
 def trainer_diagnostics(node) -> NodeDiagnostics:

@@ -72,12 +72,12 @@ from ctr_policy.nodes.command_arbiter import joint_delta_conflict
 from ctr_policy.learning.config import TrainConfig, field_problems, field_range
 from ctr_policy.deploy.file_checks import NonFiniteError
 from ctr_policy.learning.train import Trainer, TrainingHooks
-from ctr_sim.frames import BASE_FRAME
-from ctr_sim.limits import DEFAULT_EPISODE_STEPS, DEFAULT_LIMITS, StepLimits
-from ctr_sim.mdp import goal_errors_m, joint_observation, sparse_reward
-from ctr_sim.node_parameters import NodeParameter, declare, help_rows, problem
-from ctr_sim.ros_conversions import joints_from_joint_state
-from ctr_sim.tubes import resolve_tubes
+from ctr_sim.core.frames import BASE_FRAME
+from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS, DEFAULT_LIMITS, StepLimits
+from ctr_sim.core.mdp import action_size, action_to_joint_delta, goal_errors_m, is_success, joint_observation, observation_size, sparse_reward
+from ctr_sim.ros_common.node_parameters import NodeParameter, declare, help_rows, problem
+from ctr_sim.ros_common.ros_conversions import joints_from_joint_state
+from ctr_sim.core.tubes import resolve_tubes
 
 # TrainConfig fields that are not parameters here: one robot, episodes instead of steps, no
 # simulator evaluation, output_dir / checkpoint_interval_episodes instead, and no domain
@@ -153,7 +153,7 @@ class GraphError(RuntimeError):
 class GraphEnv:
     """The :class:`ctr_policy.learning.train.TrainingEnv` of one robot on the ROS graph.
 
-    The MDP is the simulator's (:mod:`ctr_sim.mdp`: Eq. 2 observation, Eq. 9 reward at
+    The MDP is the simulator's (:mod:`ctr_sim.core.mdp`: Eq. 2 observation, Eq. 9 reward at
     ``goal_tolerance_m``); :meth:`reset` asks the driver for a goal and :meth:`step` commands one
     joint increment and waits for the state that resulted, both through ``node``. ``episode`` is
     the index reported on ``training_step`` (:class:`GraphHooks` sets it before each episode).
@@ -168,10 +168,9 @@ class GraphEnv:
         self.step_preset = config.step_preset
         self.limits = StepLimits.preset(config.step_preset)
         self.max_episode_steps = int(config.episode_steps or DEFAULT_EPISODE_STEPS[config.step_preset])
-        self.obs_dim, self.action_dim = 3 * self.n_tubes + 3, 2 * self.n_tubes
+        self.obs_dim, self.action_dim = observation_size(self.n_tubes), action_size(self.n_tubes)
         self.goal_tolerance_m = config.tolerance_final_mm * 1e-3
         self.np_random = np.random.default_rng(config.seed)  # unused draws: the driver samples goals; kept for checkpoints
-        self._scale = self.limits.scale(self.n_tubes)
         self.alpha_rad = np.zeros((1, self.n_tubes))
         self.beta_m = np.zeros((1, self.n_tubes))
         self.goal_m = np.zeros((1, 3))
@@ -200,12 +199,12 @@ class GraphEnv:
         return self._observe(self.node.current_state())
 
     def step(self, actions: np.ndarray):
-        action = np.clip(np.asarray(actions, float).reshape(-1), -1.0, 1.0) * self._scale
-        state = self.node.command(action[0::2], action[1::2], self._state)
+        rotation_delta_rad, extension_delta_m = action_to_joint_delta(np.asarray(actions, float).reshape(-1), self.limits.rotation_rad, self.limits.extension_m)
+        state = self.node.command(rotation_delta_rad, extension_delta_m, self._state)
         obs = self._observe(state)
         error = goal_errors_m(state.tip[None], self.goal_m)
         reward = sparse_reward(state.tip[None], self.goal_m, self.goal_tolerance_m)
-        success = error <= self.goal_tolerance_m
+        success = is_success(state.tip[None], self.goal_m, self.goal_tolerance_m)
         self.node.report_step(self.episode, self.t, float(reward[0]), float(error[0]), self.goal_tolerance_m, bool(success[0]))
         self.t += 1
         truncated = np.array([self.t >= self.max_episode_steps])
@@ -291,7 +290,7 @@ class TrainerNode(Node):
         c = TrainConfig(**values, num_envs=1, total_steps=2**62, progress=False)
         c.out_dir = self.param("output_dir") or f"runs/ros-{c.run_name()}"
         if c.tolerance_decay_steps == 0:  # the curriculum follows the episode budget (issue 33)
-            from ctr_sim.limits import DEFAULT_EPISODE_STEPS
+            from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS
 
             run_steps = int(self.param("episodes")) * (c.episode_steps or DEFAULT_EPISODE_STEPS[c.step_preset])
             c.tolerance_decay_steps = max(1, round(c.tolerance_decay_fraction * run_steps)) if run_steps else UNBOUNDED_DECAY_STEPS
@@ -634,11 +633,11 @@ class GraphTrainer:
 
 
 def main(args=None) -> None:
-    from ctr_sim.node_help import exit_if_help
+    from ctr_sim.ros_common.node_help import exit_if_help
 
     exit_if_help("trainer_node", __doc__, help_rows(NODE_PARAMETERS) + help_rows(
         {n: s for n, s in PARAMETERS.items() if n not in NODE_PARAMETERS}), args)
-    from ctr_sim.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
 
     apply_local_discovery_default()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

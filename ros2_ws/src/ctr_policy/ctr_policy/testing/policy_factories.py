@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ctr_sim.kinematics import paper_tubes, tip_positions
+from ctr_sim.core.kinematics import paper_tubes, tip_positions
+from ctr_sim.core.mdp import action_size, joints_from_observation, observation_size
 
 
 class JacobianPolicy:
@@ -40,12 +41,11 @@ class JacobianPolicy:
         obs = np.asarray(obs, dtype=float)
         out = []
         for o, g in zip(obs, np.asarray(goal, dtype=float)):
-            trig = o[: 3 * n].reshape(n, 3)
-            alpha, beta = np.arctan2(trig[:, 1], trig[:, 0]), trig[:, 2]
+            alpha, beta, _ = joints_from_observation(o, n)
             tip = tip_positions(self._tubes, alpha, beta)
-            jac = np.zeros((3, 2 * n))
-            for k in range(2 * n):
-                d = np.zeros(2 * n)
+            jac = np.zeros((3, action_size(n)))
+            for k in range(action_size(n)):
+                d = np.zeros(action_size(n))
                 d[k] = 1e-6
                 jac[:, k] = (tip_positions(self._tubes, alpha + d[0::2], beta + d[1::2]) - tip) / 1e-6
             step = np.linalg.lstsq(jac * self._scale, self.gain * (g - tip), rcond=1e-6)[0]
@@ -79,12 +79,12 @@ def small_policy_payload(n_tubes: int = 3) -> dict:
     from ctr_policy.deploy.actor import Actor, GoalFeatures
     from ctr_policy.deploy.policy_io import policy_payload
 
-    obs_dim, goal_dim = 3 * n_tubes + 3, 3
+    obs_dim, goal_dim = observation_size(n_tubes), 3
     features = GoalFeatures(obs_dim, goal_dim, goal_delta_input=True)
     rng = np.random.default_rng(0)
     obs, goal = rng.normal(size=(64, obs_dim)), rng.normal(size=(64, goal_dim))
     features.update(obs, goal, goal)
-    actor = Actor(features.dim, 2 * n_tubes, (16, 16), False)
+    actor = Actor(features.dim, action_size(n_tubes), (16, 16), False)
     return policy_payload(features, actor, paper_tubes(n_tubes).to_dict(), {"step_preset": "release"}, (16, 16), False)
 
 
@@ -96,8 +96,7 @@ def untrained_policy_file(path: str | Path, n_tubes: int = 3) -> str:
     from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 
     torch.manual_seed(0)
-    obs_dim = 3 * n_tubes + 3
-    agent = DdpgAgent(obs_dim, 3, 2 * n_tubes, DdpgSettings(hidden_sizes=(32, 32)))
+    agent = DdpgAgent(observation_size(n_tubes), 3, action_size(n_tubes), DdpgSettings(hidden_sizes=(32, 32)))
     env = {"step_preset": "release", "episode_steps": 150, "rotation_step_rad": math.radians(5.0), "extension_step_m": 1e-3}
     save_policy(policy_payload(agent.features, agent.actor, paper_tubes(n_tubes).to_dict(), env, (32, 32), False), path)
     return str(path)

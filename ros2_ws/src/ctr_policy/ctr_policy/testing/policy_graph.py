@@ -28,7 +28,7 @@ class PolicyGraph:
 
         from ctr_policy.nodes.graph_client import GraphClient
         from ctr_policy.nodes.policy_node import PolicyNode
-        from ctr_sim.sim_node import SimNode
+        from ctr_sim.driver.sim_node import SimNode
 
         self.client = GraphClient("test_client", context=context)
         self.sim = self.policy = None

@@ -104,5 +104,5 @@ def problem(table: Mapping[str, NodeParameter], name: str, value) -> str | None:
 
 
 def help_rows(table: Mapping[str, NodeParameter]) -> list[tuple[str, object, str]]:
-    """``(name, default, description)`` rows for :func:`ctr_sim.node_help.exit_if_help`."""
+    """``(name, default, description)`` rows for :func:`ctr_sim.ros_common.node_help.exit_if_help`."""
     return [(name, spec.default, spec.description) for name, spec in table.items()]

@@ -48,7 +48,7 @@ class Tube:
         poisson_ratio: Poisson's ratio nu, G = E / (2 (1 + nu)); ``None`` = not given. At most
             one of ``shear_modulus_pa`` and ``poisson_ratio`` is given.
 
-    The four mechanics fields are used only by the Cosserat model (:mod:`ctr_sim.cosserat`);
+    The four mechanics fields are used only by the Cosserat model (:mod:`ctr_sim.core.cosserat`);
     a dominant-stiffness tube file without them stays valid.
     """
 
@@ -310,7 +310,7 @@ def scaled_tubes(tubes: TubeSet, curvature_scale: float | Sequence[float] = 1.0,
     lengths, names and diameters are kept. The result is validated like any tube set
     (:class:`TubeSetError` naming the field, e.g. when an offset makes a tube longer than the tube
     inside it). Used by the robustness evaluation and by training-time domain randomisation
-    (:mod:`ctr_sim.randomization`)."""
+    (:mod:`ctr_sim.envs.randomization`)."""
     n = tubes.n_tubes
     scales = [float(curvature_scale)] * n if isinstance(curvature_scale, numbers.Real) else [float(s) for s in curvature_scale]
     offsets = [float(length_offset_m)] * n if isinstance(length_offset_m, numbers.Real) else [float(d) for d in length_offset_m]

@@ -22,7 +22,7 @@ from the base (section n) to the tip (section 1): T_ee = T_n . T_{n-1} ... T_1.
 
 The batched :func:`tip_positions` evaluates Eq. 11 from the tip backwards, so that only the
 3-vector of the tip is carried instead of a 4x4 matrix, in chunks that stay in cache.
-:mod:`ctr_sim.kinematics_reference` is an independent per-sample 4x4 implementation used to
+:mod:`ctr_sim.core.kinematics_reference` is an independent per-sample 4x4 implementation used to
 check it.
 """
 
@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from ctr_sim.tubes import Tube, TubeSet, TubeSetError, load_tubes_yaml, paper_tubes, resolve_tubes
+from ctr_sim.core.tubes import Tube, TubeSet, TubeSetError, load_tubes_yaml, paper_tubes, resolve_tubes
 
 __all__ = [
     "Tube",

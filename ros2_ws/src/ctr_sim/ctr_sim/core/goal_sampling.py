@@ -1,7 +1,7 @@
 """Goals spread evenly over the reachable volume (workspace-uniform), for evaluation and training.
 
 The paper's goals (and this package's default) are tips of joints drawn uniformly from the valid
-joint space (Eqs. 4 and 5, :func:`ctr_sim.kinematics.sample_joints`). They crowd near the
+joint space (Eqs. 4 and 5, :func:`ctr_sim.core.kinematics.sample_joints`). They crowd near the
 insertion axis and the base, where many joint values map to nearby tips.
 
 Workspace-uniform goals (inverse-density resampling on a voxel histogram): draw a pool of
@@ -17,15 +17,15 @@ joints, so every goal is reachable.
   what ``python -m ctr_policy.evaluate --goal-sampler workspace`` evaluates on.
 * :class:`WorkspaceGoalPool`: the pool and its weights built once, then any number of draws with
   replacement from a caller's generator: what training uses for its share of workspace goals
-  (``--workspace-goal-fraction``, :class:`ctr_sim.env.BatchedCtrReach`).
+  (``--workspace-goal-fraction``, :class:`ctr_sim.envs.env.BatchedCtrReach`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ctr_sim.kinematics import sample_joints, tip_positions
-from ctr_sim.tubes import TubeSet, resolve_tubes
+from ctr_sim.core.kinematics import sample_joints, tip_positions
+from ctr_sim.core.tubes import TubeSet, resolve_tubes
 
 __all__ = ["DEFAULT_MIN_COUNT", "DEFAULT_POOL_SIZE", "DEFAULT_VOXEL_M", "WorkspaceGoalPool", "occupancy_spread", "voxel_ids",
            "workspace_uniform_goals", "workspace_weights"]

@@ -1,13 +1,13 @@
 """Training-time domain randomisation of the simulated robot (issue #10): tubes, tip noise, delay.
 
 :class:`DomainRandomization` says what is randomised (everything off by default);
-:class:`RandomizedCtrReach` is :class:`ctr_sim.env.BatchedCtrReach` with a freshly perturbed plant
+:class:`RandomizedCtrReach` is :class:`ctr_sim.envs.env.BatchedCtrReach` with a freshly perturbed plant
 at every ``reset``. The perturbations are those of the robustness evaluation
 (``python -m ctr_policy.robustness``), drawn at random instead of swept:
 
 * **tube parameters**: each tube's pre-curvature kappa_i times an independent draw of
   U[1 - s, 1 + s] and each overall length L_i plus an independent draw of U[-d, d] (m), built with
-  :func:`ctr_sim.tubes.scaled_tubes`. The perturbed tubes are the plant: the forward kinematics
+  :func:`ctr_sim.core.tubes.scaled_tubes`. The perturbed tubes are the plant: the forward kinematics
   (Eqs. 10-11), the constraints of Eqs. 4-5 that every action is projected onto after Eq. 7's
   increment, and the joints the goals are drawn from all use them. ``env.tubes`` stays the nominal
   set, the model a policy is trained for, evaluated on and saved with.
@@ -40,8 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ctr_sim.env import BatchedCtrReach
-from ctr_sim.tubes import TubeSet, scaled_tubes
+from ctr_sim.envs.env import BatchedCtrReach
+from ctr_sim.core.tubes import TubeSet, scaled_tubes
 
 # Second words of the randomisation generators' seeds (apart from the env's own stream).
 PLANT_STREAM = 20_201_021
@@ -174,7 +174,7 @@ class RandomizedCtrReach(BatchedCtrReach):
         self._plant = scaled_tubes(self.tubes, self.curvature_scales, self.length_offsets_m) if randomized else self.tubes
         self.manufacture_seed = int(manufacture_seed)
         if self.manufacture_seed >= 0:
-            from ctr_sim.plants import manufactured_tubes, with_preset_mechanics
+            from ctr_sim.core.plants import manufactured_tubes, with_preset_mechanics
 
             self._plant = manufactured_tubes(with_preset_mechanics(self._plant), r.manufacturing_error, self.manufacture_seed)
         self.command_delay_steps = int(command_delay_steps)

@@ -2,7 +2,7 @@
 
 Written for clarity, not speed: one 4x4 homogeneous matrix per section, built from the explicit
 Webster & Jones closed form of Eq. 10 and multiplied from the base to the tip (Eq. 11). Used by
-the tests to check :func:`ctr_sim.kinematics.tip_positions` and by the benchmark as the baseline.
+the tests to check :func:`ctr_sim.core.kinematics.tip_positions` and by the benchmark as the baseline.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ctr_sim.tubes import TubeSet
+from ctr_sim.core.tubes import TubeSet
 
 
 def arc_transform(alpha_rad: float, kappa_per_m: float, length_m: float) -> np.ndarray:
@@ -19,7 +19,7 @@ def arc_transform(alpha_rad: float, kappa_per_m: float, length_m: float) -> np.n
     ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
     theta = kappa_per_m * length_m
     ct, st = math.cos(theta), math.sin(theta)
-    if kappa_per_m > 1e-9:  # as ctr_sim.kinematics.STRAIGHT_BELOW_PER_M: a subnormal curvature overflows 1 / kappa
+    if kappa_per_m > 1e-9:  # as ctr_sim.core.kinematics.STRAIGHT_BELOW_PER_M: a subnormal curvature overflows 1 / kappa
         px, pz = (1.0 - ct) / kappa_per_m, st / kappa_per_m
     else:
         px, pz = 0.0, length_m

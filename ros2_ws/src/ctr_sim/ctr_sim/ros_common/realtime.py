@@ -9,7 +9,7 @@ SCHED_FIFO, under which a thread that becomes runnable takes the core from every
 at once.
 
 * ``0`` (the default): normal scheduling; nothing is changed.
-* ``1``-``99``: when :func:`ctr_sim.executors.spin_node` starts spinning, every thread of the node's
+* ``1``-``99``: when :func:`ctr_sim.ros_common.executors.spin_node` starts spinning, every thread of the node's
   process (the executor's, and the middleware's receive and event threads, which deliver the
   messages) is switched to SCHED_FIFO at that priority. Threads started later by one of them
   inherit it. Start-up (loading a policy, building messages) runs before, at normal priority.
@@ -29,7 +29,7 @@ import contextlib
 import errno
 import os
 
-from ctr_sim.node_parameters import NodeParameter
+from ctr_sim.ros_common.node_parameters import NodeParameter
 
 REALTIME_PRIORITY_PARAMETER = NodeParameter(
     0,

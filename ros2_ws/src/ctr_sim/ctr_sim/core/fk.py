@@ -1,4 +1,4 @@
-"""``python -m ctr_sim.fk``: tips for given joints under either kinematic model, one JSON line each.
+"""``python -m ctr_sim.core.fk``: tips for given joints under either kinematic model, one JSON line each.
 
 Reads one JSON list per line on stdin, ``[alpha_1, ..., alpha_n, beta_1, ..., beta_n]`` (rad, then
 m; tube 1 innermost), and prints one JSON object per line: ``{"tip_m": [x, y, z], "tip_frame":
@@ -7,7 +7,7 @@ what is wrong with that line (a bad line never stops the stream). Extensions mus
 (no silent projection: a checking tool says what it was given). Exit status 0 when every line gave a
 tip, 1 when any gave an error, 2 for bad options.
 
-    echo '[0, 0, -0.05, -0.03]' | python -m ctr_sim.fk --tubes paper2 --model cosserat
+    echo '[0, 0, -0.05, -0.03]' | python -m ctr_sim.core.fk --tubes paper2 --model cosserat
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ MAX_LINE_BYTES = 1 << 16
 
 def tip_record(model, tubes, line: str) -> dict:
     """The output object of one input line (``{"error": ...}`` for a bad one)."""
-    from ctr_sim.kinematics import extensions_feasible
+    from ctr_sim.core.kinematics import extensions_feasible
 
     n = tubes.n_tubes
     if len(line) > MAX_LINE_BYTES:
@@ -56,8 +56,8 @@ def tip_record(model, tubes, line: str) -> dict:
 
 
 def main(argv=None) -> int:
-    from ctr_sim.plants import PLANTS, make_plant
-    from ctr_sim.tubes import TubeSetError, resolve_tubes
+    from ctr_sim.core.plants import PLANTS, make_plant
+    from ctr_sim.core.tubes import TubeSetError, resolve_tubes
 
     parser = argparse.ArgumentParser(description="Tips of given joints (JSON lines on stdin) under a kinematic model.")
     parser.add_argument("--tubes", required=True, help="tube set: paper2/paper3/paper4 or a YAML file")

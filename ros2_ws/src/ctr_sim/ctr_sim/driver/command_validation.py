@@ -20,7 +20,7 @@ to be answered "applied" with a meaningless wrapped angle, and degrees sent as r
 millimetres as metres land there too.
 
 Per-step limits: the paper's text gives 5 degrees and 0.1 mm per step; the authors' released
-environments use 5 degrees and 1 mm. The limits are :class:`ctr_sim.limits.StepLimits` (default 5 degrees
+environments use 5 degrees and 1 mm. The limits are :class:`ctr_sim.core.limits.StepLimits` (default 5 degrees
 and 1 mm; ``StepLimits.preset("paper")`` for the paper's text).
 
 Every message names the offending field so that a warning can be acted on.
@@ -34,11 +34,11 @@ from typing import Sequence
 
 import numpy as np
 
-from ctr_sim.kinematics import TubeSet, extensions_feasible, project_extensions, wrap_angle_rad
-from ctr_sim.limits import DEFAULT_LIMITS, StepLimits
-from ctr_sim.executors import EXECUTOR_PARAMETER
-from ctr_sim.realtime import REALTIME_PRIORITY_PARAMETER
-from ctr_sim.node_parameters import NodeParameter, problem
+from ctr_sim.core.kinematics import TubeSet, extensions_feasible, project_extensions, wrap_angle_rad
+from ctr_sim.core.limits import DEFAULT_LIMITS, StepLimits
+from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER
+from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
+from ctr_sim.ros_common.node_parameters import NodeParameter, problem
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
 # Each service's request queue (keep-last, reliable). rclpy's default of 10 lost 2460 of a burst of 2500
@@ -209,7 +209,7 @@ def default_initial_joints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
 SIM_NODE_PARAMETERS = {
     "tubes": NodeParameter("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", "str", read_only=True),
     "model": NodeParameter("dominant_stiffness", "kinematic model of the simulated robot: 'dominant_stiffness' (the paper's) or "
-                           "'cosserat' (torsionally compliant, ctr_sim.cosserat; needs tube mechanics); read-only", "str",
+                           "'cosserat' (torsionally compliant, ctr_sim.core.cosserat; needs tube mechanics); read-only", "str",
                            choices=("dominant_stiffness", "cosserat"), read_only=True),
     "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.0, high=10000.0, low_open=True),
     "backbone_rate_hz": NodeParameter(10.0, "publication rate of the backbone Path (Hz); 0 disables it", unit="Hz", low=0.0, high=1000.0,

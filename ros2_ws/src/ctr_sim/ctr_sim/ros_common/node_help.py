@@ -44,7 +44,7 @@ def run_node(executable: str, make_node, args=None, spin=None) -> None:
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
-    from ctr_sim.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
 
     discovery = apply_local_discovery_default()
     rclpy.init(args=args)

@@ -12,8 +12,8 @@ Every model has the same interface, all SI (alpha in rad, beta in m, shape (...,
 
 Models (:data:`PLANTS`):
 
-* ``dominant_stiffness``: the paper's model (Eqs. 10, 11), :mod:`ctr_sim.kinematics`;
-* ``cosserat``: bending and torsion of every tube, :mod:`ctr_sim.cosserat` (needs tube mechanics).
+* ``dominant_stiffness``: the paper's model (Eqs. 10, 11), :mod:`ctr_sim.core.kinematics`;
+* ``cosserat``: bending and torsion of every tube, :mod:`ctr_sim.core.cosserat` (needs tube mechanics).
 
 A second model is one new module and one entry of :data:`PLANTS`.
 """
@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ctr_sim import kinematics
-from ctr_sim.tubes import TubeSet
+from ctr_sim.core import kinematics
+from ctr_sim.core.tubes import TubeSet
 
 DOMINANT_STIFFNESS = "dominant_stiffness"
 COSSERAT = "cosserat"
@@ -67,12 +67,12 @@ class _StatelessTracker:
 
 
 class CosseratPlant:
-    """:class:`ctr_sim.cosserat.CosseratModel` behind the plant interface."""
+    """:class:`ctr_sim.core.cosserat.CosseratModel` behind the plant interface."""
 
     name = COSSERAT
 
     def __init__(self, tubes: TubeSet, **options) -> None:
-        from ctr_sim.cosserat import CosseratModel  # numba compiles on first use; import only when chosen
+        from ctr_sim.core.cosserat import CosseratModel  # numba compiles on first use; import only when chosen
 
         self.tubes = tubes
         self.model = CosseratModel(tubes, **options)
@@ -87,7 +87,7 @@ class CosseratPlant:
         return self.model.backbone_points(alpha, beta, points_per_section)
 
     def tracker(self):
-        from ctr_sim.cosserat import CosseratTracker
+        from ctr_sim.core.cosserat import CosseratTracker
 
         return CosseratTracker(self.model)
 
@@ -96,7 +96,7 @@ def manufactured_tubes(tubes: TubeSet, fraction: float, seed: int, max_draws: in
     """One robot as built (rung 3 of the sim-to-real ladder, docs/cosserat.md): each tube's
     diameters, E, G and pre-curvature times independent U[1 - fraction, 1 + fraction] draws from
     ``seed``. Draws whose diameters no longer nest are redrawn (the result is a valid tube set)."""
-    from ctr_sim.tubes import TubeSetError, perturbed_mechanics
+    from ctr_sim.core.tubes import TubeSetError, perturbed_mechanics
 
     if not (np.isfinite(fraction) and 0.0 <= fraction < 0.5):
         raise ValueError(f"fraction: must lie in [0, 0.5), got {fraction!r}")
@@ -116,7 +116,7 @@ def with_preset_mechanics(tubes: TubeSet) -> TubeSet:
     """``tubes`` with the mechanics of the Table 1 preset of the same geometry where ``tubes`` has none
     (policies trained before tube files carried mechanics store the geometry alone); other tube sets
     are returned as they are (the Cosserat model then names the missing field)."""
-    from ctr_sim.tubes import paper_tubes
+    from ctr_sim.core.tubes import paper_tubes
 
     if tubes.has_mechanics or tubes.n_tubes not in (2, 3, 4):
         return tubes

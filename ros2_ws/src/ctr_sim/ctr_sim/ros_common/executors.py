@@ -19,15 +19,15 @@ of milliseconds, which a 1 kHz loop cannot absorb (``benchmarks/gc_pause.py``; f
 ``docs/benchmarks.md``, "1 kHz control loop").
 
 Then, if the node declares ``realtime_priority`` above 0, every thread of its process goes on
-SCHED_FIFO (:mod:`ctr_sim.realtime`; a refusal is logged and changes nothing).
+SCHED_FIFO (:mod:`ctr_sim.ros_common.realtime`; a refusal is logged and changes nothing).
 """
 
 from __future__ import annotations
 
 import gc
 
-from ctr_sim.node_parameters import NodeParameter
-from ctr_sim.realtime import apply_realtime_priority, process_thread_ids
+from ctr_sim.ros_common.node_parameters import NodeParameter
+from ctr_sim.ros_common.realtime import apply_realtime_priority, process_thread_ids
 
 EXECUTORS = ("single_threaded", "events")
 

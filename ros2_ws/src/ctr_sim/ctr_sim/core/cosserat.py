@@ -1,13 +1,13 @@
 """Torsionally compliant (Cosserat) kinematics of an unloaded concentric tube robot.
 
-The second plant beside dominant stiffness (:mod:`ctr_sim.kinematics`): the same joints, tube
+The second plant beside dominant stiffness (:mod:`ctr_sim.core.kinematics`): the same joints, tube
 ordering and base frame, but each tube bends and twists. The model is the torsionally compliant,
 externally unloaded model of Dupont et al. (2010, IEEE T-RO, "Design and control of concentric-tube
 robots") and Rucker et al. (2010, IEEE T-RO, "A geometrically exact model for externally loaded
 concentric-tube continuum robots", the unloaded case), with piecewise-constant in-plane
 pre-curvature as in Table 1 of Iyengar et al. (2020).
 
-Conventions (as :mod:`ctr_sim.kinematics`): tube 1 innermost; tube i occupies arc length
+Conventions (as :mod:`ctr_sim.core.kinematics`): tube 1 innermost; tube i occupies arc length
 ``s in [beta_i, beta_i + L_i]``; the part ``s < 0`` lies behind the base plate, held straight;
 ``alpha_i`` is the rotation applied at the tube's base (at ``s = beta_i``).
 
@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ctr_sim.tubes import TubeSet, TubeSetError
+from ctr_sim.core.tubes import TubeSet, TubeSetError
 
 __all__ = [
     "CosseratConvergenceError",
@@ -476,7 +476,7 @@ class CosseratSolution:
 class CosseratModel:
     """The Cosserat plant of a tube set (every tube needs mechanics: :attr:`Tube.has_mechanics`).
 
-    The same interface as the dominant-stiffness model (:mod:`ctr_sim.plants`): batched
+    The same interface as the dominant-stiffness model (:mod:`ctr_sim.core.plants`): batched
     :meth:`tip_positions`, one :meth:`tip_frame`, batched :meth:`backbone_points`; joints as there
     (alpha in rad, beta in m, shape (..., n)), extensions expected feasible (Eqs. 4 and 5).
     ``step_m`` is the RK4 step; ``tolerance_per_m`` the Newton tolerance on the tip torsions.
@@ -561,7 +561,7 @@ class CosseratModel:
 
     def backbone_points(self, alpha, beta, points_per_section: int = 10, base_torsion_per_m=None) -> np.ndarray:
         """Backbone points (m), shape (..., 1 + n * points_per_section, 3), at the arc lengths the
-        dominant-stiffness :func:`ctr_sim.kinematics.backbone_points` uses (each section, tip_{k+1} to
+        dominant-stiffness :func:`ctr_sim.core.kinematics.backbone_points` uses (each section, tip_{k+1} to
         tip_k, split evenly); the last point is the tip. ``base_torsion_per_m`` skips the solve."""
         if points_per_section < 1:
             raise ValueError(f"points_per_section: must be >= 1, got {points_per_section}")

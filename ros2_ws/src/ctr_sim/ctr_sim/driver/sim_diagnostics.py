@@ -1,4 +1,4 @@
-"""sim_node's status on ``/diagnostics`` (:mod:`ctr_sim.diagnostics`): rates, command counters, problems.
+"""sim_node's status on ``/diagnostics`` (:mod:`ctr_sim.ros_common.diagnostics`): rates, command counters, problems.
 
 Values: ``state_rate_hz`` (states published per second: at least ``rate_hz`` while the clock runs,
 more while commands arrive faster), ``rate_hz`` (the target), ``commands_per_s``, the counters
@@ -9,13 +9,13 @@ storm), when fewer than 80 % of ``rate_hz`` states went out (a missed rate), or 
 
 from __future__ import annotations
 
-from ctr_sim.diagnostics import OK, WARN, CounterDelta, NodeDiagnostics, RateMeter
+from ctr_sim.ros_common.diagnostics import OK, WARN, CounterDelta, NodeDiagnostics, RateMeter
 
 MISSED_RATE_FRACTION = 0.8
 
 
 def sim_diagnostics(node) -> NodeDiagnostics:
-    """A :class:`NodeDiagnostics` for a :class:`ctr_sim.sim_node.SimNode`."""
+    """A :class:`NodeDiagnostics` for a :class:`ctr_sim.driver.sim_node.SimNode`."""
     states, commands, grown = RateMeter(), RateMeter(), CounterDelta()
 
     def collect():

@@ -4,11 +4,11 @@
 :class:`CtrReachEnv` is the single-robot Gymnasium environment on top of it.
 
 ## Description
-An n-tube concentric tube robot (dominant-stiffness kinematics, :mod:`ctr_sim.kinematics`)
+An n-tube concentric tube robot (dominant-stiffness kinematics, :mod:`ctr_sim.core.kinematics`)
 must bring its tip to a desired Cartesian goal. Goals are tips of joints drawn uniformly from
 the valid joint space (Eqs. 4 and 5), so every goal is reachable. ``BatchedCtrReach``'s
 ``workspace_goal_fraction`` draws that share of the goals workspace-uniform instead
-(:mod:`ctr_sim.goal_sampling`; an addition to the paper, off by default).
+(:mod:`ctr_sim.core.goal_sampling`; an addition to the paper, off by default).
 
 ## Action Space
 ``Box(-1, 1, (2n,), float32)`` ordered as Eq. 7, (d_alpha_1, d_beta_1, ..., d_alpha_n, d_beta_n).
@@ -50,14 +50,24 @@ import numbers
 import gymnasium as gym
 import numpy as np
 
-from ctr_sim.goal_sampling import WorkspaceGoalPool
-from ctr_sim.kinematics import project_extensions, sample_joints, tip_positions, wrap_angle_rad
-from ctr_sim.limits import DEFAULT_EPISODE_STEPS, StepLimits
-from ctr_sim.mdp import goal_errors_m, joint_observation, sparse_reward
-from ctr_sim.plants import DOMINANT_STIFFNESS, check_plant_name, make_plant
-from ctr_sim.tubes import TubeSet, resolve_tubes
+from ctr_sim.core.goal_sampling import WorkspaceGoalPool
+from ctr_sim.core.kinematics import sample_joints, tip_positions, wrap_angle_rad
+from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS, StepLimits
+from ctr_sim.core.mdp import (
+    action_size,
+    action_to_joint_delta,
+    apply_increment,
+    feasible_joints,
+    goal_errors_m,
+    is_success,
+    joint_observation,
+    observation_size,
+    sparse_reward,
+)
+from ctr_sim.core.plants import DOMINANT_STIFFNESS, check_plant_name, make_plant
+from ctr_sim.core.tubes import TubeSet, resolve_tubes
 
-WORKSPACE_POOL_STREAM = 20_201_023  # the seed's stream of the workspace-goal pool (ctr_sim.randomization has ..021, ..022)
+WORKSPACE_POOL_STREAM = 20_201_023  # the seed's stream of the workspace-goal pool (ctr_sim.envs.randomization has ..021, ..022)
 
 
 class BatchedCtrReach:
@@ -67,8 +77,8 @@ class BatchedCtrReach:
     episode has the same length, so the batch starts and ends episodes in lock step.
 
     ``tubes`` is the model a policy is trained for and saved with; ``plant_tubes`` the robot that
-    moves and that goals are drawn from (the same here; :class:`ctr_sim.randomization.RandomizedCtrReach`
-    perturbs it). ``plant`` names the kinematic model of the robot (:mod:`ctr_sim.plants`:
+    moves and that goals are drawn from (the same here; :class:`ctr_sim.envs.randomization.RandomizedCtrReach`
+    perturbs it). ``plant`` names the kinematic model of the robot (:mod:`ctr_sim.core.plants`:
     ``dominant_stiffness``, the paper's, or ``cosserat``); ``plant_tubes`` may carry different
     mechanics than ``tubes`` (a manufactured robot that is not its own model).
     """
@@ -106,9 +116,8 @@ class BatchedCtrReach:
         self.goal_tolerance_m = float(goal_tolerance_m)
         self.full_reset = bool(full_reset)
         self.terminate_on_success = bool(terminate_on_success)
-        self.obs_dim = 3 * self.n_tubes + 3
-        self.action_dim = 2 * self.n_tubes
-        self._action_scale = self.limits.scale(self.n_tubes)
+        self.obs_dim = observation_size(self.n_tubes)
+        self.action_dim = action_size(self.n_tubes)
         self.np_random = np.random.default_rng(seed)
         self.alpha_rad: np.ndarray | None = None
         self.beta_m: np.ndarray | None = None
@@ -133,7 +142,7 @@ class BatchedCtrReach:
 
     @property
     def plant_model(self):
-        """The kinematic model (:func:`ctr_sim.plants.make_plant`) of ``plant`` on ``plant_tubes``,
+        """The kinematic model (:func:`ctr_sim.core.plants.make_plant`) of ``plant`` on ``plant_tubes``,
         rebuilt when ``plant_tubes`` changes (domain randomisation draws a new plant per reset)."""
         tubes = self.plant_tubes
         if self._plant_model is None or self._plant_model.tubes is not tubes:
@@ -154,7 +163,7 @@ class BatchedCtrReach:
     def sample_goals(self, count: int) -> np.ndarray:
         """``count`` reachable goals (m): tips of uniformly drawn valid joints; with a
         ``workspace_goal_fraction`` f > 0, each goal is instead a workspace-uniform one
-        (:mod:`ctr_sim.goal_sampling`) with probability f."""
+        (:mod:`ctr_sim.core.goal_sampling`) with probability f."""
         alpha, beta = sample_joints(self.plant_tubes, self.np_random, count)
         goals = tip_positions(self.plant_tubes, alpha, beta) if self.plant == DOMINANT_STIFFNESS else self.plant_model.tip_positions(alpha, beta)
         if self._workspace_pool is not None:
@@ -166,8 +175,7 @@ class BatchedCtrReach:
         """Put every robot at the given joints (wrapped and projected)."""
         alpha = np.broadcast_to(np.asarray(alpha_rad, dtype=float), (self.num_envs, self.n_tubes))
         beta = np.broadcast_to(np.asarray(beta_m, dtype=float), (self.num_envs, self.n_tubes))
-        self.alpha_rad = wrap_angle_rad(alpha.copy())
-        self.beta_m = project_extensions(self.plant_tubes, beta)
+        self.alpha_rad, self.beta_m = feasible_joints(self.plant_tubes, alpha.copy(), beta)
         if self.plant == DOMINANT_STIFFNESS:
             self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
         else:
@@ -212,9 +220,8 @@ class BatchedCtrReach:
     def apply_actions(self, actions: np.ndarray) -> None:
         """Eq. 7: add the scaled increments, wrap alpha, project beta (Eqs. 4, 5), update the tips."""
         actions = self.checked_actions(actions)
-        delta = np.clip(actions, -1.0, 1.0) * self._action_scale
-        self.alpha_rad = wrap_angle_rad(self.alpha_rad + delta[:, 0::2])
-        self.beta_m = project_extensions(self.plant_tubes, self.beta_m + delta[:, 1::2])
+        rotation_delta_rad, extension_delta_m = action_to_joint_delta(actions, self.limits.rotation_rad, self.limits.extension_m)
+        self.alpha_rad, self.beta_m = apply_increment(self.plant_tubes, self.alpha_rad, self.beta_m, rotation_delta_rad, extension_delta_m)
         if self.plant == DOMINANT_STIFFNESS:
             self.tip_m = tip_positions(self.plant_tubes, self.alpha_rad, self.beta_m)
         else:
@@ -225,7 +232,7 @@ class BatchedCtrReach:
         self.apply_actions(actions)
         self.elapsed_steps += 1
         error = goal_errors_m(self.tip_m, self.goal_m)
-        success = error <= self.goal_tolerance_m
+        success = is_success(self.tip_m, self.goal_m, self.goal_tolerance_m)
         reward = sparse_reward(self.tip_m, self.goal_m, self.goal_tolerance_m)
         terminated = success & self.terminate_on_success
         truncated = self.elapsed_steps >= self.max_episode_steps
@@ -280,7 +287,7 @@ class CtrReachEnv(gym.Env):
                 "desired_goal": goal_box,
             }
         )
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (2 * n,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (action_size(n),), np.float32)
 
     @property
     def goal_tolerance_m(self) -> float:

@@ -1,14 +1,14 @@
 """The robot-side commands of the ``ros2`` stand-in where ROS 2 comes from wheels (no ros2cli).
 
 ``ctr`` (ctr_policy, on PATH after ``source scripts/env.sh``) has all of these and the policy side;
-``python -m ctr_sim.cli`` is the same robot side for an install of ctr_sim alone:
+``python -m ctr_sim.driver.cli`` is the same robot side for an install of ctr_sim alone:
 
-    python -m ctr_sim.cli pub-delta --rotation 0.05,0,0 --extension 0.001,0,0 [--times N --rate-hz R]
-    python -m ctr_sim.cli echo joint_states|tip_pose|robot_state|backbone [--count N]
-    python -m ctr_sim.cli reset [--randomize]
-    python -m ctr_sim.cli set-joints --rotation=0,0,0 --extension=-0.05,-0.03,-0.01
-    python -m ctr_sim.cli sample-goal
-    python -m ctr_sim.cli param-set sim_node rate_hz 1000
+    python -m ctr_sim.driver.cli pub-delta --rotation 0.05,0,0 --extension 0.001,0,0 [--times N --rate-hz R]
+    python -m ctr_sim.driver.cli echo joint_states|tip_pose|robot_state|backbone [--count N]
+    python -m ctr_sim.driver.cli reset [--randomize]
+    python -m ctr_sim.driver.cli set-joints --rotation=0,0,0 --extension=-0.05,-0.03,-0.01
+    python -m ctr_sim.driver.cli sample-goal
+    python -m ctr_sim.driver.cli param-set sim_node rate_hz 1000
 
 Values: rotations in rad, extensions in m, innermost tube first; write a list that starts with a
 minus sign as --extension=-0.05,... (argparse would take it for an option). Uses ROS_DOMAIN_ID from the
@@ -178,7 +178,7 @@ def _param_set(node: Node, args) -> int:
 def _run(handler):
     """``handler(node, args)`` on a node of its own (rclpy set up and shut down around it)."""
     def run(args) -> int:
-        from ctr_sim.dds_defaults import apply_local_discovery_default
+        from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
 
         apply_local_discovery_default()
         rclpy.init(args=ROS_ARGS or None)
@@ -228,12 +228,12 @@ def add_sim_commands(sub, skip: tuple[str, ...] = ()) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ctr_sim.cli", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m ctr_sim.driver.cli", description=__doc__.splitlines()[0])
     parser.add_argument("--wait-s", type=float, default=None, dest="global_wait_s", help="how long to wait for the graph (s)")
     add_sim_commands(parser.add_subparsers(dest="command", required=True))
     argv, ROS_ARGS[:] = split_ros_args(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(argv)
-    if args.global_wait_s is not None:  # `python -m ctr_sim.cli --wait-s 60 echo ...` as before
+    if args.global_wait_s is not None:  # `python -m ctr_sim.driver.cli --wait-s 60 echo ...` as before
         args.wait_s = args.global_wait_s
     return args.func(args)
 

@@ -1,7 +1,7 @@
-"""Gymnasium vector API over :class:`ctr_sim.env.BatchedCtrReach` (``gymnasium.make_vec`` entry point).
+"""Gymnasium vector API over :class:`ctr_sim.envs.env.BatchedCtrReach` (``gymnasium.make_vec`` entry point).
 
 One NumPy call steps every robot (no per-environment Python loop, unlike ``SyncVectorEnv``). The
-MDP is the one of :mod:`ctr_sim.env` (Eqs. 6-9). Autoreset is ``SAME_STEP``: a robot whose episode
+MDP is the one of :mod:`ctr_sim.envs.env` (Eqs. 6-9). Autoreset is ``SAME_STEP``: a robot whose episode
 ended (terminated on success with ``terminate_on_success``, or truncated after
 ``max_episode_steps``) gets a new goal in the same ``step`` call, its last observation is in
 ``info["final_obs"]`` (masked by ``info["_final_obs"]``), and, as in the paper, its joints stay
@@ -14,12 +14,12 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ctr_sim.env import BatchedCtrReach, CtrReachEnv
-from ctr_sim.kinematics import sample_joints
+from ctr_sim.envs.env import BatchedCtrReach, CtrReachEnv
+from ctr_sim.core.kinematics import sample_joints
 
 
 class CtrReachVectorEnv(VectorEnv):
-    """``num_envs`` robots of one tube set; arguments as :class:`ctr_sim.env.CtrReachEnv`."""
+    """``num_envs`` robots of one tube set; arguments as :class:`ctr_sim.envs.env.CtrReachEnv`."""
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
 
@@ -42,7 +42,7 @@ class CtrReachVectorEnv(VectorEnv):
 
     def compute_reward(self, achieved_goal, desired_goal, info=None) -> np.ndarray:
         """Vectorised Eq. 9, equal to the step reward."""
-        from ctr_sim.mdp import sparse_reward
+        from ctr_sim.core.mdp import sparse_reward
 
         return sparse_reward(achieved_goal, desired_goal, self.batch.goal_tolerance_m)
 

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ctr_sim.kinematics import wrap_angle_rad
+from ctr_sim.core.kinematics import wrap_angle_rad
 
 
 def increments_towards(names, positions, joint_names: list[str], rotation_rad, extension_m) -> tuple[np.ndarray, np.ndarray]:
@@ -61,7 +61,7 @@ def increments_towards(names, positions, joint_names: list[str], rotation_rad, e
 
 
 def command_positions(rotation_rad, extension_m, rotation_delta_rad, extension_delta_m) -> list[float]:
-    """The absolute targets (JointState.position order of :func:`ctr_sim.ros_conversions.joint_names`) of increments."""
+    """The absolute targets (JointState.position order of :func:`ctr_sim.ros_common.ros_conversions.joint_names`) of increments."""
     rotation = wrap_angle_rad(np.asarray(rotation_rad, float) + np.asarray(rotation_delta_rad, float))
     extension = np.asarray(extension_m, float) + np.asarray(extension_delta_m, float)
     return [float(v) for v in rotation] + [float(v) for v in extension]

@@ -8,8 +8,8 @@ Publishes
         near ``rate_hz`` gets one state per command, not the timer's as well), and a state is never
         older than three periods; without commands, every tick publishes.
     ``tip_pose`` (geometry_msgs/PoseStamped, frame ``ctr_base``, metres (every frame name with the
-        ``frame_prefix`` parameter's prefix, e.g. ``robot1/ctr_base``: :mod:`ctr_sim.frames`); the orientation of the tip
-        frame, z along the backbone tangent, :func:`ctr_sim.visualization.tip_transform`), with the
+        ``frame_prefix`` parameter's prefix, e.g. ``robot1/ctr_base``: :mod:`ctr_sim.core.frames`); the orientation of the tip
+        frame, z along the backbone tangent, :func:`ctr_sim.ros_common.visualization.tip_transform`), with the
         same timing, and ``/tf`` ``ctr_base -> ctr_tip`` with it while /tf has a subscriber.
     ``robot_state`` (ctr_interfaces/RobotState): the joints and the tip pose of the two topics above
         in one message under one stamp, with the same timing (policy_node's ``state_topic:=robot_state``:
@@ -17,30 +17,30 @@ Publishes
         has a subscriber; none is latched, so a new subscriber gets the next state.
     ``/tf_static`` ``world -> ctr_base`` (parameters ``world_frame``, ``base_xyz_m``,
         ``base_rpy_rad``) and ``robot_markers`` (visualization_msgs/MarkerArray of the tubes, with
-        the backbone): :mod:`ctr_sim.visualization`.
+        the backbone): :mod:`ctr_sim.ros_common.visualization`.
     ``backbone`` (nav_msgs/Path, frame ``ctr_base``) at ``backbone_rate_hz`` while it has a subscriber,
         transient local.
 Subscribes
     ``joint_commands`` (sensor_msgs/JointState, reliable): absolute position targets by joint name,
         topic_based_ros2_control's command topic; each becomes the increment towards its target and
-        then goes through the same checks as a JointDelta (:mod:`ctr_sim.joint_commands`).
+        then goes through the same checks as a JointDelta (:mod:`ctr_sim.driver.joint_commands`).
     ``joint_delta`` (ctr_interfaces/JointDelta, reliable): each message is one increment, applied
         once on receipt: clipped per step (or rejected, ``over_limit_policy``), rotations wrapped to
         (-pi, pi], extensions projected onto Eqs. 4 and 5, then the new state is published at once,
         so a controller can run closed loop faster than the timer. A message whose header stamp is
         older than ``command_timeout_s`` is dropped as stale, and so is one that far in the future or
-        negative (a zero stamp is never stale; :func:`ctr_sim.command_validation.command_stamp_problem`). When no
+        negative (a zero stamp is never stale; :func:`ctr_sim.driver.command_validation.command_stamp_problem`). When no
         command arrived for ``command_timeout_s`` the node logs once that it holds still: the robot
         only ever moves on a command, so a dead controller leaves it where it is.
 Diagnostics
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) at 1 Hz: state rate achieved against
         ``rate_hz``, commands applied / rejected / stale (in the last second), the last problem
-        (:mod:`ctr_sim.sim_diagnostics`).
+        (:mod:`ctr_sim.driver.sim_diagnostics`).
 Services
     ``reset_robot`` (ctr_interfaces/ResetRobot), ``set_joints`` (ctr_interfaces/SetJoints),
     ``sample_goal`` (ctr_interfaces/SampleGoal), each queueing ``service_queue_depth`` requests
     (a burst is answered, not dropped; docs/faults.md). Another node of this name or another
-    publisher of the state topics is logged as an error (:class:`ctr_sim.graph_checks.DuplicateWatch`).
+    publisher of the state topics is logged as an error (:class:`ctr_sim.ros_common.graph_checks.DuplicateWatch`).
 
 Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
 environments 5 degrees and 1 mm; the defaults here are 5 degrees (0.0872664626 rad) and 1 mm.
@@ -66,8 +66,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
-from ctr_sim import kinematics
-from ctr_sim.command_validation import (
+from ctr_sim.core import kinematics
+from ctr_sim.driver.command_validation import (
     SIM_NODE_PARAMETERS,
     CommandCheck,
     command_stamp_problem,
@@ -76,10 +76,11 @@ from ctr_sim.command_validation import (
     validate_joint_delta,
     validate_joints,
 )
-from ctr_sim.limits import StepLimits
-from ctr_sim.visualization import quaternion_xyzw
-from ctr_sim.node_parameters import declare, help_rows
-from ctr_sim.ros_conversions import (
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.core.mdp import apply_increment, feasible_joints
+from ctr_sim.ros_common.visualization import quaternion_xyzw
+from ctr_sim.ros_common.node_parameters import declare, help_rows
+from ctr_sim.ros_common.ros_conversions import (
     joint_names,
     joint_state_msg,
     path_msg,
@@ -89,7 +90,7 @@ from ctr_sim.ros_conversions import (
 )
 
 BACKBONE_POINTS_PER_SECTION = 10
-PARAMETERS = SIM_NODE_PARAMETERS  # the table of ctr_sim.command_validation (ROS-free, so its rules are testable alone)
+PARAMETERS = SIM_NODE_PARAMETERS  # the table of ctr_sim.driver.command_validation (ROS-free, so its rules are testable alone)
 JOINT_PARAMETERS = {
     "initial_rotation_rad": "initial rotation per tube (rad), innermost first; empty = all 0",
     "initial_extension_m": "initial extension per tube (m), innermost first; empty = every tube half extended",
@@ -112,7 +113,7 @@ class SimNode(Node):
             raise ValueError(f"tubes: {exc}") from exc
         self._plant = None  # the Cosserat plant (model:=cosserat); None: the dominant-stiffness functions
         if self._param("model") == "cosserat":
-            from ctr_sim.plants import make_plant, with_preset_mechanics
+            from ctr_sim.core.plants import make_plant, with_preset_mechanics
 
             try:
                 self.tubes = with_preset_mechanics(self.tubes)
@@ -140,16 +141,16 @@ class SimNode(Node):
         self._backbone_pub = self.create_publisher(Path, "backbone", latched)
         self._backbone_msg = None  # built at the first publication, then updated in place
         self.create_subscription(JointDelta, "joint_delta", self._on_joint_delta, QoSProfile(depth=10))
-        # ros2_control's side (topic_based_ros2_control): absolute position targets (ctr_sim.joint_commands)
+        # ros2_control's side (topic_based_ros2_control): absolute position targets (ctr_sim.driver.joint_commands)
         self.create_subscription(JointState, "joint_commands", self._on_joint_commands, QoSProfile(depth=10))
-        from ctr_sim.visualization import SimVisualization  # TF and markers for RViz / Foxglove
+        from ctr_sim.ros_common.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
         self._vis = SimVisualization(self, self.tubes)
         requests = QoSProfile(depth=int(self._param("service_queue_depth")))  # a burst is queued, not dropped (issue #34)
         self.create_service(ResetRobot, "reset_robot", self._on_reset, qos_profile=requests)
         self.create_service(SetJoints, "set_joints", self._on_set_joints, qos_profile=requests)
         self.create_service(SampleGoal, "sample_goal", self._on_sample_goal, qos_profile=requests)
-        from ctr_sim.graph_checks import DuplicateWatch  # a second driver of this robot's name or state: an error, once per change
+        from ctr_sim.ros_common.graph_checks import DuplicateWatch  # a second driver of this robot's name or state: an error, once per change
 
         self.duplicates = DuplicateWatch(self, ("joint_states", "tip_pose", "robot_state"))
 
@@ -171,7 +172,7 @@ class SimNode(Node):
         self.create_timer(self.CLOCK_CHECK_S, self._check_clock, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
-        from ctr_sim.sim_diagnostics import sim_diagnostics
+        from ctr_sim.driver.sim_diagnostics import sim_diagnostics
 
         self._diagnostics = sim_diagnostics(self)  # /diagnostics at 1 Hz
         self.get_logger().info(
@@ -248,9 +249,11 @@ class SimNode(Node):
 
     # --- state --------------------------------------------------------------------------------
     def _set_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray) -> None:
-        """Store joints (after wrapping and projection, so Eqs. 4 and 5 always hold) and the tip."""
-        rotation_rad = kinematics.wrap_angle_rad(np.asarray(rotation_rad, dtype=float))
-        extension_m = kinematics.project_extensions(self.tubes, np.asarray(extension_m, dtype=float))
+        """Store joints made feasible (:func:`ctr_sim.core.mdp.feasible_joints`, so Eqs. 4 and 5 always hold) and the tip."""
+        self._store_state(*feasible_joints(self.tubes, rotation_rad, extension_m))
+
+    def _store_state(self, rotation_rad: np.ndarray, extension_m: np.ndarray) -> None:
+        """Store feasible joints and their tip (a CosseratConvergenceError leaves the state as it was)."""
         # One evaluation of Eqs. 10-11 gives the tip (tip_pose) and the tip frame (its orientation, TF).
         if self._plant is None:
             self.tip_transform = kinematics.tip_frame(self.tubes, rotation_rad, extension_m)
@@ -330,7 +333,7 @@ class SimNode(Node):
 
     def _on_joint_commands(self, msg: JointState) -> None:
         """Absolute position targets (topic_based_ros2_control), as increments through JointDelta's checks."""
-        from ctr_sim.joint_commands import increments_towards
+        from ctr_sim.driver.joint_commands import increments_towards
 
         self._apply_command("joint_commands", msg.header.stamp,
                             lambda: increments_towards(msg.name, msg.position, self._names, self.rotation_rad, self.extension_m))
@@ -359,7 +362,7 @@ class SimNode(Node):
         if check.clipped:
             self._warn(f"{topic} clipped: {check.message}")
         try:
-            self._set_state(self.rotation_rad + check.rotation_rad, self.extension_m + check.extension_m)
+            self._store_state(*apply_increment(self.tubes, self.rotation_rad, self.extension_m, check.rotation_rad, check.extension_m))
         except ValueError as exc:  # the Cosserat plant did not converge: the robot stays where it was
             self.commands_rejected += 1
             self._warn(f"{topic} rejected: {exc}")
@@ -422,9 +425,9 @@ class SimNode(Node):
 
 
 def main(args=None) -> None:
-    from ctr_sim.executors import spin_node
-    from ctr_sim.node_help import exit_if_help, run_node
-    from ctr_sim.visualization import VIS_PARAMETERS
+    from ctr_sim.ros_common.executors import spin_node
+    from ctr_sim.ros_common.node_help import exit_if_help, run_node
+    from ctr_sim.ros_common.visualization import VIS_PARAMETERS
 
     exit_if_help("sim_node", __doc__, help_rows(PARAMETERS)
                  + [(n, [], t) for n, t in JOINT_PARAMETERS.items()]

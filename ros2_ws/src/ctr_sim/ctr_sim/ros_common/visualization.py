@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-from ctr_sim import kinematics
-from ctr_sim.frames import BASE_FRAME, TIP_FRAME, frame_prefix_problem, prefixed  # noqa: F401 - TIP_FRAME re-exported for the nodes
-from ctr_sim.tubes import TubeSet
+from ctr_sim.core import kinematics
+from ctr_sim.core.frames import BASE_FRAME, TIP_FRAME, frame_prefix_problem, prefixed  # noqa: F401 - TIP_FRAME re-exported for the nodes
+from ctr_sim.core.tubes import TubeSet
 
 TUBE_COLOURS_RGBA = (  # innermost first (matplotlib's tab10: blue, orange, green, red, purple)
     (0.122, 0.467, 0.706, 1.0), (1.0, 0.498, 0.055, 1.0), (0.173, 0.627, 0.173, 1.0),
@@ -45,8 +45,8 @@ PATH_RGBA = (0.0, 0.6, 0.0, 0.6)
 def tip_transform(tubes: TubeSet, rotation_rad, extension_m) -> np.ndarray:
     """4x4 pose of the tip frame in ``ctr_base``: the section transforms of Eq. 10 chained base to tip.
 
-    Its translation is the tip position of Eq. 11 (:func:`ctr_sim.kinematics.tip_positions`); the
-    extensions are projected onto Eqs. 4 and 5 first (:func:`ctr_sim.kinematics.tip_frame`).
+    Its translation is the tip position of Eq. 11 (:func:`ctr_sim.core.kinematics.tip_positions`); the
+    extensions are projected onto Eqs. 4 and 5 first (:func:`ctr_sim.core.kinematics.tip_frame`).
     """
     beta = kinematics.project_extensions(tubes, np.asarray(extension_m, dtype=float))
     return kinematics.tip_frame(tubes, np.asarray(rotation_rad, dtype=float), beta)
@@ -95,7 +95,7 @@ def tube_polylines_m(tubes: TubeSet, rotation_rad, extension_m, points_per_secti
     """For each tube (innermost first) its backbone points (m, (k, 3)) from the base plate to its tip.
 
     Tube i (0-based) runs through the sections n..i+1 of the backbone (the outermost tube ends first).
-    ``backbone_m``: :func:`ctr_sim.kinematics.backbone_points` of these joints at ``points_per_section``,
+    ``backbone_m``: :func:`ctr_sim.core.kinematics.backbone_points` of these joints at ``points_per_section``,
     where the caller has it already.
     """
     points = backbone_m if backbone_m is not None else kinematics.backbone_points(
@@ -306,7 +306,7 @@ class SimVisualization:
         Building the message costs milliseconds (a Python Point per backbone point), so an idle
         robot does not republish it at backbone_rate_hz, nothing is built while the topic has no
         subscriber, and after the first array the same one is updated in place. ``backbone_m``:
-        the joints' :func:`ctr_sim.kinematics.backbone_points` at ``points_per_section``, where the caller has it.
+        the joints' :func:`ctr_sim.core.kinematics.backbone_points` at ``points_per_section``, where the caller has it.
         """
         joints = (tuple(np.asarray(rotation_rad, float)), tuple(np.asarray(extension_m, float)))
         now_s = self.node.get_clock().now().nanoseconds * 1e-9

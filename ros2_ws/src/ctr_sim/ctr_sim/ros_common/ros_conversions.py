@@ -15,7 +15,7 @@ from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from sensor_msgs.msg import JointState
 
-from ctr_sim.frames import BASE_FRAME  # noqa: F401 - re-exported for the nodes
+from ctr_sim.core.frames import BASE_FRAME  # noqa: F401 - re-exported for the nodes
 
 
 def rotation_joint_names(n_tubes: int) -> list[str]:
