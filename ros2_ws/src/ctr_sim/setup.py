@@ -25,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'sim_node = ctr_sim.driver.sim_node:main',
+            'task_node = ctr_sim.task.task_node:main',
             'ctr_cli = ctr_sim.driver.cli:main',
         ],
     },

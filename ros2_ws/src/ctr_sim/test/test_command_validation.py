@@ -11,7 +11,6 @@ from ctr_sim.core import kinematics
 from ctr_sim.driver.command_validation import (
     DEFAULT_LIMITS,
     StepLimits,
-    default_initial_joints,
     parameter_problem,
     validate_joint_delta,
     validate_joints,
@@ -72,7 +71,7 @@ def test_absolute_joints_are_wrapped_and_projected_or_rejected():
 
 def test_default_start_is_half_extended_and_feasible():
     tubes = kinematics.paper_tubes(4)
-    rotation, extension = default_initial_joints(tubes)
+    rotation, extension = kinematics.default_initial_joints(tubes)
     np.testing.assert_array_equal(rotation, 0.0)
     np.testing.assert_allclose(extension, -0.5 * np.asarray(tubes.lengths_m))
     assert kinematics.extensions_feasible(tubes, extension)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ctr_policy.control.controller import PathFollower
 from ctr_policy.control.trajectories import DEFAULT_POINTS, SHAPES, distance_to_path_m, plot_tracking, shape_waypoints, tracking_stats_mm
-from ctr_sim.driver.command_validation import default_initial_joints
+from ctr_sim.core.kinematics import default_initial_joints
 from ctr_sim.envs.env import BatchedCtrReach
 
 

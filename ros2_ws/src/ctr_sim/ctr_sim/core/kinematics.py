@@ -178,6 +178,16 @@ def sample_joints(tubes: TubeSet, rng: np.random.Generator, size: int | tuple = 
 MIN_REJECTION_ACCEPTANCE = 0.01
 
 
+def default_initial_joints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
+    """The documented default start: every rotation 0 rad, every tube half extended.
+
+    Half extended means beta_i = -L_i / 2 (m), then projected onto Eqs. 4 and 5 (it is already
+    feasible for non-increasing lengths).
+    """
+    lengths = np.asarray(tubes.lengths_m, dtype=float)
+    return np.zeros(tubes.n_tubes), project_extensions(tubes, -0.5 * lengths)
+
+
 def rejection_acceptance(tubes: TubeSet) -> float:
     """Share of the box prod_i [-L_i, 0] that satisfies Eqs. 4 and 5 (see :func:`sample_joints`)."""
     lengths = _lengths(tubes)

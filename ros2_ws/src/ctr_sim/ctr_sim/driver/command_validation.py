@@ -196,16 +196,6 @@ def validate_joints(
     return CommandCheck(True, rot, ext, problems, clipped)
 
 
-def default_initial_joints(tubes: TubeSet) -> tuple[np.ndarray, np.ndarray]:
-    """The documented default start: every rotation 0 rad, every tube half extended.
-
-    Half extended means beta_i = -L_i / 2 (m), then projected onto Eqs. 4 and 5 (it is already
-    feasible for non-increasing lengths).
-    """
-    lengths = np.asarray(tubes.lengths_m, dtype=float)
-    return np.zeros(tubes.n_tubes), project_extensions(tubes, -0.5 * lengths)
-
-
 SIM_NODE_PARAMETERS = {
     "tubes": NodeParameter("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", "str", read_only=True),
     "model": NodeParameter("dominant_stiffness", "kinematic model of the simulated robot: 'dominant_stiffness' (the paper's) or "
@@ -230,6 +220,9 @@ SIM_NODE_PARAMETERS = {
                                          "read-only", "int", low=1, high=100_000, read_only=True),
     "executor": EXECUTOR_PARAMETER,
     "realtime_priority": REALTIME_PRIORITY_PARAMETER,
+    "task_services": NodeParameter(True, "also serve the training task's sample_goal and reset_robot (ctr_sim.task); false: "
+                                   "the driver contract only, with task_node beside it as beside a hardware driver; read-only",
+                                   "bool", read_only=True),
 }
 
 

@@ -37,9 +37,11 @@ Diagnostics
         ``rate_hz``, commands applied / rejected / stale (in the last second), the last problem
         (:mod:`ctr_sim.driver.sim_diagnostics`).
 Services
-    ``reset_robot`` (ctr_interfaces/ResetRobot), ``set_joints`` (ctr_interfaces/SetJoints),
-    ``sample_goal`` (ctr_interfaces/SampleGoal), each queueing ``service_queue_depth`` requests
-    (a burst is answered, not dropped; docs/faults.md). Another node of this name or another
+    ``set_joints`` (ctr_interfaces/SetJoints), the driver contract's absolute move
+    (:mod:`ctr_sim.driver.contract`); with ``task_services`` (default true) also the training
+    task's ``reset_robot`` (ctr_interfaces/ResetRobot) and ``sample_goal`` (ctr_interfaces/SampleGoal),
+    :mod:`ctr_sim.task`, which task_node serves beside a driver without them. Each queues
+    ``service_queue_depth`` requests (a burst is answered, not dropped; docs/faults.md). Another node of this name or another
     publisher of the state topics is logged as an error (:class:`ctr_sim.ros_common.graph_checks.DuplicateWatch`).
 
 Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
@@ -56,7 +58,7 @@ from __future__ import annotations
 
 import numpy as np
 from ctr_interfaces.msg import JointDelta, RobotState
-from ctr_interfaces.srv import ResetRobot, SampleGoal, SetJoints
+from ctr_interfaces.srv import ResetRobot, SetJoints
 from nav_msgs.msg import Path
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -71,7 +73,6 @@ from ctr_sim.driver.command_validation import (
     SIM_NODE_PARAMETERS,
     CommandCheck,
     command_stamp_problem,
-    default_initial_joints,
     parameter_problem,
     validate_joint_delta,
     validate_joints,
@@ -126,7 +127,6 @@ class SimNode(Node):
         if problems:
             raise ValueError("; ".join(problems))
         self._apply_settings()
-        self._rng = np.random.default_rng(self._param("seed"))
         self.commands_applied = self.commands_rejected = self.commands_stale = self.states_published = 0
         self.last_problem = ""
         self._last_command_s: float | None = None
@@ -147,9 +147,14 @@ class SimNode(Node):
 
         self._vis = SimVisualization(self, self.tubes)
         requests = QoSProfile(depth=int(self._param("service_queue_depth")))  # a burst is queued, not dropped (issue #34)
-        self.create_service(ResetRobot, "reset_robot", self._on_reset, qos_profile=requests)
         self.create_service(SetJoints, "set_joints", self._on_set_joints, qos_profile=requests)
-        self.create_service(SampleGoal, "sample_goal", self._on_sample_goal, qos_profile=requests)
+        self.task = None  # the training task's services (ctr_sim.task), mounted beside the driver contract
+        if self._param("task_services"):
+            from ctr_sim.task.sampler import TaskSampler
+            from ctr_sim.task.services import TaskServices
+
+            self.task = TaskServices(self, TaskSampler(self.tubes, self._param("seed"), self._plant), self._initial_joints,
+                                     self._move_for_task, self._vis.base_frame, requests)
         from ctr_sim.ros_common.graph_checks import DuplicateWatch  # a second driver of this robot's name or state: an error, once per change
 
         self.duplicates = DuplicateWatch(self, ("joint_states", "tip_pose", "robot_state"))
@@ -206,8 +211,8 @@ class SimNode(Node):
 
     def _after_set_parameters(self, params: list[Parameter]) -> None:
         self._apply_settings()
-        if any(p.name == "seed" for p in params):
-            self._rng = np.random.default_rng(self._param("seed"))
+        if self.task is not None and any(p.name == "seed" for p in params):
+            self.task.sampler.reseed(self._param("seed"))
         if any(p.name in ("rate_hz", "backbone_rate_hz") for p in params):
             self._make_timers()
 
@@ -226,7 +231,7 @@ class SimNode(Node):
         self._backbone_timer = self.create_timer(1.0 / rate, self._publish_backbone) if rate > 0 else None
 
     def _initial_joints(self) -> tuple[np.ndarray, np.ndarray]:
-        rotation, extension = default_initial_joints(self.tubes)
+        rotation, extension = kinematics.default_initial_joints(self.tubes)
         if self._param("initial_rotation_rad"):
             rotation = kinematics.wrap_angle_rad(np.asarray(self._param("initial_rotation_rad"), dtype=float))
         if self._param("initial_extension_m"):
@@ -388,13 +393,11 @@ class SimNode(Node):
         response.tip = point_msg(self.tip_m)
         return response
 
-    def _on_reset(self, request: ResetRobot.Request, response: ResetRobot.Response):
-        if request.randomize:
-            self._set_state(*kinematics.sample_joints(self.tubes, self._rng))
-        else:
-            self._set_state(*self._initial_joints())
+    def _move_for_task(self, rotation_rad, extension_m, message: str, response: ResetRobot.Response):
+        """reset_robot of the in-process task services: move to the joints, publish, answer."""
+        self._set_state(rotation_rad, extension_m)
         self._publish_state()
-        return self._fill_joints(response, "reset to random joints" if request.randomize else "reset to initial joints")
+        return self._fill_joints(response, message)
 
     def _on_set_joints(self, request: SetJoints.Request, response: SetJoints.Response):
         check = validate_joints(request.rotation_rad, request.extension_m, self.tubes, self.over_limit_policy)
@@ -409,19 +412,6 @@ class SimNode(Node):
         self._set_state(check.rotation_rad, check.extension_m)
         self._publish_state()
         return self._fill_joints(response, f"applied with clipping: {check.message}" if check.clipped else "applied")
-
-    def _on_sample_goal(self, request: SampleGoal.Request, response: SampleGoal.Response):
-        rotation, extension = kinematics.sample_joints(self.tubes, self._rng)
-        tip = (kinematics.tip_positions(self.tubes, rotation[None], extension[None]) if self._plant is None
-               else self._plant.tip_positions(rotation[None], extension[None]))[0]
-        response.success = True
-        response.message = "sampled uniformly from the feasible joint space"
-        response.goal.header.stamp = self.get_clock().now().to_msg()
-        response.goal.header.frame_id = self.base_frame
-        response.goal.point = point_msg(tip)
-        response.rotation_rad = rotation.tolist()
-        response.extension_m = extension.tolist()
-        return response
 
 
 def main(args=None) -> None:
