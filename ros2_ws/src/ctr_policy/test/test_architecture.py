@@ -125,3 +125,49 @@ def test_the_blocker_really_blocks(blocked):
     """The checks above can fail: a package that needs rclpy does not import with rclpy blocked."""
     result = _import_without(["ctr_policy.nodes"], blocked)
     assert result.returncode != 0 and "blocked by the architecture test" in result.stderr
+
+
+# ctr_sim's layers (issue #30): what each may import of ctr_sim; nothing in ctr_sim imports ctr_policy.
+CTR_SIM_LAYERS = {
+    "ctr_sim.core": ("ctr_sim.core",),  # the ROS-free model and MDP: only itself
+    "ctr_sim.envs": ("ctr_sim.core", "ctr_sim.envs", "ctr_sim"),
+    "ctr_sim.ros_common": ("ctr_sim.core", "ctr_sim.ros_common"),
+    "ctr_sim.task": ("ctr_sim.core", "ctr_sim.ros_common", "ctr_sim.task", "ctr_sim.driver.command_validation"),
+    "ctr_sim.driver": ("ctr_sim.core", "ctr_sim.ros_common", "ctr_sim.driver", "ctr_sim.task"),
+}
+
+
+def _layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    bad = []
+    for name, targets in graph.items():
+        if not name.startswith("ctr_sim"):
+            continue
+        layer = next((layer for layer in CTR_SIM_LAYERS if name == layer or name.startswith(layer + ".")), None)
+        for target in targets:
+            if target.startswith("ctr_policy"):
+                bad.append(f"{name} -> {target}")
+            elif layer and target.startswith("ctr_sim") and not any(
+                    target == allowed or target.startswith(allowed + ".") for allowed in CTR_SIM_LAYERS[layer]):
+                if target != "ctr_sim" or "ctr_sim" not in CTR_SIM_LAYERS[layer]:
+                    bad.append(f"{name} -> {target}")
+    return sorted(bad)
+
+
+def test_ctr_sim_layers_import_only_what_they_may():
+    modules = _modules()
+    graph = {name: _imports(name, path, modules) for name, path in modules.items()}
+    for layer in CTR_SIM_LAYERS:
+        assert layer in modules, f"layer {layer} missing"
+    assert _layer_violations(graph) == []
+
+
+def test_the_layer_check_finds_a_violation():
+    """The check above can fail: the core importing the driver, or ctr_sim importing ctr_policy."""
+    graph = {"ctr_sim.core.kinematics": {"ctr_sim.driver.sim_node"}, "ctr_sim.envs.env": {"ctr_policy.learning.train"},
+             "ctr_sim.envs.vector_env": {"ctr_sim.core.kinematics", "ctr_sim"}}
+    assert _layer_violations(graph) == ["ctr_sim.core.kinematics -> ctr_sim.driver.sim_node", "ctr_sim.envs.env -> ctr_policy.learning.train"]
+
+
+def test_the_model_core_imports_without_rclpy_or_gymnasium():
+    result = _import_without(["ctr_sim.core"], ["rclpy", "gymnasium"])
+    assert result.returncode == 0, result.stderr[-2000:]
