@@ -21,7 +21,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from ctr_sim import kinematics  # noqa: E402
+from ctr_sim.core import kinematics  # noqa: E402
 from ctr_sim.core.kinematics_reference import tip_positions_loop  # noqa: E402
 
 

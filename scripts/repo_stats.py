@@ -57,6 +57,52 @@ def imports_between_packages(repo, packages):
     return dict(sorted(edges.items()))
 
 
+def dotted(path):
+    """``ros2_ws/src/ctr_sim/ctr_sim/core/mdp.py`` -> ``ctr_sim.core.mdp`` (a package's ``__init__`` -> the package)."""
+    parts = path.split("/")[3:]
+    parts[-1] = parts[-1][:-3]
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def module_imports(repo, packages):
+    """{importing module: project modules it imports} (``from a import b`` counts as ``a.b`` where that is a module)."""
+    modules = {dotted(m): m for mods in packages.values() for m in mods}
+    out = {}
+    for name, m in modules.items():
+        with open(os.path.join(repo, m), "rb") as f:
+            tree = ast.parse(f.read(), m)
+        targets = set()
+        for n in ast.walk(tree):
+            if isinstance(n, ast.Import):
+                candidates = [a.name for a in n.names]
+            elif isinstance(n, ast.ImportFrom) and n.module and n.level == 0:
+                candidates = [f"{n.module}.{a.name}" for a in n.names] + [n.module]
+            else:
+                continue
+            for t in candidates:
+                while t and t not in modules:
+                    t = t.rpartition(".")[0]
+                if t and t != name:
+                    targets.add(t)
+        out[name] = targets
+    return out
+
+
+def imports_between_subpackages(repo, packages):
+    """{(from subpackage, to subpackage): (importing modules, distinct imported modules)} across subpackages."""
+    graph = module_imports(repo, packages)
+    subpackage = {dotted(m): dotted(m).rpartition(".")[0] if not m.endswith("__init__.py") else dotted(m)
+                  for mods in packages.values() for m in mods}
+    users, used = collections.defaultdict(set), collections.defaultdict(set)
+    for name, targets in graph.items():
+        for t in targets:
+            a, b = subpackage[name], subpackage[t]
+            if a != b and not a.startswith(b + ".") and not b.startswith(a + "."):
+                users[(a, b)].add(name)
+                used[(a, b)].add(t)
+    return {k: (len(users[k]), len(used[k])) for k in sorted(users)}
+
+
 def line_count(repo, path):
     with open(os.path.join(repo, path), "rb") as f:
         return sum(1 for _ in f)
@@ -85,6 +131,12 @@ def report(repo, largest=10):
     edges = imports_between_packages(repo, packages)
     lines += ["", "| imports between packages | modules |", "| --- | ---: |"]
     lines += [f"| {a} -> {b} | {k} |" for (a, b), k in edges.items()]
+    graph = module_imports(repo, packages)
+    sim_used = {t for name, targets in graph.items() if name.startswith("ctr_policy") for t in targets if t.startswith("ctr_sim")}
+    lines += ["", f"distinct ctr_sim modules imported by ctr_policy: {len(sim_used)}"]
+    lines += ["", "| imports between subpackages | importing modules | distinct modules imported |", "| --- | ---: | ---: |"]
+    lines += [f"| {a} -> {b} | {u} | {d} |" for (a, b), (u, d) in imports_between_subpackages(repo, packages).items()
+              if a.startswith("ctr_sim") or b.startswith("ctr_sim")]
     n = sorted(c for _, c in all_modules)
     if n:
         lines += ["", f"modules: {len(n)}, lines per module: median {n[len(n) // 2]}, "

@@ -24,7 +24,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- ctr_sim.env (Gymnasium ids registered on import ctr_sim): a pip-type rosdep key; the pin is in requirements/python.txt. -->
+  <!-- ctr_sim.envs.env (Gymnasium ids registered on import ctr_sim): a pip-type rosdep key; the pin is in requirements/python.txt. -->
   <exec_depend>python3-gymnasium-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -16,7 +16,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 from ctr_policy.testing.policy_graph import params  # noqa: E402
-from ctr_sim import kinematics  # noqa: E402
+from ctr_sim.core import kinematics  # noqa: E402
 from ctr_sim.core.tubes import resolve_tubes  # noqa: E402
 
 pytestmark = pytest.mark.timeout(120)
