@@ -29,7 +29,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from ctr_policy.deploy import policy_validation as pv  # noqa: E402
 from ctr_policy.testing.policy_graph import PolicyGraph  # noqa: E402
-from ctr_sim import kinematics  # noqa: E402
+from ctr_sim.core import kinematics  # noqa: E402
 from ctr_sim.ros_common.ros_conversions import joint_names, path_msg  # noqa: E402
 from ctr_sim.testing import open_ros_context  # noqa: E402
 
