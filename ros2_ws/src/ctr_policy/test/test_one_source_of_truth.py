@@ -123,3 +123,17 @@ def test_trainer_node_refuses_a_step_preset_other_than_the_robots_limits(ros_con
     node = TrainerNode(context=ros_context, parameter_overrides=[Parameter("step_preset", value="paper"),
                                                                  Parameter("max_extension_step_m", value=1e-4)])
     node.destroy_node()
+
+
+def test_the_step_limit_parameters_are_one_declaration_in_the_three_nodes():
+    """sim_node applies max_rotation_step_rad / max_extension_step_m; policy_node and trainer_node are told
+    them: the same default, unit and bounds (ctr_sim.ros_common.node_parameters.step_limit_parameters)."""
+    from ctr_policy.nodes import policy_node, trainer_node
+    from ctr_sim.driver import sim_node
+
+    for name, default in (("max_rotation_step_rad", DEFAULT_LIMITS.rotation_rad), ("max_extension_step_m", DEFAULT_LIMITS.extension_m)):
+        driver, policy, trainer = (table[name] for table in (sim_node.PARAMETERS, policy_node.PARAMETERS, trainer_node.PARAMETERS))
+        for spec in (driver, policy, trainer):
+            assert (spec.default, spec.unit, spec.low, spec.high, spec.low_open) == (default, driver.unit, 0.0, driver.high, True), name
+        assert not driver.read_only and policy.read_only and trainer.read_only
+        assert "as set on the driver" in policy.description and "as set on the driver" in trainer.description

@@ -226,6 +226,21 @@ def test_invalid_parameters_are_refused_with_the_reason(ros_context):
             TrainerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
 
 
+def test_the_former_state_timeout_s_is_refused_naming_response_timeout_s(ros_context):
+    """trainer_node's "give up waiting" time is response_timeout_s (policy_node's state_timeout_s means "stale"):
+    the old name, which rclpy would silently ignore, stops the node naming the new one."""
+    from ctr_policy.nodes.trainer_node import PARAMETERS, TrainerNode
+
+    assert "state_timeout_s" not in PARAMETERS and PARAMETERS["response_timeout_s"].default == 5.0
+    with pytest.raises(ValueError, match=r"^state_timeout_s: renamed to response_timeout_s .*; set response_timeout_s instead$"):
+        TrainerNode(context=ros_context, parameter_overrides=[Parameter("state_timeout_s", value=2.0)])
+    trainer = TrainerNode(context=ros_context, parameter_overrides=[Parameter("response_timeout_s", value=2.0)])
+    try:
+        assert trainer.param("response_timeout_s") == 2.0
+    finally:
+        trainer.destroy_node()
+
+
 def test_the_tolerance_decay_follows_the_episode_budget(ros_context):
     """A short run on the graph reaches the final tolerance: the decay is a fraction of episodes x steps."""
     from ctr_policy.nodes.trainer_node import UNBOUNDED_DECAY_STEPS, TrainerNode

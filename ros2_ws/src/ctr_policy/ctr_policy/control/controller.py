@@ -6,7 +6,8 @@ Pieces, one per concern:
   with finite coordinates, inside the workspace; the refusal names the field.
 * :func:`policy_increments`: one control step of a policy, its action turned into per-tube
   increments in rad and m by the MDP's :func:`ctr_sim.core.mdp.action_to_joint_delta` (Eq. 7).
-* :class:`StateGate`: which robot state may be acted on. The state is fresh while the last
+* :class:`StateGate`: which robot state may be acted on (its rules :func:`tip_matches_joints` and
+  :func:`answers_command` are also trainer_node's). The state is fresh while the last
   ``joint_states`` arrived within ``state_timeout_s``; a new command is computed only from a
   state *newer than the last command*: joints and tip received after that command was sent, the
   tip not older than the joints, and the joints changed since the state the command was computed
@@ -51,7 +52,8 @@ class GoalCheck:
     message: str = ""
 
 
-def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None, field_prefix: str = "goal") -> GoalCheck:
+def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None, field_prefix: str = "goal",
+               point_field: str | None = None) -> GoalCheck:
     """Validate one goal point (m) given in ``frame_id``.
 
     Args:
@@ -60,13 +62,16 @@ def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None
         workspace: a :class:`ctr_policy.control.workspace.Workspace`, or None to skip the workspace check.
         margin_m: largest distance (m) to the nearest reachable tip sample; None: the workspace's.
         field_prefix: how the message names the message field (``goal``, ``path.poses[3]``, ...).
+        point_field: how the message names the point itself; default ``<field_prefix>.point``
+            (a PointStamped's), e.g. ``goal_pose.pose.position`` for a PoseStamped.
     """
+    point_field = f"{field_prefix}.point" if point_field is None else point_field
     if frame_id not in ACCEPTED_FRAMES:
         return GoalCheck(False, message=f"{field_prefix}.header.frame_id: must be '{BASE_FRAME}' (or empty), got {short_repr(frame_id)}")
     values = [float(v) for v in xyz]
     for axis, value in zip("xyz", values):
         if not math.isfinite(value):
-            return GoalCheck(False, message=f"{field_prefix}.point.{axis}: must be finite, got {value!r}")
+            return GoalCheck(False, message=f"{point_field}.{axis}: must be finite, got {value!r}")
     goal = np.asarray(values, dtype=float)
     if workspace is not None:
         distance = float(workspace.nearest_distance_m(goal[None])[0])
@@ -76,7 +81,7 @@ def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None
             return GoalCheck(
                 False,
                 message=(
-                    f"{field_prefix}.point: {format_xyz_m(goal)} m is outside the workspace: "
+                    f"{point_field}: {format_xyz_m(goal)} m is outside the workspace: "
                     f"{where} from the nearest reachable tip (workspace_margin_m = {margin * 1e3:.2f} mm)"
                 ),
             )
@@ -128,6 +133,38 @@ def policy_increments(policy, rotation_rad, extension_m, tip_m, goal_m, step_siz
         obs = joint_observation(np.asarray(rotation_rad)[None], np.asarray(extension_m)[None], np.asarray(tip_m, dtype=float)[None])
         action = policy.act(obs, np.asarray(goal_m, dtype=np.float32)[None])[0]
     return action_to_joint_delta(action, *step_sizes)
+
+
+def tip_matches_joints(joints_stamp, tip_stamp, joints_seq: int | None = None, tip_seq: int | None = None) -> bool:
+    """Whether a tip belongs to the joints it is paired with (one half of the fresh-state rule).
+
+    Both stamped (> 0, any one unit): the tip is stamped no earlier than the joints. Otherwise the
+    tip was received after the joints (receipt numbers ``joints_seq`` / ``tip_seq``, policy_node's
+    :class:`StateGate`); a caller without receipt numbers (trainer_node) compares the stamps as they are.
+    """
+    if joints_seq is None or tip_seq is None or (joints_stamp > 0 and tip_stamp > 0):
+        return tip_stamp >= joints_stamp
+    return tip_seq > joints_seq
+
+
+def joints_changed(before, after) -> bool:
+    """Whether the joints ``after`` (rotation, extension) differ from ``before`` (NaN unequal, -0.0 == 0.0)."""
+    return not (np.array_equal(before[0], after[0]) and np.array_equal(before[1], after[1]))
+
+
+def answers_command(received_after: bool, waited_s: float, settle_s: float, joints_before, joints_now) -> bool:
+    """Whether a state is the robot's answer to a command (the other half of the fresh-state rule).
+
+    It is when it was received after the command went out, and its joints changed from
+    ``joints_before`` (those the command was computed from; None: not known, any state counts) or
+    ``settle_s`` passed since the command (``waited_s``: a command that moved nothing, e.g. at a
+    joint limit). A driver that also publishes on a timer (sim_node) may send a state after the
+    command but before applying it; acting on that one would apply an increment twice. Used by
+    :class:`StateGate` (policy_node) and by trainer_node's wait for the result of a step.
+    """
+    if not received_after:
+        return False
+    return waited_s >= settle_s or joints_before is None or joints_changed(joints_before, joints_now)
 
 
 @dataclass
@@ -204,9 +241,7 @@ class StateGate:
         """Joints and tip belong together: the tip is not older than the joints."""
         if self._joints is None or self._tip is None:
             return False
-        if self._joints_stamp_s > 0.0 and self._tip_stamp_s > 0.0:
-            return self._tip_stamp_s >= self._joints_stamp_s
-        return self._tip_seq > self._joints_seq
+        return tip_matches_joints(self._joints_stamp_s, self._tip_stamp_s, self._joints_seq, self._tip_seq)
 
     def ready(self, now_s: float) -> tuple[bool, str]:
         """Whether a command may be computed now, and why not (a short reason) when it may not."""
@@ -216,14 +251,10 @@ class StateGate:
             return False, "unpaired"
         if self._command_seq is None:
             return True, ""
-        if self._joints_seq <= self._command_seq or self._tip_seq <= self._command_seq:
-            return False, "waiting"
+        received_after = self._joints_seq > self._command_seq and self._tip_seq > self._command_seq
         settle_s = self.state_timeout_s if self._command_moves else self.settle_s
-        if self._command_joints is not None and now_s - self._command_s < settle_s:
-            old_rot, old_ext = self._command_joints
-            rot, ext = self._joints
-            if np.array_equal(old_rot, rot) and np.array_equal(old_ext, ext):
-                return False, "waiting"
+        if not answers_command(received_after, now_s - self._command_s, settle_s, self._command_joints, self._joints):
+            return False, "waiting"
         return True, ""
 
     def state(self) -> RobotState | None:

@@ -1,7 +1,8 @@
 """policy_node: a trained policy driving a concentric tube robot on the ROS graph (thin adapter).
 
 The control logic (goal checks, the stale-state gate, action scaling, the path schedule) lives in
-:mod:`ctr_policy.control.controller`; this node only translates between topics/actions and it.
+:mod:`ctr_policy.control.controller`, the task's state machine (success, timeouts, feedback pacing,
+cancel) in :mod:`ctr_policy.control.reach_task`; this node only translates between topics/actions and them.
 
 Subscribes
     ``joint_states`` (sensor_msgs/JointState, names ``tube_<i>_rotation`` / ``tube_<i>_extension``)
@@ -44,8 +45,8 @@ Actions
     publishers at once (:mod:`ctr_policy.nodes.robot_match`, docs/faults.md); a path goal's poses
     are not kept after they are read (:mod:`ctr_policy.nodes.goal_memory`).
 
-A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled;
-after that no commands are sent and the robot holds still. Paths follow
+A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled
+(:class:`ctr_policy.control.reach_task.ReachTask`); after that no commands are sent and the robot holds still. Paths follow
 :class:`ctr_policy.control.controller.PathFollower`: the policy's goal is the current waypoint; the node
 advances when the tip is within tolerance of it or after ``path_steps_per_waypoint`` commands
 (``approach_steps`` for the first waypoint).
@@ -68,7 +69,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 from ctr_interfaces.action import FollowPath, ReachGoal
@@ -91,19 +91,18 @@ from ctr_policy.control.controllers import CONTROLLERS, DEFAULT_CONTROLLER, NEED
 from ctr_policy.control.controller import (
     CommandSchedule,
     GoalCheck,
-    PathFollower,
     StateGate,
     check_goal,
     command_moves_joints,
-    error_stats_m,
     policy_increments,
     policy_step_sizes,
     policy_tube_problem,
 )
+from ctr_policy.control.reach_task import ReachTask, TaskFeedback
 from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER
 from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
-from ctr_sim.core.limits import DEFAULT_LIMITS, StepLimits
-from ctr_sim.ros_common.node_parameters import NodeParameter, declare, help_rows
+from ctr_sim.core.limits import StepLimits
+from ctr_sim.ros_common.node_parameters import STEP_LIMITS_SOURCE, NodeParameter, declare, help_rows, step_limit_parameters, step_limits_from
 from ctr_sim.ros_common.node_parameters import problem as parameter_problem
 from ctr_sim.ros_common.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
 from ctr_sim.core.tubes import TubeSetError, resolve_tubes
@@ -143,34 +142,13 @@ PARAMETERS = {
                                  choices=STATE_TOPICS, read_only=True),
     # The robot driver's per-step limits (sim_node's parameters of the same names and defaults): a policy
     # trained with other step sizes would command other increments than it learned, so it is refused.
-    "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "the robot's per-command rotation limit (rad), as set on the "
-                                           "driver; the policy's step size must equal it (read-only)", unit="rad",
-                                           low=0.0, high=math.pi, low_open=True, read_only=True),
-    "max_extension_step_m": NodeParameter(DEFAULT_LIMITS.extension_m, "the robot's per-command extension limit (m), as set on the "
-                                          "driver; the policy's step size must equal it (read-only)", unit="m",
-                                          low=0.0, high=0.1, low_open=True, read_only=True),
+    **step_limit_parameters("the policy's step size must equal it (read-only)"),
 }
-
-
-@dataclass
-class Task:
-    """The active goal or path: what the control timer works on."""
-
-    kind: str  # "reach" or "path"
-    goal_m: np.ndarray | None
-    tolerance_m: float
-    deadline_s: float
-    follower: PathFollower | None = None
-    goal_handle: object = None  # the action's ServerGoalHandle; None for goals from topics
-    steps: int = 0
-    started_s: float = field(default_factory=time.monotonic)
-    last_feedback_s: float = 0.0
 
 
 class PolicyNode(Node):
     """See the module docstring."""
 
-    FEEDBACK_PERIOD_S = 0.05
     PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
     RESULT_KEEP_S = 60
     REQUEST_QUEUE_DEPTH = 1000
@@ -187,7 +165,7 @@ class PolicyNode(Node):
         except TubeSetError as exc:
             raise ValueError(f"tubes: {exc}") from exc
         self.n_tubes = self.tubes.n_tubes
-        robot_limits = StepLimits(float(self._param("max_rotation_step_rad")), float(self._param("max_extension_step_m")))
+        robot_limits = step_limits_from(self._param)
         name = self._param("controller")
         if name not in NEEDS_POLICY:  # jacobian, fine: model-based, no policy file is read or checked
             path = ""
@@ -222,7 +200,7 @@ class PolicyNode(Node):
         if problem:
             raise ValueError(f"policy_path / tubes: {problem}")
         self.step_sizes = policy_step_sizes(self.policy)
-        mismatch = StepLimits(*self.step_sizes).mismatch(robot_limits, "policy", "robot: parameters max_rotation_step_rad / max_extension_step_m")
+        mismatch = StepLimits(*self.step_sizes).mismatch(robot_limits, "policy", STEP_LIMITS_SOURCE)
         if mismatch:
             raise ValueError(f"policy_path: {path!r} was trained with other step sizes than the robot's limits: {mismatch}")
         return path
@@ -234,7 +212,7 @@ class PolicyNode(Node):
 
         self.workspace = Workspace(self.tubes, margin_m=float(self._param("workspace_margin_m")))
         self.gate = StateGate(float(self._param("state_timeout_s")), float(self._param("settle_s")))
-        self.task: Task | None = None
+        self.task: ReachTask | None = None  # the active goal or path (ctr_policy.control.reach_task)
         self.commands_sent = 0
         self.last_refusal = ""
         self.last_outcome = ""
@@ -257,7 +235,8 @@ class PolicyNode(Node):
             self.create_subscription(PoseStamped, "tip_pose", self._state_callback(self._on_tip_pose, with_info), qos_profile_sensor_data)
         self.create_subscription(PointStamped, "goal", self._on_goal_topic, QoSProfile(depth=10))
         # RViz's goal tools beside `goal` (same checks; of a pose only the position is used).
-        self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header, "goal_pose"), QoSProfile(depth=10))
+        self.create_subscription(PoseStamped, "goal_pose", lambda m: self._on_goal_point(m.pose.position, m.header, "goal_pose",
+                                                                                        "goal_pose.pose.position"), QoSProfile(depth=10))
         self.create_subscription(PointStamped, "clicked_point", lambda m: self._on_goal_point(m.point, m.header, "clicked_point"), QoSProfile(depth=10))
         from ctr_policy.nodes.goal_display import GoalDisplay
 
@@ -431,12 +410,13 @@ class PolicyNode(Node):
             self._refusal_logged_s[field] = now_s
             self.get_logger().warning(f"refused: {text}")
 
-    def _check_point(self, point, header, field_prefix: str):
-        """The goal in the base frame (tf at its stamp: :mod:`ctr_policy.nodes.goal_frames`), checked."""
+    def _check_point(self, point, header, field_prefix: str, point_field: str | None = None):
+        """The goal in the base frame (tf at its stamp: :mod:`ctr_policy.nodes.goal_frames`), checked;
+        refusals name ``point_field`` (default ``<field_prefix>.point``) for the point's own problems."""
         xyz, message = self.goal_frames.point((point.x, point.y, point.z), header, field_prefix)
         if message:
             return GoalCheck(False, message=message)
-        return check_goal(xyz, "", self.workspace, field_prefix=field_prefix)
+        return check_goal(xyz, "", self.workspace, field_prefix=field_prefix, point_field=point_field)
 
     def _check_path(self, path: Path, field_prefix: str = "path"):
         """Waypoints (m, 3) of ``path`` in the base frame, or a refusal message naming the field (one batched check)."""
@@ -451,12 +431,11 @@ class PolicyNode(Node):
     def _timeout(self, requested: float, name: str) -> float:
         return float(requested) if requested > 0 and math.isfinite(requested) else float(self._param(name))
 
-    def _start(self, task: Task) -> None:
+    def _start(self, task: ReachTask) -> None:
         if self.task is not None:
             self._finish(False, "preempted by a new goal")
         self.task = task
-        self._display.show(task.goal_m if task.kind == "reach" else task.follower.goal_m,
-                           None if task.kind == "reach" else task.follower.waypoints_m)
+        self._display.show(task.target_m, task.path_m)
         if hasattr(self.controller, "reset"):
             self.controller.reset(1)  # stateful controllers (the fine stage) start afresh per goal
         self.gate.reset_commands()
@@ -501,17 +480,16 @@ class PolicyNode(Node):
         if self._tf_pending is None:
             self._tf_timer.cancel()
 
-    def _on_goal_point(self, point, header, topic: str) -> None:
-        check = self._check_point(point, header, topic)
-        if self._wait_for_transform(check.message, lambda: self._on_goal_point(point, header, topic)):
+    def _on_goal_point(self, point, header, topic: str, point_field: str | None = None) -> None:
+        check = self._check_point(point, header, topic, point_field)
+        if self._wait_for_transform(check.message, lambda: self._on_goal_point(point, header, topic, point_field)):
             return
-        message = check.message if topic != "goal_pose" else check.message.replace("goal_pose.point", "goal_pose.pose.position")
-        message = message if not check.accepted else self._conflict()
+        message = check.message if not check.accepted else self._conflict()
         if message:
             self._refuse(message)
             return
         tolerance = self._tolerance(0.0)
-        self._start(Task("reach", check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
+        self._start(ReachTask.reach(check.goal_m, tolerance, time.monotonic() + self._timeout(0.0, "goal_timeout_s")))
 
     def _conflict(self) -> str:
         return joint_delta_conflict(self, self.command_output.topic) or self.robot_match.problem()
@@ -526,9 +504,9 @@ class PolicyNode(Node):
             return
         self._start(self._path_task(points, self._tolerance(0.0), self._timeout(0.0, "path_timeout_s")))
 
-    def _path_task(self, points: np.ndarray, tolerance: float, timeout_s: float) -> Task:
-        follower = PathFollower(points, tolerance, int(self._param("path_steps_per_waypoint")), int(self._param("approach_steps")))
-        return Task("path", None, tolerance, time.monotonic() + timeout_s, follower=follower)
+    def _path_task(self, points: np.ndarray, tolerance: float, timeout_s: float, handle=None) -> ReachTask:
+        return ReachTask.path(points, tolerance, time.monotonic() + timeout_s, int(self._param("path_steps_per_waypoint")),
+                              int(self._param("approach_steps")), handle=handle)
 
     # --- actions ------------------------------------------------------------------------------
     def _accept_reach(self, goal_handle) -> None:
@@ -541,8 +519,8 @@ class PolicyNode(Node):
             self._refuse(message)
             self._conclude(goal_handle, "aborted", ReachGoal.Result(success=False, final_error_m=math.nan, steps=0, message=message))
             return
-        self._start(Task("reach", check.goal_m, self._tolerance(request.tolerance_m),
-                         time.monotonic() + self._timeout(request.timeout_s, "goal_timeout_s"), goal_handle=goal_handle))
+        self._start(ReachTask.reach(check.goal_m, self._tolerance(request.tolerance_m),
+                                    time.monotonic() + self._timeout(request.timeout_s, "goal_timeout_s"), handle=goal_handle))
 
     def _accept_path(self, goal_handle) -> None:
         request = goal_handle.request
@@ -556,9 +534,8 @@ class PolicyNode(Node):
             self._refuse(message)
             self._conclude(goal_handle, "aborted", FollowPath.Result(success=False, message=message))
             return
-        task = self._path_task(points, self._tolerance(request.tolerance_m), self._timeout(request.timeout_s, "path_timeout_s"))
-        task.goal_handle = goal_handle
-        self._start(task)
+        self._start(self._path_task(points, self._tolerance(request.tolerance_m), self._timeout(request.timeout_s, "path_timeout_s"),
+                                    handle=goal_handle))
 
     def _conclude(self, goal_handle, status: str, result) -> None:
         """End an action goal: store its outcome and let rclpy run :meth:`_conclude_goal` for it."""
@@ -572,19 +549,19 @@ class PolicyNode(Node):
         return result
 
     def _request_problem(self, request, timeout_parameter: str) -> str:
-        limit_s = {"goal_timeout_s": 3600.0, "path_timeout_s": 36000.0}[timeout_parameter]
+        limit_s = PARAMETERS[timeout_parameter].high  # a request may ask for as long as the parameter may be set to
         return (policy_validation.tolerance_problem(request.tolerance_m)
                 or policy_validation.timeout_problem(request.timeout_s, limit_s) or "")
 
-    def _result(self, task: Task, success: bool, message: str):
-        state = self.gate.state()
+    def _result(self, task: ReachTask, success: bool, message: str):
         if task.kind == "reach":
-            error = float(np.linalg.norm(state.tip_m - task.goal_m)) if state is not None else math.nan
+            state = self.gate.state()
+            error = task.final_error_m(state.tip_m if state is not None else None)
             return ReachGoal.Result(success=success, final_error_m=error, steps=task.steps, message=message)
-        stats = error_stats_m(task.follower.errors_m)
+        summary = task.path_summary()
         return FollowPath.Result(
-            success=success, mean_error_m=stats["mean_m"], std_error_m=stats["std_m"], max_error_m=stats["max_m"],
-            followed_tips=[point_msg(p) for p in task.follower.followed_m], message=message,
+            success=success, mean_error_m=summary["mean_m"], std_error_m=summary["std_m"], max_error_m=summary["max_m"],
+            followed_tips=[point_msg(p) for p in summary["followed_m"]], message=message,
         )
 
     def _finish(self, success: bool, message: str, canceled: bool = False) -> None:
@@ -595,68 +572,42 @@ class PolicyNode(Node):
         result = self._result(task, success, message)
         self.last_outcome = message
         self.get_logger().info(f"{task.kind} {'succeeded' if success else 'ended'}: {message} ({task.steps} commands)")
-        if task.goal_handle is not None:
-            self._conclude(task.goal_handle, "succeeded" if success else ("canceled" if canceled else "aborted"), result)
+        if task.handle is not None:
+            self._conclude(task.handle, "succeeded" if success else ("canceled" if canceled else "aborted"), result)
 
     # --- control ------------------------------------------------------------------------------
     def _control_step(self) -> None:
+        """One command slot: the task (:class:`ReachTask`) decides; this sends, publishes and logs what it says."""
         task = self.task
         if task is None:
             return
         now = time.monotonic()
         if not self._schedule.due(now):
             return  # paced: at most control_rate_hz (1 ms of slack for timer jitter)
-        if task.goal_handle is not None and task.goal_handle.is_cancel_requested:
-            self._finish(False, "canceled", canceled=True)
-            return
-        problem = self.robot_match.problem(now)  # another tube count, or two state publishers interleaving
+        canceled = task.handle is not None and task.handle.is_cancel_requested
+        problem = "" if canceled else self.robot_match.problem(now)  # another tube count, or two state publishers interleaving
         if problem:
             self._refuse(problem)
-            self._finish(False, f"aborted: {problem}")
+        ready, why = (False, "") if canceled or problem else self.gate.ready(now)
+        step = task.step(now, "" if ready else why, self.gate.state() if ready else None, canceled, problem)
+        if step.stale:
+            self.get_logger().warning(
+                f"no joint_states for {self.gate.state_age_s(now):.2f} s (state_timeout_s "
+                f"{self.gate.state_timeout_s} s): sending no commands", throttle_duration_sec=2.0,
+            )
+        if step.feedback is not None:
+            self._publish_feedback(task, step.feedback)
+        if step.show_goal_m is not None:
+            self._display.show(step.show_goal_m)
+        if step.outcome is not None:
+            self._finish(step.outcome.success, step.outcome.message, canceled=step.outcome.canceled)
             return
-        ready, why = self.gate.ready(now)
-        if not ready:
-            if why in ("stale", "no_state"):
-                self.get_logger().warning(
-                    f"no joint_states for {self.gate.state_age_s(now):.2f} s (state_timeout_s "
-                    f"{self.gate.state_timeout_s} s): sending no commands", throttle_duration_sec=2.0,
-                )
-            if now > task.deadline_s:
-                self._finish(False, f"timed out after {task.steps} commands" + (
-                    " (no fresh robot state)" if why in ("stale", "no_state") else ""))
-            return
+        if step.goal_m is None:
+            return  # no state to act on yet
         state = self.gate.state()
-        if task.kind == "path":
-            follower = task.follower
-            advanced = follower.update(state.tip_m)
-            if advanced and not follower.done:
-                self._display.show(follower.goal_m)
-            if task.goal_handle is not None:
-                if advanced:
-                    self._path_feedback(task, follower.index - 1, follower.errors_m[-1])
-                elif now - task.last_feedback_s >= self.FEEDBACK_PERIOD_S and not follower.done:
-                    self._path_feedback(task, follower.index, follower.error_m(state.tip_m))
-            if follower.done:
-                stats = error_stats_m(follower.errors_m)
-                ok = follower.reached_all()
-                self._finish(ok, f"followed {len(follower.errors_m)} waypoints: mean error {stats['mean_m'] * 1e3:.3f} mm, "
-                             f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else f"; {follower.beyond_tolerance_text()}"))
-                return
-            goal = follower.goal_m
-        else:
-            goal = task.goal_m
-            error = float(np.linalg.norm(state.tip_m - goal))
-            if error <= task.tolerance_m:
-                self._finish(True, f"reached: error {error * 1e3:.3f} mm <= {task.tolerance_m * 1e3:.3f} mm")
-                return
-            if task.goal_handle is not None and now - task.last_feedback_s >= self.FEEDBACK_PERIOD_S:
-                task.last_feedback_s = now
-                task.goal_handle.publish_feedback(ReachGoal.Feedback(error_m=error, tip=point_msg(state.tip_m), steps=task.steps))
-        if now > task.deadline_s:
-            self._finish(False, f"timed out after {task.steps} commands")
-            return
         try:
-            rotation, extension = policy_increments(self.controller, state.rotation_rad, state.extension_m, state.tip_m, goal, self.step_sizes)
+            rotation, extension = policy_increments(self.controller, state.rotation_rad, state.extension_m, state.tip_m, step.goal_m,
+                                                    self.step_sizes)
         except ValueError as exc:  # non-finite policy output: refused, no command, the robot holds
             self._refuse(f"policy output: {exc}")
             self._finish(False, f"aborted, no command sent: {exc}")
@@ -664,14 +615,16 @@ class PolicyNode(Node):
         self.command_output.send(self.get_clock().now().to_msg(), state.rotation_rad, state.extension_m, rotation, extension)
         self.gate.on_command(now, command_moves_joints(self.tubes, state.rotation_rad, state.extension_m, rotation, extension))
         self._schedule.sent(now)  # fixed rate; a backlog of over catch_up_periods periods is dropped (CommandSchedule)
-        task.steps += 1
+        task.sent()
         self.commands_sent += 1
-        if task.kind == "path":
-            task.follower.count_step()
 
-    def _path_feedback(self, task: Task, index: int, error_m: float) -> None:
-        task.last_feedback_s = time.monotonic()
-        task.goal_handle.publish_feedback(FollowPath.Feedback(waypoint_index=index, error_m=error_m))
+    @staticmethod
+    def _publish_feedback(task: ReachTask, feedback: TaskFeedback) -> None:
+        """The task's progress as the action's feedback message."""
+        if task.kind == "reach":
+            task.handle.publish_feedback(ReachGoal.Feedback(error_m=feedback.error_m, tip=point_msg(feedback.tip_m), steps=feedback.steps))
+        else:
+            task.handle.publish_feedback(FollowPath.Feedback(waypoint_index=feedback.waypoint_index, error_m=feedback.error_m))
 
 
 def main(args=None) -> None:

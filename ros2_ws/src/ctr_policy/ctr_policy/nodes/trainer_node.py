@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import signal
 import sys
 import threading
@@ -69,13 +68,15 @@ from ctr_policy.nodes.bag_recorder import BagRecorder
 from ctr_policy.learning.checkpoint_io import CheckpointError
 from ctr_policy.storage import SpaceReserve, StorageError, remove_quietly, storage_error
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
+from ctr_policy.control.controller import answers_command, tip_matches_joints
 from ctr_policy.learning.config import TrainConfig, field_problems, field_range
 from ctr_policy.deploy.file_checks import NonFiniteError
 from ctr_policy.learning.train import Trainer, TrainingHooks
 from ctr_sim.core.frames import BASE_FRAME
-from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS, DEFAULT_LIMITS, StepLimits
+from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS, StepLimits
 from ctr_sim.core.mdp import action_size, action_to_joint_delta, goal_errors_m, is_success, joint_observation, observation_size, sparse_reward
-from ctr_sim.ros_common.node_parameters import NodeParameter, declare, help_rows, problem
+from ctr_sim.ros_common.node_parameters import (STEP_LIMITS_SOURCE, NodeParameter, declare, help_rows, problem, renamed_problem,
+                                                step_limit_parameters, step_limits_from)
 from ctr_sim.ros_common.ros_conversions import joints_from_joint_state
 from ctr_sim.core.tubes import resolve_tubes
 
@@ -100,8 +101,8 @@ NODE_PARAMETERS = {
     "bag_split_episodes": NodeParameter(0, "start a new bag every this many episodes; 0 = one bag per run", "int", low=0, high=10**9),
     "bag_flush_interval_s": NodeParameter(0.0, "seconds between flushes of the bag besides the one after every episode; 0 = only "
                                           "after every episode (a kill -9 loses at most the episode in progress)", unit="s", low=0.0, high=3600.0),
-    "state_timeout_s": NodeParameter(5.0, "seconds to wait for the state after a command before giving up (s)", unit="s",
-                                     low=0.0, high=3600.0, low_open=True),
+    "response_timeout_s": NodeParameter(5.0, "seconds to wait for the robot driver's answer (the state after a command, a service "
+                                        "reply) before giving up (s)", unit="s", low=0.0, high=3600.0, low_open=True),
     "settle_timeout_s": NodeParameter(0.25, "seconds after which an unchanged state is taken as the result of a command (s)",
                                       unit="s", low=0.0, high=60.0, low_open=True),
     "connect_timeout_s": NodeParameter(30.0, "seconds to wait for the robot driver (subscriber of joint_delta, services, state)",
@@ -111,11 +112,13 @@ NODE_PARAMETERS = {
                                choices=("reliable", "sensor_data")),
     # The robot driver's per-step limits (sim_node's parameters of the same names and defaults): step_preset
     # must give the same, or the learner would scale its actions by other step sizes than the robot applies.
-    "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "the robot's per-command rotation limit (rad), as set on "
-                                           "the driver; step_preset must give the same", unit="rad", low=0.0, high=math.pi, low_open=True),
-    "max_extension_step_m": NodeParameter(DEFAULT_LIMITS.extension_m, "the robot's per-command extension limit (m), as set on "
-                                          "the driver; step_preset must give the same", unit="m", low=0.0, high=0.1, low_open=True),
+    **step_limit_parameters("step_preset must give the same"),
 }
+
+
+# Former names of node parameters: given under one, the node refuses to start, naming the new one.
+# (policy_node's state_timeout_s is its stale-state limit; this was trainer_node's "give up waiting".)
+RENAMED_PARAMETERS = {"state_timeout_s": ("response_timeout_s", "trainer_node's time to wait for the robot driver's answer")}
 
 
 def _config_rule(name: str):
@@ -233,6 +236,10 @@ class TrainerNode(Node):
             why = ("which cannot be perturbed" if given[0] in RANDOMIZATION_FIELDS else "whose goals come from its sample_goal service")
             raise ValueError(f"{given[0]}: {what} is an option of the simulated training (python -m ctr_policy.train "
                              f"--{given[0].replace('_', '-')}); trainer_node trains on the robot on the graph, {why}")
+        renamed = renamed_problem(getattr(self, "_parameter_overrides", {}), RENAMED_PARAMETERS)
+        if renamed:
+            self.destroy_node()
+            raise ValueError(renamed)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         declare(self, PARAMETERS)
         # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump` return it.
@@ -246,9 +253,8 @@ class TrainerNode(Node):
         self._tip = None  # (xyz, stamp_ns)
         self._state_problem = ""
         self.n_tubes = resolve_tubes(self.param("tubes")).n_tubes
-        robot = StepLimits(float(self.param("max_rotation_step_rad")), float(self.param("max_extension_step_m")))
-        mismatch = StepLimits.preset(self.param("step_preset")).mismatch(
-            robot, f"step_preset {self.param('step_preset')!r}", "robot: parameters max_rotation_step_rad / max_extension_step_m")
+        robot = step_limits_from(self.param)
+        mismatch = StepLimits.preset(self.param("step_preset")).mismatch(robot, f"step_preset {self.param('step_preset')!r}", STEP_LIMITS_SOURCE)
         if mismatch:
             raise ValueError(f"step_preset: the learner's step sizes differ from the robot's limits: {mismatch}")
         self.received = {"/joint_states": 0, "/tip_pose": 0}
@@ -339,23 +345,25 @@ class TrainerNode(Node):
 
     def _wait_state(self, min_seq: int, previous: RobotState | None, timeout_s: float | None = None,
                     settled_min_seq: int | None = None) -> RobotState:
-        """The first state with joint seq >= ``min_seq`` that moved from ``previous`` (or, after the settle
-        time, the newest with seq >= ``settled_min_seq``, default ``min_seq``), with a tip stamped no
-        earlier than its joints."""
+        """The robot's answer to a command, by policy_node's fresh-state rule (:mod:`ctr_policy.control.controller`:
+        :func:`~ctr_policy.control.controller.tip_matches_joints`, :func:`~ctr_policy.control.controller.answers_command`):
+        the first state with joint seq >= ``min_seq`` and a tip stamped no earlier than its joints whose
+        joints moved from ``previous`` (None: any), or once ``settle_timeout_s`` passed the newest one with
+        seq >= ``min_seq`` or, when given, ``settled_min_seq`` (at most ``min_seq``: a state from before the
+        wait). GraphError after ``timeout_s`` (default ``response_timeout_s``)."""
         start = time.monotonic()
-        settle = start + float(self.param("settle_timeout_s"))
-        deadline = start + float(timeout_s or self.param("state_timeout_s"))
+        settle_s = float(self.param("settle_timeout_s"))
+        deadline = start + float(timeout_s or self.param("response_timeout_s"))
+        before = None if previous is None else (previous.alpha, previous.beta)
         with self._cv:
             while True:
                 if self.stop_event.is_set():
                     raise StopRequested()
                 joint, tip = self._joint, self._tip
-                if joint is not None and tip is not None and tip[1] >= joint[2]:
-                    fresh = joint[3] >= min_seq
-                    moved = fresh and (previous is None or not (
-                        np.array_equal(joint[0], previous.alpha) and np.array_equal(joint[1], previous.beta)))
-                    settled = time.monotonic() >= settle and joint[3] >= (min_seq if settled_min_seq is None else settled_min_seq)
-                    if moved or settled:
+                if joint is not None and tip is not None and tip_matches_joints(joint[2], tip[1]):
+                    waited_s = time.monotonic() - start
+                    if answers_command(joint[3] >= min_seq, waited_s, settle_s, before, joint[:2]) or (
+                            settled_min_seq is not None and waited_s >= settle_s and joint[3] >= settled_min_seq):
                         return RobotState(joint[0].copy(), joint[1].copy(), tip[0].copy(), joint[2], joint[3])
                 if time.monotonic() >= deadline:
                     problem = f" ({self._state_problem})" if self._state_problem else ""
@@ -393,12 +401,12 @@ class TrainerNode(Node):
         future = client.call_async(request)
         done = threading.Event()
         future.add_done_callback(lambda _: done.set())
-        deadline = time.monotonic() + float(self.param("state_timeout_s"))
+        deadline = time.monotonic() + float(self.param("response_timeout_s"))
         while not done.wait(0.02):
             if self.stop_event.is_set():
                 raise StopRequested()
             if time.monotonic() > deadline:
-                raise GraphError(f"{what}: no answer from {client.srv_name} within {self.param('state_timeout_s')} s")
+                raise GraphError(f"{what}: no answer from {client.srv_name} within {self.param('response_timeout_s')} s")
         response = future.result()
         if not response.success:
             raise GraphError(f"{what}: {client.srv_name} refused: {response.message}")

@@ -38,7 +38,7 @@ from ctr_sim.core.kinematics import TubeSet, extensions_feasible, project_extens
 from ctr_sim.core.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER
 from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
-from ctr_sim.ros_common.node_parameters import NodeParameter, problem
+from ctr_sim.ros_common.node_parameters import NodeParameter, problem, step_limit_parameters
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
 # Each service's request queue (keep-last, reliable). rclpy's default of 10 lost 2460 of a burst of 2500
@@ -214,10 +214,7 @@ SIM_NODE_PARAMETERS = {
     "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.0, high=10000.0, low_open=True),
     "backbone_rate_hz": NodeParameter(10.0, "publication rate of the backbone Path (Hz); 0 disables it", unit="Hz", low=0.0, high=1000.0,
                                       note="(0 disables the backbone)"),
-    "max_rotation_step_rad": NodeParameter(DEFAULT_LIMITS.rotation_rad, "per-command rotation limit per tube (rad); paper: 5 deg",
-                                           unit="rad", low=0.0, high=math.pi, low_open=True),
-    "max_extension_step_m": NodeParameter(DEFAULT_LIMITS.extension_m, "per-command extension limit per tube (m); paper text 0.1 mm, "
-                                          "released envs 1 mm", unit="m", low=0.0, high=0.1, low_open=True),
+    **step_limit_parameters(),  # max_rotation_step_rad, max_extension_step_m (also policy_node's and trainer_node's)
     "command_timeout_s": NodeParameter(0.5, "commands stamped earlier than this are stale (s); 0 = no check", unit="s", low=0.0,
                                        high=3600.0, note="(0 = no stale check)"),
     "over_limit_policy": NodeParameter("clip", "'clip' (clip to the limits, warn) or 'reject' (drop the command, warn)", "str",

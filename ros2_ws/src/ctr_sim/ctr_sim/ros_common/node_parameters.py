@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Callable, Iterable, Mapping
 
 
 def _is_number(value) -> bool:  # bool is an int in Python; False must not pass as 0
@@ -106,3 +106,50 @@ def problem(table: Mapping[str, NodeParameter], name: str, value) -> str | None:
 def help_rows(table: Mapping[str, NodeParameter]) -> list[tuple[str, object, str]]:
     """``(name, default, description)`` rows for :func:`ctr_sim.ros_common.node_help.exit_if_help`."""
     return [(name, spec.default, spec.description) for name, spec in table.items()]
+
+
+# --- the robot driver's per-step limits ---------------------------------------------------------
+# (name, what it is, the driver's note): sim_node applies them; policy_node and trainer_node are told
+# them so that their step sizes are checked against the robot's (ctr_sim.core.limits.StepLimits).
+_STEP_LIMITS = (
+    ("max_rotation_step_rad", "per-command rotation limit per tube (rad)", "paper: 5 deg", "rad", math.pi),
+    ("max_extension_step_m", "per-command extension limit per tube (m)", "paper text 0.1 mm, released envs 1 mm", "m", 0.1),
+)
+STEP_LIMITS_SOURCE = "robot: parameters max_rotation_step_rad / max_extension_step_m"  # how a mismatch names them
+
+
+def step_limit_parameters(consumer_rule: str = "") -> dict[str, NodeParameter]:
+    """The one declaration of ``max_rotation_step_rad`` / ``max_extension_step_m``: default
+    :data:`ctr_sim.core.limits.DEFAULT_LIMITS`, bounds (0, pi] rad and (0, 0.1] m.
+
+    Without ``consumer_rule``: the robot driver's own parameters (sim_node, changeable). With it: a
+    node that must command with the robot's limits (policy_node, trainer_node), read-only, the
+    description saying they are the driver's setting and ``consumer_rule`` what must agree with them.
+    """
+    from ctr_sim.core.limits import DEFAULT_LIMITS
+
+    defaults = {"max_rotation_step_rad": DEFAULT_LIMITS.rotation_rad, "max_extension_step_m": DEFAULT_LIMITS.extension_m}
+    return {
+        name: NodeParameter(defaults[name], f"the robot's {what}, as set on the driver; {consumer_rule}" if consumer_rule else f"{what}; {note}",
+                            unit=unit, low=0.0, high=high, low_open=True, read_only=bool(consumer_rule))
+        for name, what, note, unit, high in _STEP_LIMITS
+    }
+
+
+def step_limits_from(value: Callable[[str], object]):
+    """The :class:`ctr_sim.core.limits.StepLimits` the two parameters set (``value(name)``: a parameter's value)."""
+    from ctr_sim.core.limits import StepLimits
+
+    return StepLimits(float(value("max_rotation_step_rad")), float(value("max_extension_step_m")))
+
+
+def renamed_problem(given: Iterable[str], renamed: Mapping[str, tuple[str, str]]) -> str | None:
+    """A refusal naming the new parameter when one of ``given`` (the names set on the node) is a former name.
+
+    ``renamed``: former name -> (new name, what it is). rclpy silently ignores an override of an
+    undeclared parameter, so without this check a setting under the old name would be lost.
+    """
+    for old in sorted(set(given) & set(renamed)):
+        new, what = renamed[old]
+        return f"{old}: renamed to {new} ({what}); set {new} instead"
+    return None
