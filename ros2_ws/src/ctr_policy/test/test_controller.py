@@ -50,6 +50,15 @@ def test_invalid_goals_are_refused_naming_the_field(workspace, xyz, frame, field
     assert field in check.message
 
 
+def test_a_refusal_names_the_point_field_it_is_given(workspace):
+    # policy_node's goal_pose (a PoseStamped): the point is pose.position, the frame still header.frame_id
+    named = dict(field_prefix="goal_pose", point_field="goal_pose.pose.position")
+    assert check_goal((math.nan, 0.0, 0.1), "", workspace, **named).message == "goal_pose.pose.position.x: must be finite, got nan"
+    assert check_goal((0.0, 0.0, 0.3), "", workspace, **named).message.startswith("goal_pose.pose.position: ")
+    assert check_goal((0.0, 0.0, 0.1), "world", workspace, **named).message.startswith("goal_pose.header.frame_id: ")
+    assert check_goal((math.nan, 0.0, 0.1), "", workspace, field_prefix="clicked_point").message.startswith("clicked_point.point.x: ")
+
+
 def test_a_point_just_outside_the_margin_is_refused(workspace):
     # Beyond the longest tube's reach along the axis by more than the margin.
     assert not check_goal((0.0, 0.0, 0.150 + 0.007), "ctr_base", workspace).accepted
