@@ -589,7 +589,8 @@ class PolicyNode(Node):
         if problem:
             self._refuse(problem)
         ready, why = (False, "") if canceled or problem else self.gate.ready(now)
-        step = task.step(now, "" if ready else why, self.gate.state() if ready else None, canceled, problem)
+        state = self.gate.state() if ready else None
+        step = task.step(now, "" if ready else why, state, canceled, problem)
         if step.stale:
             self.get_logger().warning(
                 f"no joint_states for {self.gate.state_age_s(now):.2f} s (state_timeout_s "
@@ -604,7 +605,6 @@ class PolicyNode(Node):
             return
         if step.goal_m is None:
             return  # no state to act on yet
-        state = self.gate.state()
         try:
             rotation, extension = policy_increments(self.controller, state.rotation_rad, state.extension_m, state.tip_m, step.goal_m,
                                                     self.step_sizes)
