@@ -8,14 +8,19 @@ write into a :class:`StorageError` whose message names the file, says whether it
 full (and how much is free), and they remove what they had half written
 (:func:`ctr_policy.learning.checkpoint_io.save_unit`, :class:`ctr_policy.bags.writer.BagWriter`).
 :class:`SpaceReserve` holds a few kB from the start of a run so that the run's last small file
-(trainer_node's ``summary.json``) can still be written when the disk fills. ROS-free.
+(trainer_node's ``summary.json``) can still be written when the disk fills.
+:func:`atomic_replace` is the one home of the small files' atomic write (a temporary file beside
+the target, then ``os.replace``): policies, ``progress.csv``, ``summary.json`` and the search's
+results. ROS-free.
 """
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import shutil
+import tempfile
 from pathlib import Path
 
 OUT_OF_SPACE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
@@ -75,6 +80,40 @@ def remove_quietly(path: str | Path) -> None:
             path.unlink()
         except OSError:
             pass
+
+
+@contextlib.contextmanager
+def atomic_replace(path: str | Path, suffix: str = ".tmp", unique: bool = False):
+    """Yield a temporary path beside ``path`` to write; when the block ends, rename it onto ``path``.
+
+    ``os.replace`` in the same folder is atomic: a reader sees the old file or the new one, never
+    half of one. The temporary file is ``<name><suffix>`` (``progress.csv.tmp``: the names that
+    :data:`ctr_policy.learning.checkpoint_io.TEMP_PATTERNS` sweeps up), or with ``unique`` a fresh
+    ``<name>.<random>.tmp`` (``tempfile.mkstemp``, made 0644 before the rename: policies are shared
+    files), for writers that may run at the same time. A block that raises leaves ``path`` as it was,
+    removes the temporary file and re-raises the same exception (the caller's error handling is
+    its own)."""
+    path = Path(path)
+    if unique:
+        fd, name = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        tmp = Path(name)
+    else:
+        tmp = path.with_name(path.name + suffix)
+    try:
+        yield tmp
+        if unique:
+            os.chmod(tmp, 0o644)  # mkstemp makes 0600
+        os.replace(tmp, path)
+    except BaseException:
+        remove_quietly(tmp)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (:func:`atomic_replace`)."""
+    with atomic_replace(path) as tmp:
+        tmp.write_text(text)
 
 
 class SpaceReserve:

@@ -6,8 +6,6 @@ trained on, the step limits and the network shape. :class:`Policy` runs it on Nu
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +13,7 @@ import torch
 
 from ctr_policy.deploy.actor import Actor, GoalFeatures
 from ctr_policy.deploy.file_checks import DataFileError, payload_digest, require_finite, safe_torch_load
+from ctr_policy.storage import atomic_replace
 
 POLICY_FORMAT = "ctr_policy.policy/1"
 
@@ -24,19 +23,12 @@ class PolicyFileError(ValueError):
 
 
 def atomic_torch_save(obj, path: str | Path) -> None:
-    """Write ``obj`` to ``path`` via a temporary file in the same folder and an atomic rename."""
+    """Write ``obj`` to ``path`` via a uniquely named temporary file in the same folder and an atomic
+    rename (:func:`ctr_policy.storage.atomic_replace`; mode 0644: policies and checkpoints are shared files)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_replace(path, unique=True) as tmp:
         torch.save(obj, tmp)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; policies and checkpoints are shared files
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def policy_payload(features: GoalFeatures, actor: Actor, tubes: dict, env: dict, hidden_sizes, layer_norm: bool, extra: dict | None = None) -> dict:

@@ -6,7 +6,7 @@ worker claims a cell by moving a WAITING trial to RUNNING with
 that ``Study.ask`` uses), records a heartbeat while the cell trains, and tells the trial COMPLETE
 with the cell's final evaluation success rate (or FAIL). A worker that dies stops beating; the
 next worker to look for work calls ``optuna.storages.fail_stale_trials``, which marks the trial
-FAIL and, through :class:`optuna.storages.RetryHeartbeatStaleTrialCallback`, enqueues a WAITING copy of it,
+FAIL and enqueues a WAITING copy of it (the heartbeat and retry settings: :mod:`ctr_policy.work_queue`),
 so the cell is taken again and resumes from its checkpoint.
 
 Storage: ``sqlite:///<grid root>/study.db`` by default (one machine, several processes); any
@@ -23,14 +23,13 @@ import warnings
 from dataclasses import dataclass
 
 import optuna
-from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
 from optuna.trial import TrialState
 
 from ctr_policy.experiments.grid import Cell, Grid
-
-HEARTBEAT_INTERVAL_S = 30
-GRACE_PERIOD_S = 120
-MAX_RETRY = 3
+from ctr_policy.work_queue import GRID_GRACE_PERIOD_S as GRACE_PERIOD_S
+from ctr_policy.work_queue import GRID_HEARTBEAT_INTERVAL_S as HEARTBEAT_INTERVAL_S
+from ctr_policy.work_queue import GRID_MAX_RETRY as MAX_RETRY
+from ctr_policy.work_queue import heartbeat_storage, retry_failed
 
 
 @dataclass(frozen=True)
@@ -50,8 +49,7 @@ def open_study(grid: Grid, storage_url: str = "", heartbeat_interval_s: int = HE
     """The grid's study ``grid-<name>`` on ``storage_url`` (created if missing)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-    storage = RDBStorage(storage_url or default_storage_url(grid), heartbeat_interval=heartbeat_interval_s,
-                         grace_period=grace_period_s, heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY))
+    storage = heartbeat_storage(storage_url or default_storage_url(grid), heartbeat_interval_s, grace_period_s, MAX_RETRY)
     return optuna.create_study(study_name=f"grid-{grid.name}", storage=storage, direction="maximize", load_if_exists=True)
 
 
@@ -144,4 +142,4 @@ def finish(study: optuna.Study, claim: Claim, grid: Grid, cell: Cell, ok: bool) 
         study.tell(claim.number, value)
     else:
         study.tell(claim.number, state=TrialState.FAIL)
-        RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)(study, study._storage.get_trial(claim.trial_id))
+        retry_failed(study, claim.trial_id, MAX_RETRY)

@@ -109,17 +109,39 @@ class TrainConfig:
         return f"{tubes}-{self.noise_type}-{self.step_preset}-seed{self.seed}"
 
 
+# The one home of the mapping from a dataclass field to a command-line option (``--field-name``,
+# ctr_policy.learning.train and ctr_policy.search) or a ROS parameter (trainer_node).
+FIELD_TYPES = {"bool": bool, "int": int, "float": float, "str": str}
+
+
+def field_kind(f: dataclasses.Field) -> str:
+    """``"bool"``, ``"int"``, ``"float"`` or ``"str"``: the kind of field ``f`` (annotations as types or as strings)."""
+    kind = f.type if isinstance(f.type, str) else f.type.__name__
+    if kind not in FIELD_TYPES:
+        raise TypeError(f"{f.name}: a field given as an option must be bool, int, float or str, not {kind}")
+    return kind
+
+
+def option_name(field_name: str) -> str:
+    """The command-line option of a field: ``--field-name``."""
+    return "--" + field_name.replace("_", "-")
+
+
+def add_field_argument(parser, f: dataclasses.Field, default) -> None:
+    """Add field ``f`` to ``parser`` (or an argument group) as ``--field-name`` (``--no-field-name`` for a bool),
+    with the field's help text and ``default`` (``argparse.SUPPRESS``: absent unless given)."""
+    # argparse %-formats help strings: a literal % (as in "29.4 %") must be doubled.
+    help_text = (f.metadata.get("help", "") + f" (default: {f.default})").replace("%", "%%")
+    if field_kind(f) == "bool":
+        parser.add_argument(option_name(f.name), dest=f.name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
+    else:
+        parser.add_argument(option_name(f.name), dest=f.name, type=FIELD_TYPES[field_kind(f)], default=default, help=help_text)
+
+
 def add_dataclass_arguments(parser: argparse.ArgumentParser, cls) -> None:
     """Add ``--field-name`` options for every field of dataclass ``cls``."""
     for f in dataclasses.fields(cls):
-        flag = "--" + f.name.replace("_", "-")
-        # argparse %-formats help strings: a literal % (as in "29.4 %") must be doubled.
-        help_text = (f.metadata.get("help", "") + f" (default: {f.default})").replace("%", "%%")
-        if f.type in (bool, "bool"):
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=help_text)
-        else:
-            kind = {"int": int, "float": float, "str": str}.get(f.type if isinstance(f.type, str) else f.type.__name__, str)
-            parser.add_argument(flag, type=kind, default=f.default, help=help_text)
+        add_field_argument(parser, f, f.default)
 
 
 # The one home of the rules on TrainConfig's values (the command line, configs built in code,

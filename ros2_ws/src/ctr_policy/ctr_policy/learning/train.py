@@ -23,7 +23,6 @@ import contextlib
 import csv
 import dataclasses
 import json
-import os
 import signal
 import sys
 import threading
@@ -43,6 +42,7 @@ from ctr_policy.learning.her_buffer import HerReplayBuffer
 from ctr_policy.learning.tb_log import ScalarLog
 from ctr_policy.learning.noise import AdaptiveParameterNoise, NoiseSettings, make_action_noise
 from ctr_policy.deploy.policy_io import policy_payload, save_policy
+from ctr_policy.storage import atomic_replace
 from ctr_sim.envs.env import BatchedCtrReach
 from ctr_policy.learning.goal_tolerance import GoalToleranceSchedule
 from ctr_sim.core.limits import StepLimits
@@ -346,12 +346,10 @@ class Trainer:
         self.tolerance_m = self.schedule.tolerance_m(self.env_steps)
 
     def write_log(self) -> None:
-        tmp = self.out_dir / "progress.csv.tmp"
-        with open(tmp, "w", newline="") as fh:
+        with atomic_replace(self.out_dir / "progress.csv") as tmp, open(tmp, "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS)
             writer.writeheader()
             writer.writerows(self.rows)
-        os.replace(tmp, self.out_dir / "progress.csv")
         if self.rows:  # the newest row as TensorBoard scalars of the same names (ctr_policy.learning.tb_log)
             if self.scalar_log is None and self.resumed_from_steps is not None:
                 # resumed: TensorBoard drops every earlier event (an interrupted run may have logged rows past its

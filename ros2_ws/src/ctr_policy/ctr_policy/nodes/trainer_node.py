@@ -67,9 +67,9 @@ from sensor_msgs.msg import JointState
 from ctr_policy.bags import BagError, episodes_from_bags, format_skipped, mcap_files
 from ctr_policy.nodes.bag_recorder import BagRecorder
 from ctr_policy.learning.checkpoint_io import CheckpointError
-from ctr_policy.storage import SpaceReserve, StorageError, remove_quietly, storage_error
+from ctr_policy.storage import SpaceReserve, StorageError, atomic_write_text, storage_error
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
-from ctr_policy.learning.config import TrainConfig, field_problems, field_range
+from ctr_policy.learning.config import TrainConfig, field_kind, field_problems, field_range, option_name
 from ctr_policy.deploy.file_checks import NonFiniteError
 from ctr_policy.learning.train import Trainer, TrainingHooks
 from ctr_sim.core.frames import BASE_FRAME
@@ -126,7 +126,7 @@ def _config_rule(name: str):
 
 
 def _config_parameter(f: dataclasses.Field) -> NodeParameter:
-    kind = {"bool": "bool", "int": "int", "float": "float", "str": "str"}[f.type if isinstance(f.type, str) else f.type.__name__]
+    kind = field_kind(f)
     low, high, low_open, high_open = field_range(f.name) or (None, None, False, False)
     return NodeParameter(FIELD_DEFAULTS.get(f.name, f.default), f.metadata.get("help", ""), kind, low=low, high=high,
                          low_open=low_open, high_open=high_open, read_only=True, check=_config_rule(f.name))
@@ -232,7 +232,7 @@ class TrainerNode(Node):
             what = ("domain randomisation" if given[0] in RANDOMIZATION_FIELDS else "the share of workspace-uniform goals")
             why = ("which cannot be perturbed" if given[0] in RANDOMIZATION_FIELDS else "whose goals come from its sample_goal service")
             raise ValueError(f"{given[0]}: {what} is an option of the simulated training (python -m ctr_policy.train "
-                             f"--{given[0].replace('_', '-')}); trainer_node trains on the robot on the graph, {why}")
+                             f"{option_name(given[0])}); trainer_node trains on the robot on the graph, {why}")
         self.add_on_set_parameters_callback(self._on_set_parameters)
         declare(self, PARAMETERS)
         # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump` return it.
@@ -286,7 +286,7 @@ class TrainerNode(Node):
         values = {}
         for f in _config_fields():
             value = self.param(f.name)
-            values[f.name] = float(value) if f.type in (float, "float") else value
+            values[f.name] = float(value) if field_kind(f) == "float" else value
         c = TrainConfig(**values, num_envs=1, total_steps=2**62, progress=False)
         c.out_dir = self.param("output_dir") or f"runs/ros-{c.run_name()}"
         if c.tolerance_decay_steps == 0:  # the curriculum follows the episode budget (issue 33)
@@ -605,12 +605,9 @@ class GraphHooks(TrainingHooks):
         reserve = getattr(self, "_reserve", None)
         if reserve is not None:
             reserve.release()
-        tmp = trainer.out_dir / "summary.json.tmp"
         try:
-            tmp.write_text(json.dumps(summary, indent=2) + "\n")
-            tmp.replace(trainer.out_dir / "summary.json")
-        except OSError as write_exc:
-            remove_quietly(tmp)
+            atomic_write_text(trainer.out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+        except OSError as write_exc:  # the temporary file is removed
             failure = storage_error(trainer.out_dir / "summary.json", write_exc)
             self._note_error(str(failure))
             summary["error"] = self.error
