@@ -1,4 +1,8 @@
 """``python -m ctr_policy.search``'s command line: parse and check the options, open the study, run a worker.
+
+The training options are ``ctr_policy.learning.train``'s (one per :class:`TrainConfig` field,
+:func:`ctr_policy.learning.config.add_field_argument`), absent unless given: a flag fixes a field
+for every trial and takes it out of the search space.
 """
 
 from __future__ import annotations

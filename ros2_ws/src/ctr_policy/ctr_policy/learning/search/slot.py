@@ -1,4 +1,7 @@
 """The lock that keeps concurrent workers from starting more than ``--n-trials`` trials.
+
+A worker counts the study's trials and starts one under this lock, so two workers finishing at
+the same moment cannot both start the last trial.
 """
 
 from __future__ import annotations
