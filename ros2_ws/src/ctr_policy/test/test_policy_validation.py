@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from ctr_policy.deploy import policy_validation as pv
 from ctr_policy.deploy.policy_io import PolicyFileError, load_policy, save_policy
-from ctr_policy.control.workspace import workspace_for
+from ctr_policy.control.controller import check_goal
+from ctr_policy.control.workspace import Workspace, workspace_for
 from ctr_policy.testing.policy_factories import small_policy_payload
 
 
@@ -63,19 +64,62 @@ def workspace():
     return workspace_for("paper3")
 
 
+def _brute_force_nearest_m(workspace, points):
+    """The rule of Workspace.nearest_distance_m written out over every sample, for one point at a
+    time (the per-point loop the vectorised query replaced): the nearest sample among those whose
+    voxel is within one voxel of the point's on every axis, inf when there is none."""
+    cells = np.floor(workspace.tips_m / workspace.margin_m)
+    out = np.full(len(points), np.inf)
+    for i, p in enumerate(points):
+        if not np.all(np.isfinite(p)):
+            continue
+        near = np.all(np.abs(cells - np.floor(p / workspace.margin_m)) <= 1, axis=1)
+        if near.any():
+            out[i] = float(np.min(np.linalg.norm(workspace.tips_m[near] - p, axis=1)))
+    return out
+
+
 @settings(max_examples=25, deadline=None)
-@given(st.lists(st.tuples(*[st.floats(-0.2, 0.2, allow_nan=False)] * 3), min_size=1, max_size=40))
-def test_vectorised_nearest_distance_equals_the_workspace_query(workspace, points):
+@given(st.lists(st.tuples(*[st.floats(-0.2, 0.2, allow_nan=False)] * 3), min_size=1, max_size=40),
+       st.sampled_from([0.005, 0.003]))
+def test_vectorised_workspace_query_equals_the_per_point_rule(workspace, points, margin_m):
+    """Same distances bit for bit (so the same accept/reject decisions and refusal texts) and the
+    same first point outside as the rule evaluated point by point."""
+    ws = workspace if margin_m == workspace.margin_m else Workspace("paper3", margin_m=margin_m)
     points = np.asarray(points)
-    points[::3] = workspace.tips_m[: len(points[::3])] + 0.001  # some inside, some outside
-    expected = workspace.nearest_distance_m(points)
-    got = pv.nearest_distances_m(workspace, points)
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
-    outside = np.flatnonzero(~(expected <= workspace.margin_m))
-    index, distance = pv.first_outside(workspace, points)
+    points[::3] = ws.tips_m[: len(points[::3])] + 0.001  # some inside, some outside
+    points[1::7] = (math.nan, 0.0, 0.0)  # not finite: no sample near
+    expected = _brute_force_nearest_m(ws, points)
+    np.testing.assert_array_equal(ws.nearest_distance_m(points), expected)
+    np.testing.assert_array_equal(ws.contains(points), expected <= ws.margin_m)
+    outside = np.flatnonzero(~(expected <= ws.margin_m))
+    index, distance = ws.first_outside(points)
     assert index == (int(outside[0]) if outside.size else None)
     if index is not None:
         assert distance == expected[index]
+    message = check_goal(points[0], "ctr_base", ws).message
+    if expected[0] <= ws.margin_m:
+        assert message == ""
+    else:
+        where = f"{expected[0] * 1e3:.2f} mm" if expected[0] < 1.0 else "more than one margin"
+        assert f"is outside the workspace: {where} from the nearest reachable tip" in message
+
+
+def test_the_workspace_keeps_its_index_per_margin(workspace):
+    ws = Workspace("paper2", samples=2_000)
+    index = ws.index
+    assert ws.index is index  # built once, kept
+    ws.set_margin(0.003)
+    assert ws.index is not index and ws.index.margin_m == 0.003
+    far = np.array([[1e300, 0.0, 0.0], [0.0, -1e7, 0.0]])  # voxels without a key: no sample near
+    assert np.isinf(ws.nearest_distance_m(far)).all() and ws.first_outside(far) == (0, math.inf)
+
+
+def test_goals_and_paths_accept_the_same_frames():
+    assert pv.ACCEPTED_FRAMES == ("ctr_base", "")
+    assert pv.is_base_frame("ctr_base") and pv.is_base_frame("") and not pv.is_base_frame("robot1/ctr_base")
+    assert pv.is_base_frame("robot1/ctr_base", prefixed=True) and not pv.is_base_frame("map", prefixed=True)
+    assert check_goal((0.0, 0.0, 0.1), "map").message == "goal.header.frame_id: must be 'ctr_base' (or empty), got 'map'"
 
 
 def _path(points, frame="ctr_base"):

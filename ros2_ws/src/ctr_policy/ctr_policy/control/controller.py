@@ -33,13 +33,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ctr_policy.deploy.policy_validation import format_xyz_m, short_repr
-from ctr_sim.core.frames import BASE_FRAME  # noqa: F401 - the goal frame policy_node accepts
+from ctr_policy.deploy.policy_validation import ACCEPTED_FRAMES, format_xyz_m, short_repr
+from ctr_sim.core.frames import BASE_FRAME
 from ctr_sim.core.limits import StepLimits
 from ctr_sim.core.mdp import action_to_joint_delta, apply_increment, joint_observation
 from ctr_sim.core.tubes import TubeSet, TubeSetError, tubes_from_dict
-
-ACCEPTED_FRAMES = (BASE_FRAME, "")
 
 
 @dataclass
@@ -52,7 +50,7 @@ class GoalCheck:
 
 
 def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None, field_prefix: str = "goal") -> GoalCheck:
-    """Validate one goal point (m) given in ``frame_id``.
+    """Validate one goal point (m) given in ``frame_id`` (one of policy_validation's ``ACCEPTED_FRAMES``).
 
     Args:
         xyz: three coordinates in metres.

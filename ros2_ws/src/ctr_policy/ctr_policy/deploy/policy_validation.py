@@ -20,12 +20,23 @@ import math
 
 import numpy as np
 
+from ctr_sim.core.frames import BASE_FRAME
+
 MIN_TOLERANCE_M = 1e-6
 MAX_TOLERANCE_M = 0.02
 MAX_PATH_POSES = 10_000
 ECHO_CHARS = 64
-from ctr_sim.core.frames import BASE_FRAME  # noqa: E402
+
 ACCEPTED_FRAMES = (BASE_FRAME, "")
+"""The frames a goal or path may be given in (the one list of them): ``ctr_base``, or empty, which
+means ``ctr_base``. policy_node transforms other frames into ``ctr_base`` before it checks them."""
+
+
+def is_base_frame(frame_id: str, prefixed: bool = False) -> bool:
+    """Whether ``frame_id`` is one of :data:`ACCEPTED_FRAMES`; with ``prefixed`` also a robot's
+    prefixed base frame (``<frame_prefix>ctr_base``, as the driver of one robot of several names
+    its goals; trainer_node's check of ``sample_goal`` answers)."""
+    return frame_id in ACCEPTED_FRAMES or (prefixed and frame_id.endswith(BASE_FRAME))
 
 
 def format_xyz_m(xyz) -> str:
@@ -138,7 +149,8 @@ def path_points(path, workspace, field_prefix: str = "path", accepted_frames=ACC
     """Waypoints (m, shape (k, 3)) of a nav_msgs/Path, or (None, a refusal naming the field).
 
     Frames: a pose's own frame, or the path's when the pose's is empty, must be one of
-    ``accepted_frames`` (``ctr_base`` or empty; policy_node transforms other frames first). Coordinates must be finite and every waypoint inside the workspace (one batched query).
+    ``accepted_frames`` (``ctr_base`` or empty; policy_node transforms other frames first). Coordinates must be finite and every waypoint inside the workspace (one batched
+    query, :meth:`ctr_policy.control.workspace.Workspace.first_outside`).
     At most :data:`MAX_PATH_POSES` poses.
     """
     poses = path.poses
@@ -150,7 +162,7 @@ def path_points(path, workspace, field_prefix: str = "path", accepted_frames=ACC
     frame = path.header.frame_id
     for i, pose in enumerate(poses):  # a pose's own frame, else the path's
         own = pose.header.frame_id
-        if (own or frame) not in accepted_frames:
+        if (own or frame) not in accepted_frames:  # ACCEPTED_FRAMES, or the caller's list
             where = f"{field_prefix}.poses[{i}].header.frame_id" if own else f"{field_prefix}.header.frame_id"
             return None, f"{where}: must be '{accepted_frames[0] or accepted_frames[-1]}' (or empty), got {short_repr(own or frame)}"
     points = np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z) for p in poses], dtype=float)
@@ -159,111 +171,10 @@ def path_points(path, workspace, field_prefix: str = "path", accepted_frames=ACC
         i, axis = int(bad[0][0]), "xyz"[int(bad[0][1])]
         return None, f"{field_prefix}.poses[{i}].pose.position.{axis}: must be finite, got {points[i, int(bad[0][1])]!r}"
     if workspace is not None:
-        i, distance_m = first_outside(workspace, points)
+        i, distance_m = workspace.first_outside(points)
         if i is not None:
             where = "more than one margin" if not distance_m < 1.0 else f"{distance_m * 1e3:.2f} mm"
             return None, (f"{field_prefix}.poses[{i}].pose.position: {format_xyz_m(points[i])} m is outside the "
                           f"workspace: {where} from the nearest reachable tip (workspace_margin_m = "
                           f"{workspace.margin_m * 1e3:.2f} mm)")
     return points, ""
-
-
-def first_outside(workspace, points_m: np.ndarray, probe: int = 32) -> tuple[int | None, float]:
-    """The index of the first point (k, 3) outside ``workspace`` and its distance (m), or (None, 0).
-
-    Same rule as :meth:`Workspace.contains` (inside: a sampled reachable tip within the margin),
-    in two vectorised stages: a point is inside at once when one of the first ``probe`` samples of
-    its own voxel is within the margin (nearly every reachable point); only the rest get the full
-    27-voxel search, in order, stopping at the first chunk with a point outside.
-    """
-    points = np.asarray(points_m, dtype=float).reshape(-1, 3)
-    keys, starts, stops, tips = _sorted_cells(workspace)
-    margin = workspace.margin_m
-    finite = np.all(np.isfinite(points), axis=1)
-    safe = np.where(finite[:, None], points, 0.0)
-    wanted = _cell_keys(np.floor(safe / margin).astype(np.int64))
-    at = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
-    found = (keys[at] == wanted) & finite
-    index = starts[at][:, None] + np.arange(probe)[None]
-    valid = found[:, None] & (index < stops[at][:, None])
-    index = np.where(valid, index, 0)
-    d = np.linalg.norm(tips[index] - safe[:, None, :], axis=2)
-    inside = np.any(valid & (d <= margin), axis=1)
-    rest = np.flatnonzero(~inside)
-    for start in range(0, len(rest), _CHUNK_POINTS):
-        chunk = rest[start:start + _CHUNK_POINTS]
-        distance = _nearest_chunk((keys, starts, stops, tips), margin, safe[chunk])
-        distance[~finite[chunk]] = np.inf
-        outside = np.flatnonzero(~(distance <= margin))
-        if outside.size:
-            return int(chunk[outside[0]]), float(distance[outside[0]])
-    return None, 0.0
-
-
-def nearest_distances_m(workspace, points_m: np.ndarray) -> np.ndarray:
-    """Distances (m) from points (k, 3) to the nearest reachable tip of ``workspace``, vectorised.
-
-    Same answer as :meth:`ctr_policy.control.workspace.Workspace.nearest_distance_m` (inf when no sample
-    lies in the 27 cells around a point), without a Python loop per point: the samples of the
-    27 neighbour cells of every point are gathered with one index array and reduced with
-    ``np.minimum.reduceat``.
-    """
-    points = np.asarray(points_m, dtype=float).reshape(-1, 3)
-    out = np.full(len(points), np.inf)
-    finite = np.all(np.isfinite(points), axis=1)
-    points = np.where(finite[:, None], points, 0.0)
-    cells = _sorted_cells(workspace)
-    for start in range(0, len(points), _CHUNK_POINTS):  # bounds the gathered samples' memory
-        out[start:start + _CHUNK_POINTS] = _nearest_chunk(cells, workspace.margin_m, points[start:start + _CHUNK_POINTS])
-    out[~finite] = np.inf
-    return out
-
-
-_CHUNK_POINTS = 256
-_OFFSETS = np.array([(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)], dtype=np.int64)
-
-
-def _nearest_chunk(cells, margin_m: float, points: np.ndarray) -> np.ndarray:
-    keys, starts, stops, tips = cells
-    out = np.full(len(points), np.inf)
-    base = np.floor(points / margin_m).astype(np.int64)
-    wanted = _cell_keys((base[:, None, :] + _OFFSETS[None]).reshape(-1, 3))  # (k * 27,)
-    owner = np.repeat(np.arange(len(points)), len(_OFFSETS))
-    at = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
-    found = keys[at] == wanted
-    if not found.any():
-        return out
-    owner, at = owner[found], at[found]
-    lengths = stops[at] - starts[at]
-    # Sample indices of every (point, cell) pair, concatenated; one distance per gathered sample.
-    sample = np.repeat(starts[at] - np.cumsum(lengths) + lengths, lengths) + np.arange(int(lengths.sum()))
-    who = np.repeat(owner, lengths)  # non-decreasing: pairs are in point order
-    distance = np.linalg.norm(tips[sample] - points[who], axis=1)
-    group_starts = np.flatnonzero(np.r_[True, who[1:] != who[:-1]])
-    out[who[group_starts]] = np.minimum.reduceat(distance, group_starts)
-    return out
-
-
-_KEY_OFFSET = np.int64(1 << 20)
-
-
-def _cell_keys(cells: np.ndarray) -> np.ndarray:
-    """One int64 per voxel (cells within +-2^20 of the origin per axis: +-5 km at a 5 mm margin)."""
-    c = cells + _KEY_OFFSET
-    return (c[:, 0] << 42) | (c[:, 1] << 21) | c[:, 2]
-
-
-def _sorted_cells(workspace):
-    """Sorted voxel keys of the workspace samples and each key's sample span (cached per margin)."""
-    cache = getattr(workspace, "_vectorised_cells", None)
-    if cache is not None and cache[0] == workspace.margin_m and cache[1] is workspace.tips_m:
-        return cache[2]
-    cells = np.floor(workspace.tips_m / workspace.margin_m).astype(np.int64)
-    keys = _cell_keys(cells)
-    order = np.argsort(keys, kind="stable")
-    keys, tips = keys[order], workspace.tips_m[order]
-    starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-    stops = np.r_[starts[1:], len(keys)]
-    value = (keys[starts], starts, stops, tips)
-    workspace._vectorised_cells = (workspace.margin_m, workspace.tips_m, value)
-    return value

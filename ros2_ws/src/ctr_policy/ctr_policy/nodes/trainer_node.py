@@ -71,6 +71,7 @@ from ctr_policy.storage import SpaceReserve, StorageError, remove_quietly, stora
 from ctr_policy.nodes.command_arbiter import joint_delta_conflict
 from ctr_policy.learning.config import TrainConfig, field_problems, field_range
 from ctr_policy.deploy.file_checks import NonFiniteError
+from ctr_policy.deploy.policy_validation import is_base_frame
 from ctr_policy.learning.train import Trainer, TrainingHooks
 from ctr_sim.core.frames import BASE_FRAME
 from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS, DEFAULT_LIMITS, StepLimits
@@ -414,7 +415,7 @@ class TrainerNode(Node):
             raise GraphError(f"sample_goal: the robot has {len(response.rotation_rad)} tubes, the trainer is configured "
                              f"for {self.n_tubes} (parameter tubes)")
         frame = response.goal.header.frame_id  # the driver's base frame: ctr_base, or <frame_prefix>ctr_base of one robot of several
-        if frame and not frame.endswith(BASE_FRAME):
+        if not is_base_frame(frame, prefixed=True):
             raise GraphError(f"sample_goal: goal in frame {frame!r}, expected the robot's base frame ({BASE_FRAME!r}, or prefixed)")
         goal = PointStamped()
         goal.header.stamp = self.get_clock().now().to_msg()
