@@ -85,8 +85,8 @@ def ours_update_fn(n_tubes, hidden, batch, twin=False, td3=False, policy_average
     env = BatchedCtrReach(n_tubes, num_envs=8, seed=0)
     obs = env.reset()
     t_max = env.max_episode_steps
-    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(
-        hidden_sizes=hidden, twin_critics=twin, target_noise=0.2 if td3 else 0.0, policy_delay=2 if td3 else 1,
+    agent = DdpgAgent(env.obs_dim, 3, env.action_dim, DdpgSettings(  # gamma, tau and inputs as measured before DdpgSettings took TrainConfig's defaults
+        gamma=0.95, tau=0.001, fine_delta_scale_m=0.0, hidden_sizes=hidden, twin_critics=twin, target_noise=0.2 if td3 else 0.0, policy_delay=2 if td3 else 1,
         policy_average_tau=policy_average_tau, action_l2=action_l2))
     buf = HerReplayBuffer(env.obs_dim, 3, env.action_dim, t_max, 100 * t_max, seed=0)
     rng = np.random.default_rng(0)

@@ -9,10 +9,19 @@ from ctr_policy.learning.config import config_from_args
 from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 
 
+# DdpgSettings' defaults are TrainConfig's (twin critics, gamma 0.99, ...); these tests were written
+# for Table 2's single-critic learner and keep it, so each one computes what it always did.
+TABLE2 = dict(gamma=0.95, tau=0.001, twin_critics=False, fine_delta_scale_m=0.0)
+
+
+def _settings(**changes) -> DdpgSettings:
+    return DdpgSettings(**{**TABLE2, **changes})
+
+
 def saturated_output_gradient(preactivation: bool) -> float:
     """Gradient of the actor loss on the bias of an output held at tanh(6), under a flat critic."""
     torch.manual_seed(0)
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), action_l2_preactivation=preactivation))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), action_l2_preactivation=preactivation))
     with torch.no_grad():
         agent.actor.body[-1].bias[0] = 6.0
         for p in agent.critic.body[-1].parameters():
@@ -33,7 +42,7 @@ def test_preactivation_penalty_keeps_a_gradient_where_the_output_penalty_vanishe
 
 def test_update_moves_the_actor_and_keeps_losses_finite():
     torch.manual_seed(1)
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), action_l2_preactivation=True))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), action_l2_preactivation=True))
     before = [p.clone() for p in agent.actor.parameters()]
     x = torch.randn(32, agent.features.dim)
     critic_loss, actor_loss = agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
@@ -51,7 +60,7 @@ def test_learning_rate_schedule_is_constant_then_linear_to_the_final_scale():
     assert config.learning_rate_scale(600_000) == pytest.approx(0.1)
     assert TrainConfig().learning_rate_scale(10**6) == 1.0  # off by default
 
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), actor_lr=1e-3, critic_lr=2e-3))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), actor_lr=1e-3, critic_lr=2e-3))
     agent.set_learning_rate_scale(config.learning_rate_scale(400_000))
     assert agent.actor_opt.param_groups[0]["lr"] == pytest.approx(5.5e-4)
     assert agent.critic_opt.param_groups[0]["lr"] == pytest.approx(1.1e-3)
@@ -66,7 +75,7 @@ def test_bad_learning_rate_schedule_is_refused_naming_the_option(capsys):
 
 def test_twin_critics_target_is_the_minimum_of_both():
     torch.manual_seed(2)
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), twin_critics=True, gamma=0.5))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), twin_critics=True, gamma=0.5))
     with torch.no_grad():  # first target critic says -1 everywhere, second -3
         for critic, value in ((agent.critic_target.q1, -1.0), (agent.critic_target.q2, -3.0)):
             critic.body[-1].weight.zero_()
@@ -79,7 +88,7 @@ def test_twin_critics_target_is_the_minimum_of_both():
     # target = 0 + 0.5 * min(-1, -3) = -1.5 for both online critics, which start at 0
     assert float(critic_loss) == pytest.approx(2 * 1.5**2, rel=1e-5)
     state = agent.state_dict()
-    clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), twin_critics=True))
+    clone = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), twin_critics=True))
     clone.load_state_dict(state)
     torch.testing.assert_close(clone.critic.q_values(x, torch.zeros(8, 4))[1], agent.critic.q_values(x, torch.zeros(8, 4))[1])
 
@@ -87,7 +96,7 @@ def test_twin_critics_target_is_the_minimum_of_both():
 def test_target_policy_smoothing_adds_clipped_noise_to_the_target_action():
     """With target_noise the target critic sees mu'(s') + clip(N(0, sigma^2), +-c), clipped to [-1, 1]."""
     torch.manual_seed(4)
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), target_noise=10.0, target_noise_clip=0.25))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), target_noise=10.0, target_noise_clip=0.25))
     seen = []
     agent.critic_target.q_values = lambda x, a: (seen.append(a.clone()) or torch.zeros(len(a)),)
     x = torch.randn(64, agent.features.dim)
@@ -105,7 +114,7 @@ def test_target_policy_smoothing_adds_clipped_noise_to_the_target_action():
 
 def test_policy_delay_updates_actor_and_targets_every_nth_critic_update():
     torch.manual_seed(5)
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_delay=2))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), policy_delay=2))
     x = torch.randn(32, agent.features.dim)
     actor_before = [p.clone() for p in agent.actor.parameters()]
     target_before = [p.clone() for p in agent.critic_target.parameters()]
@@ -115,7 +124,7 @@ def test_policy_delay_updates_actor_and_targets_every_nth_critic_update():
     agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
     assert not all(torch.equal(a, b) for a, b in zip(actor_before, agent.actor.parameters()))
     assert not all(torch.equal(a, b) for a, b in zip(target_before, agent.critic_target.parameters()))
-    clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_delay=2))
+    clone = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), policy_delay=2))
     clone.load_state_dict(agent.state_dict())
     assert clone.critic_updates == 2
 
@@ -130,7 +139,7 @@ def test_bad_td3_options_are_rejected_with_the_flag_named(flags, capsys):
 def test_policy_average_is_an_exponential_moving_average_of_the_actor():
     torch.manual_seed(6)
     tau = 0.25
-    agent = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_average_tau=tau))
+    agent = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), policy_average_tau=tau))
     x = torch.randn(32, agent.features.dim)
     before = [p.clone() for p in agent.actor_average.parameters()]
     agent.update_tensors(x, torch.rand(32, 4) * 2 - 1, -torch.ones(32), x)
@@ -138,10 +147,10 @@ def test_policy_average_is_an_exponential_moving_average_of_the_actor():
         torch.testing.assert_close(avg, old + tau * (new - old))
     assert agent.policy_actor is agent.actor_average
     assert not torch.equal(agent.actor_average(x), agent.actor(x))
-    clone = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,), policy_average_tau=tau))
+    clone = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,), policy_average_tau=tau))
     clone.load_state_dict(agent.state_dict())
     torch.testing.assert_close(clone.actor_average(x), agent.actor_average(x))
-    plain = DdpgAgent(9, 3, 4, DdpgSettings(hidden_sizes=(16,)))
+    plain = DdpgAgent(9, 3, 4, _settings(hidden_sizes=(16,)))
     assert plain.actor_average is None and plain.policy_actor is plain.actor
 
 
@@ -168,3 +177,18 @@ def test_trainer_saves_and_evaluates_the_averaged_actor(tmp_path):
     plain.run()
     for a, b in zip(plain.agent.actor.parameters(), trainer.agent.actor.parameters()):
         assert torch.equal(a, b)
+
+
+def test_the_learner_defaults_have_one_home():
+    """DdpgSettings and NoiseSettings default to what a default TrainConfig trains with."""
+    from ctr_policy.learning.config import TrainConfig
+    from ctr_policy.learning.noise import NoiseSettings
+
+    assert DdpgSettings.from_config(TrainConfig()) == DdpgSettings()
+    assert NoiseSettings.from_config(TrainConfig()) == NoiseSettings()
+    c = TrainConfig(gamma=0.9, tau=0.2, learning_rate=3e-4, hidden_sizes="8,4", twin_critics=False, noise_type="type3",
+                    sigma_single=0.1, param_sigma=0.5)
+    s = DdpgSettings.from_config(c, (0.1, 0.2))
+    assert (s.gamma, s.tau, s.actor_lr, s.critic_lr, s.hidden_sizes, s.twin_critics, s.layer_norm, s.extension_windows_m) == \
+        (0.9, 0.2, 3e-4, 3e-4, (8, 4), False, True, (0.1, 0.2))
+    assert (NoiseSettings.from_config(c).sigma_single, NoiseSettings.from_config(c).param_sigma) == (0.1, 0.5)

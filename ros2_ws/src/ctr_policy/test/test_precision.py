@@ -159,7 +159,7 @@ def test_the_probe_on_entry_is_for_a_paths_later_goals_only():
     assert reach.fine_mode.all() and reach.fine.estimate.ready().all(), "a first goal is entered without the probe"
     reach.act(env.observe()["observation"], first + 0.0005)  # the next waypoint of a path, still in fine mode
     assert reach.fine_mode.all() and not reach.fine.estimate.ready().any(), "the first goal change in fine mode probes"
-    assert (reach.fine._probe_step == 1).all()
+    assert (reach.fine.probe_steps == 1).all()
 
     later = controller_with_a_ready_estimate()
     later.act(env.observe()["observation"], env.tip_m + 0.05)  # a first goal far away: the policy drives

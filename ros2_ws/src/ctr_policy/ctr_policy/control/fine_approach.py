@@ -274,6 +274,19 @@ class FineApproach:
         self.estimate = LocalJacobian(num_envs, self.n_tubes, self.limits, self.settings)
         self._probe_step = np.zeros(num_envs, dtype=np.int64)
 
+    @property
+    def probe_steps(self) -> np.ndarray | None:
+        """Per robot, how many probe actions it has been sent since its estimate was last
+        forgotten (None before :meth:`reset`): the next probe moves joint ``k % 2n``."""
+        return self._probe_step
+
+    def restart_probe(self, rows: np.ndarray) -> None:
+        """Forget the estimate of the robots ``rows`` (a boolean mask or indices) and start their
+        probe sequence anew, as on a fresh estimate (a path's later waypoint, see
+        :attr:`FineSettings.probe_on_entry`)."""
+        self.estimate.forget(rows)
+        self._probe_step[rows] = 0
+
     def observe(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         alpha, beta, tip = joints_from_observation(obs, self.n_tubes)
         if self.estimate is None or self.estimate.num_envs != len(alpha):
@@ -370,8 +383,7 @@ class PolicyWithFineApproach:
         later = self._goals_seen >= 2
         probe = (enter & later) | (self.fine_mode & ~enter & moved & (self._goals_seen == 2)) if s.probe_on_entry else np.zeros_like(enter)
         if probe.any():  # a path's later waypoint (see FineSettings.probe_on_entry)
-            self.fine.estimate.forget(probe)
-            self.fine._probe_step[probe] = 0
+            self.fine.restart_probe(probe)
         action = np.asarray(self.policy_act(obs, goal_m), dtype=float).copy()
         if self.fine_mode.any():
             fine = self.fine.command(tip, goal_m)

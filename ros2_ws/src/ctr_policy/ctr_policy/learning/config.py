@@ -1,6 +1,9 @@
 """Training hyperparameters in one dataclass; each field's help text doubles as the CLI help.
 
 Defaults follow Table 2 of the paper except where a field says "override", with the reason.
+TrainConfig is the one home of the learner's defaults: DdpgSettings (ctr_policy.learning.ddpg)
+takes its defaults from these fields, and the exploration ones come from
+ctr_policy.learning.exploration_defaults, the table NoiseSettings uses too.
 """
 
 from __future__ import annotations
@@ -8,6 +11,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 from dataclasses import dataclass, field
+
+from ctr_policy.learning import exploration_defaults as exploration
 
 
 def _f(default, help_text: str):
@@ -47,12 +52,12 @@ class TrainConfig:
     extension_window_input: bool = _f(False, "also feed each extension's place in its feasible window of Eqs. 4-5, in [-1, 1] (addition to the paper; off by default, see docs/learning.md)")
     updates_per_step: float = _f(0.5, "gradient updates per environment step, done after every batch of episodes")
     warmup_steps: int = _f(2_400, "environment steps collected before the first update")
-    sigma_single: float = _f(0.35, "type 1 sigma (normalised action units)")
-    sigma_rotation_rad: float = _f(0.025, "type 2/4 rotation sigma (rad per step)")
-    sigma_extension_m: float = _f(0.00065, "type 2 extension sigma (m per step)")
-    ou_sigma_extension_m: float = _f(0.00021, "type 4 extension sigma (m per step)")
-    ou_theta: float = _f(0.3, "type 4 mean-reversion rate")
-    param_sigma: float = _f(0.24, "type 3 initial weight std and target action distance (normalised units)")
+    sigma_single: float = _f(exploration.SIGMA_SINGLE, "type 1 sigma (normalised action units)")
+    sigma_rotation_rad: float = _f(exploration.SIGMA_ROTATION_RAD, "type 2/4 rotation sigma (rad per step)")
+    sigma_extension_m: float = _f(exploration.SIGMA_EXTENSION_M, "type 2 extension sigma (m per step)")
+    ou_sigma_extension_m: float = _f(exploration.OU_SIGMA_EXTENSION_M, "type 4 extension sigma (m per step)")
+    ou_theta: float = _f(exploration.OU_THETA, "type 4 mean-reversion rate")
+    param_sigma: float = _f(exploration.PARAM_SIGMA, "type 3 initial weight std and target action distance (normalised units)")
     param_adapt_updates: int = _f(50, "type 3: adapt sigma once every this many gradient updates (stable-baselines' param_noise_adaption_interval; 0 = the legacy rule of param_adapt_interval)")
     param_adapt_interval: int = _f(10, "type 3, legacy rule (only with param_adapt_updates 0): adapt sigma once every this many episode batches; it adapted sigma about 8 times in a 100k-step run, and reproduces the type-3 cells trained before 2026-12-20")
     param_noise_layer_norm: bool = _f(True, "type 3: a LayerNorm after every hidden layer of the actor, as Plappert et al. (2017) (False: the plain actor of types 1, 2 and 4)")

@@ -35,31 +35,53 @@ import numpy as np
 import torch
 from torch import nn
 
+from ctr_policy.learning.config import TrainConfig
 from ctr_policy.learning.her_buffer import TransitionBatch
 from ctr_policy.deploy.actor import Actor, GoalFeatures
 from ctr_policy.learning.networks import Critic, TwinCritic
 
+_TRAIN_DEFAULTS = TrainConfig()
+
 
 @dataclass(frozen=True)
 class DdpgSettings:
-    """DDPG hyperparameters; defaults are Table 2 of the paper."""
+    """DDPG hyperparameters. The defaults are :class:`ctr_policy.learning.config.TrainConfig`'s, the
+    one home of the learner's defaults (Table 2 of the paper with its documented overrides: gamma
+    0.99, tau 0.01, twin critics, the fine goal-delta input), so that a bare ``DdpgSettings()`` is
+    the learner that ``ctr_policy.learning.train`` builds from a default config
+    (:meth:`from_config`)."""
 
-    gamma: float = 0.95
-    tau: float = 0.001
-    actor_lr: float = 1e-3
-    critic_lr: float = 1e-3
-    hidden_sizes: tuple[int, ...] = (128, 128, 128)
-    action_l2: float = 1.0
-    action_l2_preactivation: bool = False
-    twin_critics: bool = False
-    target_noise: float = 0.0
-    target_noise_clip: float = 0.5
-    policy_delay: int = 1
-    policy_average_tau: float = 0.0
-    goal_delta_input: bool = True
-    fine_delta_scale_m: float = 0.0
-    extension_windows_m: tuple[float, ...] = ()
-    layer_norm: bool = False
+    gamma: float = TrainConfig.gamma  # discount of Eq. 1
+    tau: float = TrainConfig.tau  # Polyak rate of the target networks
+    actor_lr: float = TrainConfig.learning_rate
+    critic_lr: float = TrainConfig.learning_rate
+    hidden_sizes: tuple[int, ...] = _TRAIN_DEFAULTS.hidden
+    action_l2: float = TrainConfig.action_l2
+    action_l2_preactivation: bool = TrainConfig.action_l2_preactivation
+    twin_critics: bool = TrainConfig.twin_critics
+    target_noise: float = TrainConfig.target_policy_noise
+    target_noise_clip: float = TrainConfig.target_noise_clip
+    policy_delay: int = TrainConfig.policy_delay
+    policy_average_tau: float = TrainConfig.policy_average_tau
+    goal_delta_input: bool = TrainConfig.goal_delta_input
+    fine_delta_scale_m: float = TrainConfig.fine_delta_scale_m
+    extension_windows_m: tuple[float, ...] = ()  # TrainConfig.extension_window_input is off
+    layer_norm: bool = False  # only type-3 exploration (parameter noise) uses it; TrainConfig's noise is type 4
+
+    @classmethod
+    def from_config(cls, c: TrainConfig, extension_windows_m: tuple[float, ...] = ()) -> "DdpgSettings":
+        """The learner of a training config (the one mapping of TrainConfig's fields onto these).
+
+        ``extension_windows_m``: the tube lengths L_1..L_n when ``c.extension_window_input`` is on
+        (the config names a tube set, the lengths come from the resolved one)."""
+        return cls(
+            gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
+            action_l2=c.action_l2, action_l2_preactivation=c.action_l2_preactivation,
+            twin_critics=c.twin_critics, target_noise=c.target_policy_noise, target_noise_clip=c.target_noise_clip,
+            policy_delay=c.policy_delay, policy_average_tau=c.policy_average_tau, goal_delta_input=c.goal_delta_input,
+            fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=extension_windows_m,
+            layer_norm=(c.noise_type == "type3" and c.param_noise_layer_norm),
+        )
 
 
 class DdpgAgent:

@@ -22,6 +22,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from ctr_policy.learning import exploration_defaults as defaults
+
 NOISE_TYPES = ("type1", "type2", "type3", "type4")
 
 
@@ -124,20 +126,27 @@ class AdaptiveParameterNoise:
 
 @dataclass(frozen=True)
 class NoiseSettings:
-    """The exploration hyperparameters; defaults are the paper's search results."""
+    """The exploration hyperparameters; defaults from :mod:`ctr_policy.learning.exploration_defaults`
+    (the paper's search results), the same table TrainConfig's defaults come from."""
 
-    sigma_single: float = 0.35
+    sigma_single: float = defaults.SIGMA_SINGLE
     """Type 1 sigma, normalised action units (paper: sigma = 0.35)."""
-    sigma_rotation_rad: float = 0.025
+    sigma_rotation_rad: float = defaults.SIGMA_ROTATION_RAD
     """Type 2 and 4 rotation sigma in rad per step (paper: sigma_alpha = 0.025)."""
-    sigma_extension_m: float = 0.00065
+    sigma_extension_m: float = defaults.SIGMA_EXTENSION_M
     """Type 2 extension sigma in m per step (paper: sigma_beta = 0.00065)."""
-    ou_sigma_extension_m: float = 0.00021
+    ou_sigma_extension_m: float = defaults.OU_SIGMA_EXTENSION_M
     """Type 4 extension sigma in m per step (paper: sigma_beta = 0.00021)."""
-    ou_theta: float = 0.3
+    ou_theta: float = defaults.OU_THETA
     """Type 4 mean-reversion rate theta (paper: 0.3)."""
-    param_sigma: float = 0.24
+    param_sigma: float = defaults.PARAM_SIGMA
     """Type 3 initial weight std and target action distance, normalised units (paper: 0.24)."""
+
+    @classmethod
+    def from_config(cls, c) -> "NoiseSettings":
+        """The exploration settings of a :class:`ctr_policy.learning.config.TrainConfig` (the one
+        mapping of its fields onto these)."""
+        return cls(c.sigma_single, c.sigma_rotation_rad, c.sigma_extension_m, c.ou_sigma_extension_m, c.ou_theta, c.param_sigma)
 
 
 def make_action_noise(

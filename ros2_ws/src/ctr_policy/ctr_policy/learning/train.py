@@ -153,17 +153,11 @@ class Trainer:
         self.env = env
         self.schedule = GoalToleranceSchedule(c.tolerance_schedule, c.tolerance_initial_mm * 1e-3, c.tolerance_final_mm * 1e-3, c.tolerance_decay_steps_for_run())
         window_lengths_m = self.env.tubes.lengths_m if c.extension_window_input else ()
-        self.settings = DdpgSettings(
-            gamma=c.gamma, tau=c.tau, actor_lr=c.learning_rate, critic_lr=c.learning_rate, hidden_sizes=c.hidden,
-            action_l2=c.action_l2, action_l2_preactivation=c.action_l2_preactivation,
-            twin_critics=c.twin_critics, target_noise=c.target_policy_noise, target_noise_clip=c.target_noise_clip,
-            policy_delay=c.policy_delay, policy_average_tau=c.policy_average_tau, goal_delta_input=c.goal_delta_input,
-            fine_delta_scale_m=c.fine_delta_scale_m, extension_windows_m=window_lengths_m, layer_norm=(c.noise_type == "type3" and c.param_noise_layer_norm),
-        )
+        self.settings = DdpgSettings.from_config(c, window_lengths_m)
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
         self.buffer = HerReplayBuffer(env.obs_dim, 3, env.action_dim, env.max_episode_steps, c.buffer_size, future_k=c.future_k, seed=c.seed + 1)
-        noise_settings = NoiseSettings(c.sigma_single, c.sigma_rotation_rad, c.sigma_extension_m, c.ou_sigma_extension_m, c.ou_theta, c.param_sigma)
-        self.action_noise = make_action_noise(c.noise_type, env.n_tubes, env.limits.rotation_rad, env.limits.extension_m, noise_settings, self.rng)
+        self.action_noise = make_action_noise(c.noise_type, env.n_tubes, env.limits.rotation_rad, env.limits.extension_m,
+                                              NoiseSettings.from_config(c), self.rng)
         self.param_noise = None
         if c.noise_type == "type3":
             gen = torch.Generator().manual_seed(c.seed + 2)

@@ -96,7 +96,7 @@ def untrained_policy_file(path: str | Path, n_tubes: int = 3) -> str:
     from ctr_policy.learning.ddpg import DdpgAgent, DdpgSettings
 
     torch.manual_seed(0)
-    agent = DdpgAgent(observation_size(n_tubes), 3, action_size(n_tubes), DdpgSettings(hidden_sizes=(32, 32)))
+    agent = DdpgAgent(observation_size(n_tubes), 3, action_size(n_tubes), DdpgSettings(hidden_sizes=(32, 32), fine_delta_scale_m=0.0))  # the inputs it always had
     env = {"step_preset": "release", "episode_steps": 150, "rotation_step_rad": math.radians(5.0), "extension_step_m": 1e-3}
     save_policy(policy_payload(agent.features, agent.actor, paper_tubes(n_tubes).to_dict(), env, (32, 32), False), path)
     return str(path)
