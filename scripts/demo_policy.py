@@ -21,8 +21,9 @@ Outcome and exit status (:func:`outcome`), printed as the last line, after both 
 
 * 0, ``within tolerance``: every waypoint was reached within ``--tolerance-mm``;
 * 0, ``completed, some waypoints beyond tolerance``: the whole path was followed but the tip left
-  some waypoints farther than the tolerance (follow_path's status is then ``aborted``; the
-  tracking error is still the result); exit 3 instead with ``--require-tolerance``;
+  some waypoints farther than the tolerance (follow_path then succeeds with ``result.success``
+  false and names them; the tracking error is still the result); exit 3 instead with
+  ``--require-tolerance``;
 * 1, ``incomplete``: the path was not followed to the end (timeout, node failure).
 
 A global ``--timeout-s`` bounds the whole run. Run through ``make demo`` or ``scripts/demo.sh``.
@@ -179,10 +180,10 @@ def outcome(status: str, n_waypoints: int, errors_m, tolerance_m: float, require
     if len(errors) < n_waypoints:
         return 1, f"incomplete: {len(errors)} of {n_waypoints} waypoints followed (follow_path {status})"
     beyond = errors > tolerance_m
-    if status == "succeeded" and not beyond.any():
+    if not beyond.any():
         return 0, f"within tolerance: all {n_waypoints} waypoints reached within {tolerance_m * 1e3:.3g} mm"
     text = (f"completed, some waypoints beyond tolerance: all {n_waypoints} waypoints followed, {int(beyond.sum())} left "
-            f"beyond {tolerance_m * 1e3:.3g} mm (worst {errors.max() * 1e3:.3f} mm), so follow_path reports '{status}'")
+            f"beyond {tolerance_m * 1e3:.3g} mm (worst {errors.max() * 1e3:.3f} mm; follow_path {status}, success false)")
     return (3 if require_tolerance else 0), text
 
 

@@ -19,12 +19,12 @@ def test_every_waypoint_within_tolerance_is_success():
 
 
 def test_a_completed_path_with_waypoints_beyond_tolerance_says_so():
-    # The case of the issue: follow_path 'aborted' on a path followed to the end a few tenths over tolerance.
-    code, text = _demo().outcome("aborted", 4, [0.0005, 0.0013, 0.0009, 0.0011], 0.001)
+    # The case of issue #33: a path followed to the end a few tenths over tolerance (follow_path succeeds, success false).
+    code, text = _demo().outcome("succeeded", 4, [0.0005, 0.0013, 0.0009, 0.0011], 0.001)
     assert code == 0
     assert text.startswith("completed, some waypoints beyond tolerance")
-    assert "all 4 waypoints followed, 2 left beyond 1 mm" in text and "worst 1.300 mm" in text and "'aborted'" in text
-    assert _demo().outcome("aborted", 4, [0.0005, 0.0013, 0.0009, 0.0011], 0.001, require_tolerance=True)[0] == 3
+    assert "all 4 waypoints followed, 2 left beyond 1 mm" in text and "worst 1.300 mm" in text and "success false" in text
+    assert _demo().outcome("succeeded", 4, [0.0005, 0.0013, 0.0009, 0.0011], 0.001, require_tolerance=True)[0] == 3
 
 
 def test_an_unfinished_path_fails():

@@ -158,7 +158,8 @@ def test_follow_path_action_reports_per_waypoint_errors(graph):
     errors = np.linalg.norm(followed - waypoints, axis=1)
     assert result.mean_error_m == pytest.approx(errors.mean()) and result.max_error_m == pytest.approx(errors.max())
     assert result.std_error_m == pytest.approx(errors.std())
-    assert status == ("succeeded" if errors.max() <= 1e-3 else "aborted"), result.message
+    # followed to the end: the action succeeds; result.success says whether every waypoint was within tolerance
+    assert status == "succeeded" and result.success == bool(errors.max() <= 1e-3), result.message
     assert errors.mean() < 1.5e-3
     assert {fb.waypoint_index for fb in feedback} >= set(range(40))
 

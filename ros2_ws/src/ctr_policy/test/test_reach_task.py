@@ -141,6 +141,7 @@ def test_a_path_that_leaves_waypoints_beyond_tolerance_ends_unsuccessful():
     step = task.step(1.01, "", far())
     assert step.feedback is None  # no handle: no feedback
     assert not step.outcome.success and "1 of 1 waypoints beyond the 1.000 mm tolerance: #0 at 10.000 mm" in step.outcome.message
+    assert step.outcome.completed  # followed to the end: the node's action succeeds with success false
 
 
 def test_a_path_times_out_at_its_deadline():

@@ -13,8 +13,8 @@ ends, or else the goal to compute the next command for. After sending it the nod
 The rules, in order: a cancel request ends the task (canceled); a robot problem (another tube
 count, two state publishers) aborts it; without a state that may be acted on nothing is sent and
 the task times out at its deadline; a reach goal succeeds when the tip is within ``tolerance_m``;
-a path ends when the follower has left its last waypoint (succeeded when every waypoint was left
-within tolerance); a task past its deadline times out; otherwise a command is due. Action
+a path ends when the follower has left its last waypoint (success when every waypoint was left
+within tolerance; otherwise ``completed``, the misses named); a task past its deadline times out; otherwise a command is due. Action
 feedback (only for tasks with a ``handle``) goes out at most every ``FEEDBACK_PERIOD_S``, and for
 a path also on every waypoint left.
 
@@ -45,11 +45,14 @@ class TaskFeedback:
 
 @dataclass
 class TaskOutcome:
-    """How a task ended: ``success``, the result ``message``, and whether it was ``canceled``."""
+    """How a task ended: ``success``, the result ``message``, whether it was ``canceled``, and whether it
+    ran to its end (``completed``: a path followed to its last waypoint, some beyond tolerance: the
+    action succeeds with ``success`` false, as nav2's waypoint follower reports missed waypoints)."""
 
     success: bool
     message: str
     canceled: bool = False
+    completed: bool = False
 
 
 @dataclass
@@ -141,7 +144,8 @@ class ReachTask:
                 stats = error_stats_m(follower.errors_m)
                 ok = follower.reached_all()
                 step.outcome = TaskOutcome(ok, f"followed {len(follower.errors_m)} waypoints: mean error {stats['mean_m'] * 1e3:.3f} mm, "
-                                           f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else f"; {follower.beyond_tolerance_text()}"))
+                                           f"max {stats['max_m'] * 1e3:.3f} mm" + ("" if ok else f"; {follower.beyond_tolerance_text()}"),
+                                           completed=True)
                 return step
             goal = follower.goal_m
         else:

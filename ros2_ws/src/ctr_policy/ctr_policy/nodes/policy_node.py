@@ -564,7 +564,9 @@ class PolicyNode(Node):
             followed_tips=[point_msg(p) for p in summary["followed_m"]], message=message,
         )
 
-    def _finish(self, success: bool, message: str, canceled: bool = False) -> None:
+    def _finish(self, success: bool, message: str, canceled: bool = False, completed: bool = False) -> None:
+        """End the task: the action goal succeeds when it succeeded or ran to its end (``completed``: a
+        path followed to the last waypoint, ``result.success`` false when some were beyond tolerance)."""
         task, self.task = self.task, None
         if task is None:
             return
@@ -573,7 +575,7 @@ class PolicyNode(Node):
         self.last_outcome = message
         self.get_logger().info(f"{task.kind} {'succeeded' if success else 'ended'}: {message} ({task.steps} commands)")
         if task.handle is not None:
-            self._conclude(task.handle, "succeeded" if success else ("canceled" if canceled else "aborted"), result)
+            self._conclude(task.handle, "succeeded" if success or completed else ("canceled" if canceled else "aborted"), result)
 
     # --- control ------------------------------------------------------------------------------
     def _control_step(self) -> None:
@@ -601,7 +603,7 @@ class PolicyNode(Node):
         if step.show_goal_m is not None:
             self._display.show(step.show_goal_m)
         if step.outcome is not None:
-            self._finish(step.outcome.success, step.outcome.message, canceled=step.outcome.canceled)
+            self._finish(step.outcome.success, step.outcome.message, canceled=step.outcome.canceled, completed=step.outcome.completed)
             return
         if step.goal_m is None:
             return  # no state to act on yet
