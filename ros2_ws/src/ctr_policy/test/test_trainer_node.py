@@ -148,6 +148,15 @@ def test_prefill_from_an_unusable_bag_is_refused_with_the_field_and_nothing_pois
     load_policy(tmp_path / "run" / "policy.pt")
 
 
+def test_a_robot_of_another_tube_count_is_refused_before_anything_is_written(ros_context, tmp_path):
+    """Issue #33: the refusal names both sides and leaves no run folder (before: config.json, an empty bag
+    and a checkpoint of the untrained agent)."""
+    summary = run_in_process(ros_context, tmp_path / "run", episodes=1, tubes="paper2")
+    assert "joint_states" in summary["error"] and "configured for 2 tubes, tubes:=paper2" in summary["error"], summary["error"]
+    assert summary["written"] is False and summary["episodes"] == 0
+    assert not (tmp_path / "run").exists()
+
+
 def test_resume_from_a_damaged_checkpoint_is_refused_naming_the_file(ros_context, tmp_path):
     from ctr_policy.learning.checkpoint_io import CheckpointError
 

@@ -312,9 +312,11 @@ class TrainerNode(Node):
         self.bag_paths.append(path)
         for publisher in (self._goal_pub, self._delta_pub, self._step_pub):
             self.recorder.add_publisher(publisher)
-        qos = QoSProfile(depth=10) if self.param("state_qos") == "reliable" else qos_profile_sensor_data
-        self.recorder.add_topic("joint_states", JointState, qos, self._on_joint_state)
-        self.recorder.add_topic("tip_pose", PoseStamped, qos, self._on_tip)
+        self.recorder.add_topic("joint_states", JointState, self._state_qos(), self._on_joint_state)
+        self.recorder.add_topic("tip_pose", PoseStamped, self._state_qos(), self._on_tip)
+
+    def _state_qos(self) -> QoSProfile:
+        return QoSProfile(depth=10) if self.param("state_qos") == "reliable" else qos_profile_sensor_data
 
     def close_bag(self) -> None:
         if self.recorder is not None:
@@ -438,23 +440,36 @@ class TrainerNode(Node):
         self._wait_state(before.joint_seq + 1, before)
 
     def wait_for_driver(self) -> None:
-        """Until the driver subscribes to joint_delta and offers sample_goal (and reset_robot if needed)."""
+        """Until the driver subscribes to joint_delta, offers sample_goal (and reset_robot if needed) and has
+        sent a joint_states of this trainer's joints; GraphError naming what is missing or mismatched."""
         deadline = time.monotonic() + float(self.param("connect_timeout_s"))
         clients = [self._sample_goal] + ([self._reset_robot] if self.param("randomize_start") else [])
-        while True:
-            if self.stop_event.is_set():
-                raise StopRequested()
-            missing = [c.srv_name for c in clients if not c.service_is_ready()]
-            if self._delta_pub.get_subscription_count() == 0:
-                missing.append("a subscriber of joint_delta")
-            if not missing:
-                conflict = joint_delta_conflict(self)
-                if conflict:
-                    raise GraphError(conflict)
-                return
-            if time.monotonic() > deadline:
-                raise GraphError(f"robot driver not found within {self.param('connect_timeout_s')} s: missing {', '.join(missing)}")
-            time.sleep(0.05)
+        probed = []  # one joint_states, unrecorded (the bag opens only once the driver is accepted)
+        probe = self.create_subscription(JointState, "joint_states", probed.append, self._state_qos())
+        try:
+            while True:
+                if self.stop_event.is_set():
+                    raise StopRequested()
+                missing = [c.srv_name for c in clients if not c.service_is_ready()]
+                if self._delta_pub.get_subscription_count() == 0:
+                    missing.append("a subscriber of joint_delta")
+                if not missing:
+                    conflict = joint_delta_conflict(self)
+                    if conflict:
+                        raise GraphError(conflict)
+                    if probed:
+                        try:
+                            joints_from_joint_state(probed[0], self.n_tubes)
+                        except ValueError as exc:  # another robot: its joints are not this trainer's (names both sides)
+                            raise GraphError(f"joint_states: {exc} (the trainer is configured for {self.n_tubes} tubes, "
+                                             f"tubes:={self.param('tubes')})") from None
+                        return
+                    missing.append("a joint_states message")
+                if time.monotonic() > deadline:
+                    raise GraphError(f"robot driver not found within {self.param('connect_timeout_s')} s: missing {', '.join(missing)}")
+                time.sleep(0.05)
+        finally:
+            self.destroy_subscription(probe)
 
 
 def prefill_paths(entries) -> list[Path]:
@@ -475,9 +490,9 @@ def prefill_paths(entries) -> list[Path]:
 class GraphHooks(TrainingHooks):
     """trainer_node's part of :meth:`ctr_policy.learning.train.Trainer.run`: one robot on the ROS graph.
 
-    Start: resume (``resume``), ``config.json``, the first bag, the replay pre-fill from bags
-    (through :meth:`Trainer.store_episodes`, the path of collected episodes), the driver and a
-    random start. Per episode: bag rotation (``bag_split_episodes``), a flush after collection,
+    Start: the driver check (:meth:`TrainerNode.wait_for_driver`; a refusal writes nothing, not even
+    the run folder), resume (``resume``), ``config.json``, the first bag, the replay pre-fill from bags
+    (through :meth:`Trainer.store_episodes`, the path of collected episodes) and a random start. Per episode: bag rotation (``bag_split_episodes``), a flush after collection,
     a checkpoint every ``checkpoint_interval_episodes``. The run ends after ``episodes`` episodes
     (0: never), on SIGINT/SIGTERM (``node.stop_event``) or on a driver or bag error (kept in
     ``error``); the bag is closed and the checkpoint written in every case.
@@ -492,6 +507,7 @@ class GraphHooks(TrainingHooks):
         self.stopped_by_signal = False
         self.error = ""
         self._checkpoint_refused = False
+        self._opened = False  # the run folder was opened (start got past the driver check)
         self._bag_index = 0
         self._t0 = 0.0
 
@@ -543,6 +559,8 @@ class GraphHooks(TrainingHooks):
     # -- TrainingHooks
     def start(self, trainer: Trainer) -> None:
         node, c = self.node, trainer.config
+        node.wait_for_driver()  # refused before anything is written: no run folder for a run that never started
+        self._opened = True
         if trainer.open_run_folder():
             node.get_logger().info(f"resumed from {trainer.out_dir / 'checkpoint.pt'} at episode {trainer.episodes}")
         params = {**dataclasses.asdict(c), **{n: node.param(n) for n in NODE_PARAMETERS}, "prefill_bags": node.param("prefill_bags")}
@@ -556,7 +574,6 @@ class GraphHooks(TrainingHooks):
         self._reserve = SpaceReserve(trainer.out_dir / SUMMARY_RESERVE)
         node.open_bag(self._bag_path(trainer, 0))
         self.prefill(trainer)
-        node.wait_for_driver()
         if node.param("randomize_start"):
             node.randomize_robot()
 
@@ -591,6 +608,13 @@ class GraphHooks(TrainingHooks):
             raise exc
         if isinstance(exc, (GraphError, BagError)):
             self._note_error(str(exc))
+        if not self._opened:  # refused at the driver check, or stopped before it: nothing was written, nothing is
+            if exc is not None and not isinstance(exc, (StopRequested, GraphError)):
+                raise exc
+            self.stopped_by_signal = node.stop_event.is_set()
+            return {"run": str(trainer.out_dir), "episodes": trainer.episodes, "env_steps": trainer.env_steps, "updates": trainer.updates,
+                    "steps_this_run": 0, "bags": [], "stopped_by_signal": self.stopped_by_signal, "error": self.error,
+                    "written": False}
         # A signal between episodes (during the updates or a checkpoint) ends the loop by done(),
         # not by StopRequested: it is a stop by signal all the same.
         self.stopped_by_signal = node.stop_event.is_set()
