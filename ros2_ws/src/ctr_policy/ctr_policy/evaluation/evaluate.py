@@ -45,6 +45,11 @@ def main(argv=None) -> int:
     parser.add_argument("--deadband", type=float, default=0.0, help="actuator dead band as a fraction of the step limit (smaller commands move nothing)")
     parser.add_argument("--stop-window", type=int, default=1, help="stop rule: mean of this many measured tips (1: the last one)")
     parser.add_argument("--dwell-steps", type=int, default=1, help="stop rule: consecutive steps the filtered tip must be within tolerance")
+    parser.add_argument("--hold-and-average", type=int, default=0, metavar="WINDOW",
+                        help="0: off; N: the controller behind ctr_policy.control.measurement_averaging (hold still and average up "
+                             "to N readings near the goal: a noisy tracker's filter)")
+    parser.add_argument("--hold-mm", type=float, default=0.5, help="with --hold-and-average: hold still while the averaged error is within this")
+    parser.add_argument("--average-z", type=float, default=2.0, help="with --hold-and-average: standard errors the averaged error must exceed to move early")
     args = parser.parse_args(argv)
     policy = None
     try:
@@ -85,6 +90,15 @@ def main(argv=None) -> int:
         print("error: --goals must be >= 1 and --tolerance-mm > 0", file=sys.stderr)
         return 2
     controller = make_controller(args.controller, stored, limits, policy)
+    if args.hold_and_average:
+        from ctr_policy.control.measurement_averaging import AveragingSettings, HoldAndAverage
+
+        try:
+            settings = AveragingSettings(window=args.hold_and_average, z=args.average_z, hold_m=args.hold_mm * 1e-3)
+        except ValueError as exc:
+            print(f"error: --hold-and-average: {exc}", file=sys.stderr)
+            return 2
+        controller = HoldAndAverage(controller, stored.n_tubes, settings)
     result = evaluate_actions(
         controller,
         tubes,
@@ -104,6 +118,8 @@ def main(argv=None) -> int:
     if policy is not None:
         result["policy"] = str(args.policy)
     result["controller"] = args.controller
+    if args.hold_and_average:
+        result["hold_and_average"] = {"window": args.hold_and_average, "hold_mm": args.hold_mm, "z": args.average_z}
     print(json.dumps(result))
     return 0
 
