@@ -36,3 +36,15 @@ def test_controller_jacobian_reaches_a_goal_the_policy_would_not(still_policy, p
 def test_unknown_controller_is_refused_naming_the_parameter(still_policy, ros_context):
     with pytest.raises(ValueError, match="controller: must be one of"):
         PolicyNode(context=ros_context, parameter_overrides=params(tubes="paper3", policy_path="stand-in", controller="pid"))
+
+
+def test_hold_and_average_drives_the_robot_over_dds(still_policy, policy_graph):
+    """``hold_and_average_window``: the controller behind the filter still reaches the goal on the graph."""
+    from ctr_policy.control.measurement_averaging import HoldAndAverage
+
+    graph = policy_graph(policy_path="stand-in", sim_seed=99, controller="jacobian", hold_and_average_window=4)
+    assert isinstance(graph.policy.controller, HoldAndAverage)
+    tubes = paper_tubes(3)
+    goal = tip_positions(tubes, graph.sim.rotation_rad + 0.3, project_extensions(tubes, graph.sim.extension_m - 0.003))
+    status, result = graph.client.reach(tuple(goal), timeout_s=60.0)
+    assert status == "succeeded" and result.success, result.message

@@ -65,14 +65,15 @@ class HoldAndAverage:
     def __init__(self, inner, n_tubes: int, settings: AveragingSettings | None = None):
         self.inner, self.n_tubes = inner, int(n_tubes)
         self.settings = settings or AveragingSettings()
-        self.reset(0)
+        self._noise_ss, self._noise_dof = 0.0, 0  # pooled squared deviations of still readings (m^2), degrees of freedom
+        self._sum = self._tip_sq = self._count = None
 
     def reset(self, num_envs: int) -> None:
+        """A new goal (or batch of goals): the averages start afresh; the noise estimate, the tracker's, is kept."""
         self._sum = None  # (N, obs_dim) sum of the observations since the robot last moved
         self._tip_sq = None  # (N,) sum of the squared tip readings (m^2, over the axes) since then
         self._count = None  # (N,) how many
-        self._noise_ss, self._noise_dof = 0.0, 0  # pooled squared deviations of still readings (m^2), degrees of freedom
-        if num_envs and hasattr(self.inner, "reset"):
+        if hasattr(self.inner, "reset"):
             self.inner.reset(num_envs)
 
     @property

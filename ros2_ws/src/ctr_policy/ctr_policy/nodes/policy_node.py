@@ -133,6 +133,10 @@ PARAMETERS = {
                                 "kinematics), fine or policy+fine (the default: the best measured; ctr_policy.control.controllers; "
                                 "read-only)", "str",
                                 choices=CONTROLLERS, read_only=True),
+    "hold_and_average_window": NodeParameter(0, "0: off; N: the controller behind hold-and-average (near the goal the robot holds "
+                                             "still and averages up to N state readings before a command, holding within 0.5 mm: "
+                                             "for a noisy tracker; ctr_policy.control.measurement_averaging); read-only", "int",
+                                             low=0, high=1000, read_only=True),
     "command_interface": COMMAND_INTERFACE_PARAMETER,
     **GOAL_FRAME_PARAMETERS,
     "executor": EXECUTOR_PARAMETER,
@@ -178,6 +182,12 @@ class PolicyNode(Node):
         # the controller gets the policy's step limits: its actions are scaled by them below
         # the plain policy is used as it is: NumpyPolicy's one-sample act_state is the fast path of policy_increments
         self.controller = self.policy if name == "policy" else make_controller(name, self.tubes, StepLimits(*self.step_sizes), self.policy)
+        window = int(self._param("hold_and_average_window"))
+        if window:  # a noisy tracker: hold still and average near the goal (docs/cosserat.md, rung 4)
+            from ctr_policy.control.measurement_averaging import AveragingSettings, HoldAndAverage
+            from ctr_policy.control.controllers import as_controller
+
+            self.controller = HoldAndAverage(as_controller(self.controller), self.n_tubes, AveragingSettings(window=window))
         self._finish_init(path)
 
     def _load_policy(self, robot_limits: StepLimits) -> str:
