@@ -17,6 +17,13 @@ through ``follow_path``), until the time is up. Meanwhile it records:
   minute and per goal over the samples after the warm-up;
 * goal outcomes (succeeded / aborted / other) and that both nodes are still running at the end.
 
+With ``--faults`` (issue #34, docs/soak.md) a thread of ``benchmarks/soak_faults.py`` injects random
+faults meanwhile (freezes, a sim_node crash and restart, a duplicate sim_node, service bursts, refused
+goals, parameter storms; seeded by ``--fault-seed``, one every ``--fault-every-s`` on average), and
+the JSON gets ``faults`` (each fault, the stream goals around it, recovery times, a table per kind)
+and ``no_answer`` (stream goals and fault calls that ran out of time). Every goal of the stream is
+written to ``<log-dir>/goals.json``.
+
 Prints a JSON object (also written to ``--out``). Needs ``source scripts/env.sh``.
 """
 
@@ -93,6 +100,10 @@ def main(argv=None) -> int:
     parser.add_argument("--executor", default="", help="executor parameter of both nodes (empty: their default)")
     parser.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     parser.add_argument("--log-dir", type=Path, default=Path("runs/soak"), help="node logs")
+    parser.add_argument("--faults", action="store_true", help="inject random faults meanwhile (benchmarks/soak_faults.py)")
+    parser.add_argument("--fault-seed", type=int, default=0, help="seed of the fault schedule")
+    parser.add_argument("--fault-every-s", type=float, default=20.0, help="mean time between faults (s, exponential)")
+    parser.add_argument("--fault-kinds", default="", help="comma-separated subset of soak_faults.KINDS (empty: all)")
     args = parser.parse_args(argv)
 
     from ctr_interfaces.msg import JointDelta
@@ -110,12 +121,22 @@ def main(argv=None) -> int:
     args.log_dir.mkdir(parents=True, exist_ok=True)
     both = {**({"realtime_priority": args.realtime_priority} if args.realtime_priority else {}),
             **({"executor": args.executor} if args.executor else {})}
-    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, "rate_hz": args.rate_hz, "seed": 5, **both},
-                      domain_id=domain_id, log_path=args.log_dir / "sim_node.log", log_level="warn")
+    sim_params = {"tubes": args.tubes, "rate_hz": args.rate_hz, "seed": 5, **both}
+
+    def start_sim(_name: str = "sim_node", duplicate: bool = False) -> NodeProcess:
+        """sim_node with the soak's parameters (also the restart and the duplicate of --faults)."""
+        return NodeProcess("ctr_sim", "sim_node", sim_params, domain_id=domain_id,
+                           log_path=args.log_dir / (f"sim_node_duplicate_{time.monotonic_ns()}.log" if duplicate else "sim_node.log"),
+                           log_level="info" if duplicate else "warn")
+
+    sim = start_sim()
     policy_params = {"tubes": args.tubes, **both, **({"control_rate_hz": args.control_rate_hz} if args.control_rate_hz else {})}
     policy = NodeProcess("ctr_policy", "policy_node", policy_params, domain_id=domain_id,
                          log_path=args.log_dir / "policy_node.log", log_level="warn")
+    nodes = {"sim_node": sim, "policy_node": policy}  # --faults replaces sim_node on a restart
     client = GraphClient("soak_client", domain_id=domain_id)
+    goal_log: list[dict] = []
+    injector = None
     state_gaps_ms = array("d")  # 8 bytes a gap: 14 MB for 30 min at 1 kHz
     last_state = {"t": None}
     goal_commands: list[float] = []
@@ -159,11 +180,20 @@ def main(argv=None) -> int:
         del state_gaps_ms[:]
         request = 0
         unanswered_in_a_row = 0
+        if args.faults:
+            from soak_faults import KINDS, FaultInjector
+
+            kinds = [k for k in args.fault_kinds.split(",") if k] or KINDS
+            injector = FaultInjector(nodes, start_sim, domain_id, args.fault_seed, args.fault_every_s, start, kinds)
+            injector.start()
+        message = ""
         while time.monotonic() - start < duration_s:
             now = time.monotonic()
             if now >= next_sample:
-                for name, proc in (("sim_node", sim), ("policy_node", policy)):
-                    memory[name].append((now - start, tree_rss_kb(proc.pid), goals_done))
+                for name, proc in list(nodes.items()):
+                    rss = tree_rss_kb(proc.pid)
+                    if rss:  # 0: killed a moment ago
+                        memory[name].append((now - start, rss, goals_done, proc.pid))
                 next_sample += args.sample_s
             request += 1
             goal_commands.clear()
@@ -171,15 +201,18 @@ def main(argv=None) -> int:
             active["on"] = True
             t0 = time.monotonic()
             try:
-                if args.path_every and request % args.path_every == 0:
-                    status, _ = client.follow(circle((0.0, 0.0), 0.02, 0.125, 20) if args.tubes == "paper3" else
+                kind = "path" if args.path_every and request % args.path_every == 0 else "reach"
+                if kind == "path":
+                    status, res = client.follow(circle((0.0, 0.0), 0.02, 0.125, 20) if args.tubes == "paper3" else
                                               circle((0.0, 0.0), 0.02, 0.10, 20), timeout_s=60.0)
                 else:
-                    goal = client.sample_goal().goal.point
-                    status, _ = client.reach((goal.x, goal.y, goal.z), timeout_s=20.0)
+                    goal = client.sample_goal(timeout_s=30.0 if args.faults else 10.0).goal.point
+                    status, res = client.reach((goal.x, goal.y, goal.z), timeout_s=20.0)
+                message = "" if res is None else res.message
                 unanswered_in_a_row = 0
             except TimeoutError as exc:  # recorded, not fatal: a soak reports what happened
                 status = f"no answer: {exc}"
+                message = str(exc)
                 unanswered_in_a_row += 1
                 if unanswered_in_a_row >= 5:
                     outcomes[status] = outcomes.get(status, 0) + 1
@@ -189,9 +222,13 @@ def main(argv=None) -> int:
             active_time_s += time.monotonic() - t0
             commands_total += len(goal_commands)
             outcomes[status] = outcomes.get(status, 0) + 1
+            goal_log.append({"t0": round(t0 - start, 3), "t1": round(time.monotonic() - start, 3), "kind": kind,
+                             "status": status.split(":")[0], **({"message": message[:160]} if status != "succeeded" else {})})
             goals_done += 1
-            if not (sim.running() and policy.running()):
-                break
+            if not args.faults and not (sim.running() and policy.running()):
+                break  # (under --faults a node may be down for a moment; checked at the end)
+        if injector is not None:
+            injector.stop()
         elapsed_s = time.monotonic() - start
         result = {
             "command": "python benchmarks/soak.py " + " ".join(argv if argv is not None else sys.argv[1:]),
@@ -205,12 +242,29 @@ def main(argv=None) -> int:
             "joint_states_rate_hz": len(state_gaps_ms) / elapsed_s,
             "memory": {name: growth(samples, args.warmup_s) for name, samples in memory.items()},
             "memory_samples": memory,
-            "sim_node_running": sim.running(), "policy_node_running": policy.running(),
+            "sim_node_running": nodes["sim_node"].running(), "policy_node_running": nodes["policy_node"].running(),
         }
+        if injector is not None:
+            from soak_faults import summarize
+
+            result["faults"] = summarize(injector.records, goal_log)
+            result["fault_options"] = {"seed": args.fault_seed, "every_s": args.fault_every_s, "kinds": list(injector.kinds)}
+            result["sim_node_restarts"] = injector.restarts
+            result["fault_injector_alive_after_stop"] = injector.is_alive()
+            no_answer_faults = sum(f.get("sent", 0) - f.get("answered", 0) for f in injector.records)
+            result["no_answer"] = {"stream_goals": sum(g["status"] == "no answer" for g in goal_log),
+                                   "fault_calls": no_answer_faults, "fault_errors": injector.errors}
+            result["memory_last_process"] = {  # growth within the last process of each node (sim_node restarts)
+                name: growth([s for s in samples if s[3] == samples[-1][3]], args.warmup_s) for name, samples in memory.items() if samples}
+            (args.log_dir / "goals.json").write_text(json.dumps(goal_log) + "\n")
     finally:
-        client.close()
-        policy.stop()
-        sim.stop()
+        try:
+            if injector is not None and injector.is_alive():
+                injector.stop()
+        finally:
+            client.close()
+            for proc in nodes.values():
+                proc.stop()
     text = json.dumps(result, indent=1)
     print(text)
     if args.out:
