@@ -8,13 +8,21 @@ shipped policy); the client is :class:`ctr_policy.nodes.graph_client.GraphClient
 have time limits. Every goal must end with an answer the caller sees: a freeze of either node
 (SIGSTOP ... SIGCONT) or a crash and restart of either node may cost the goal in progress, never
 the goals after it.
+
+The last test is a short run of the soak with random faults (``benchmarks/soak.py --faults``,
+docs/soak.md): every fault's calls and the goals around it answered, the refusals as documented,
+both nodes alive at the end.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,9 +30,10 @@ import pytest
 pytest.importorskip("rclpy")
 
 from ctr_policy.testing.processes import NodeProcess  # noqa: E402
-from ctr_sim.testing import wait_until  # noqa: E402
+from ctr_sim.testing import python_env, wait_until  # noqa: E402
 
 pytestmark = pytest.mark.timeout(420)
+ROOT = Path(__file__).resolve().parents[1]
 ANSWER_S = 20.0  # the issue's measure: two goals after a freeze got no answer for 20 s (once in 21 tries)
 
 
@@ -98,3 +107,30 @@ def test_freeze_and_restart_of_each_node_costs_at_most_the_goal_in_progress(doma
         client.close()
         for proc in nodes.values():
             proc.stop()
+
+
+def test_a_short_soak_with_random_faults_answers_every_goal_and_keeps_both_nodes(domain_id, tmp_path):
+    """One minute of ``soak.py --faults`` at a fault every 5 s on average (about 2 min here).
+
+    Seed 206 draws kill_sim, duplicate_sim, param_storm, service_burst, freeze_policy, freeze_sim
+    in that order (the kinds come from an RNG of their own, so the order depends on the seed alone)."""
+    out = tmp_path / "soak.json"
+    command = [sys.executable, str(ROOT / "benchmarks" / "soak.py"), "--minutes", "1", "--rate-hz", "100",
+               "--faults", "--fault-seed", "206", "--fault-every-s", "5", "--warmup-s", "10",
+               "--out", str(out), "--log-dir", str(tmp_path)]
+    with open(tmp_path / "stderr.log", "wb") as err:
+        proc = subprocess.run(command, env=python_env(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"),
+                              stdout=subprocess.DEVNULL, stderr=err, timeout=300, cwd=ROOT)
+    assert proc.returncode == 0, (tmp_path / "stderr.log").read_text(errors="replace")[-3000:]
+    result = json.loads(out.read_text())
+    faults = result["faults"]["faults"]
+    assert {"kill_sim", "duplicate_sim", "param_storm", "service_burst"} <= {f["kind"] for f in faults}, faults
+    assert result["no_answer"] == {"stream_goals": 0, "fault_calls": 0, "fault_errors": []}, result["no_answer"]
+    for fault in faults:
+        assert fault["all_answered"], fault
+        assert fault.get("as_expected", 0) == fault.get("checked", 0), fault  # refusals and acceptances as documented
+    for fault in faults[:-1]:  # the last one may end with the soak
+        assert fault["recovery_s"] is not None, fault  # a later goal succeeded
+    assert result["sim_node_restarts"] == sum(f["kind"] == "kill_sim" for f in faults)
+    assert result["sim_node_running"] and result["policy_node_running"]
+    assert result["outcomes"].get("succeeded", 0) >= len(faults)
