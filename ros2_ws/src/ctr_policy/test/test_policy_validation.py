@@ -98,7 +98,7 @@ def test_path_checks_name_the_pose_and_field(workspace):
     assert message == "" and points.shape == (5, 3)
     bad = good.copy()
     bad[3, 1] = math.nan
-    assert pv.path_points(_path(bad), workspace)[1].startswith("path.poses[3].pose.position.y: must be finite")
+    assert pv.path_points(_path(bad), workspace)[1] == "path.poses[3].pose.position.y: must be finite, got nan"  # a float, not np.float64(nan)
     far = good.copy()
     far[2] = (0.0, 0.0, 0.4)
     assert pv.path_points(_path(far), workspace)[1].startswith("path.poses[2].pose.position: (0.0000, 0.0000, 0.4000) m is outside")

@@ -37,6 +37,7 @@ def test_non_finite_values_reject_the_command_and_name_the_field(bad):
     check = validate_joint_delta([0.0, bad, 0.0], [0.0, 0.0, 0.0], 3, LIMITS)
     assert not check.accepted and check.rotation_rad is None
     assert "rotation_delta_rad[1]" in check.message
+    assert check.message.endswith(f"must be finite, got {bad!r}")  # a float, not np.float64(nan)
     check = validate_joint_delta([0.0] * 3, [bad, 0.0, 0.0], 3, LIMITS)
     assert not check.accepted and "extension_delta_m[0]" in check.message
 

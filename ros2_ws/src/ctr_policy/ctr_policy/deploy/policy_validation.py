@@ -157,7 +157,7 @@ def path_points(path, workspace, field_prefix: str = "path", accepted_frames=ACC
     bad = np.argwhere(~np.isfinite(points))
     if bad.size:
         i, axis = int(bad[0][0]), "xyz"[int(bad[0][1])]
-        return None, f"{field_prefix}.poses[{i}].pose.position.{axis}: must be finite, got {points[i, int(bad[0][1])]!r}"
+        return None, f"{field_prefix}.poses[{i}].pose.position.{axis}: must be finite, got {float(points[i, int(bad[0][1])])!r}"
     if workspace is not None:
         i, distance_m = first_outside(workspace, points)
         if i is not None:

@@ -89,7 +89,7 @@ def _as_array(values: Sequence[float], name: str, n_tubes: int, allow_empty: boo
     finite = np.isfinite(arr)
     if not finite.all():
         bad = np.flatnonzero(~finite)
-        problems.append(f"{name}[{int(bad[0])}]: must be finite, got {arr[bad[0]]!r}")
+        problems.append(f"{name}[{int(bad[0])}]: must be finite, got {float(arr[bad[0]])!r}")
         return None
     return arr
 
