@@ -21,7 +21,8 @@ ROS_ARGS: list[str] = []  # rclpy arguments of the command line (``ctr ... --ros
 class GraphClient:
     """A client node with helpers that spin until an answer arrives or a deadline passes."""
 
-    RESEND_S = 2.0  # an unanswered idempotent service request is sent again after this long
+    RESEND_S = 2.0  # an unanswered idempotent service request (or action goal request) is sent again after this long
+    GOAL_ANSWER_S = 10.0  # how long an action goal request is resent before the call gives up
 
     def __init__(self, name: str = "ctr_cli", context=None, domain_id: int | None = None):
         import rclpy
@@ -74,10 +75,20 @@ class GraphClient:
             raise TimeoutError(f"action server '{name}' not available (is policy_node running on ROS_DOMAIN_ID "
                                f"{os.environ.get('ROS_DOMAIN_ID', '0')}?)")
         callback = (lambda fb: on_feedback(fb.feedback)) if on_feedback else None
-        sent = client.send_goal_async(goal, feedback_callback=callback)
-        if not self.spin_until(sent.done, 10.0):
-            raise TimeoutError(f"'{name}': no answer to the goal request")
-        handle = sent.result()
+        # The goal request is sent again every RESEND_S while unanswered, for GOAL_ANSWER_S: a request written
+        # while a restarted policy_node's server is not matched yet is lost in DDS, and a killed server still
+        # counts as ready until its lease ends (docs/faults.md). Should a lost-looking request arrive after all,
+        # the server takes the newer goal (preempting the older): the newest accepted one is followed.
+        requests, deadline = [], time.monotonic() + self.GOAL_ANSWER_S
+        while not any(f.done() for f in requests) and time.monotonic() < deadline:
+            requests.append(client.send_goal_async(goal, feedback_callback=callback))
+            self.spin_until(lambda: any(f.done() for f in requests), min(self.RESEND_S, max(deadline - time.monotonic(), 0.0)))
+        if not any(f.done() for f in requests):
+            raise TimeoutError(f"'{name}': no answer to the goal request ({len(requests)} sent in {self.GOAL_ANSWER_S:g} s)")
+        if len(requests) > 1:
+            self.spin_until(lambda: all(f.done() for f in requests), 0.2)  # a late answer to an earlier copy
+        answered = [f.result() for f in requests if f.done()]
+        handle = next((h for h in reversed(answered) if h.accepted), answered[-1])
         if not handle.accepted:
             return "rejected", None
         result_future = handle.get_result_async()
