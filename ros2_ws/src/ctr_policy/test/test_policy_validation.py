@@ -116,9 +116,11 @@ def test_the_workspace_keeps_its_index_per_margin(workspace):
 
 
 def test_goals_and_paths_accept_the_same_frames():
-    assert pv.ACCEPTED_FRAMES == ("ctr_base", "")
-    assert pv.is_base_frame("ctr_base") and pv.is_base_frame("") and not pv.is_base_frame("robot1/ctr_base")
-    assert pv.is_base_frame("robot1/ctr_base", prefixed=True) and not pv.is_base_frame("map", prefixed=True)
+    from ctr_sim.core import frames
+
+    assert frames.ACCEPTED_FRAMES == ("ctr_base", "")
+    assert frames.is_base_frame("ctr_base") and frames.is_base_frame("") and not frames.is_base_frame("robot1/ctr_base")
+    assert frames.is_base_frame("robot1/ctr_base", prefixed=True) and not frames.is_base_frame("map", prefixed=True)
     assert check_goal((0.0, 0.0, 0.1), "map").message == "goal.header.frame_id: must be 'ctr_base' (or empty), got 'map'"
 
 

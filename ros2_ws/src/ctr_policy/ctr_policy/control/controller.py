@@ -34,8 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ctr_policy.deploy.policy_validation import ACCEPTED_FRAMES, format_xyz_m, short_repr
-from ctr_sim.core.frames import BASE_FRAME
+from ctr_policy.deploy.policy_validation import format_xyz_m, short_repr
+from ctr_sim.core.frames import ACCEPTED_FRAMES, BASE_FRAME
 from ctr_sim.core.limits import StepLimits
 from ctr_sim.core.mdp import action_to_joint_delta, apply_increment, joint_observation
 from ctr_sim.core.tubes import TubeSet, TubeSetError, tubes_from_dict
@@ -52,7 +52,7 @@ class GoalCheck:
 
 def check_goal(xyz, frame_id: str, workspace=None, margin_m: float | None = None, field_prefix: str = "goal",
                point_field: str | None = None) -> GoalCheck:
-    """Validate one goal point (m) given in ``frame_id`` (one of policy_validation's ``ACCEPTED_FRAMES``).
+    """Validate one goal point (m) given in ``frame_id`` (one of ``ctr_sim.core.frames.ACCEPTED_FRAMES``).
 
     Args:
         xyz: three coordinates in metres.

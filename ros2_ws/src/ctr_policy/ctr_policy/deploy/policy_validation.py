@@ -20,23 +20,12 @@ import math
 
 import numpy as np
 
-from ctr_sim.core.frames import BASE_FRAME
+from ctr_sim.core.frames import ACCEPTED_FRAMES
 
 MIN_TOLERANCE_M = 1e-6
 MAX_TOLERANCE_M = 0.02
 MAX_PATH_POSES = 10_000
 ECHO_CHARS = 64
-
-ACCEPTED_FRAMES = (BASE_FRAME, "")
-"""The frames a goal or path may be given in (the one list of them): ``ctr_base``, or empty, which
-means ``ctr_base``. policy_node transforms other frames into ``ctr_base`` before it checks them."""
-
-
-def is_base_frame(frame_id: str, prefixed: bool = False) -> bool:
-    """Whether ``frame_id`` is one of :data:`ACCEPTED_FRAMES`; with ``prefixed`` also a robot's
-    prefixed base frame (``<frame_prefix>ctr_base``, as the driver of one robot of several names
-    its goals; trainer_node's check of ``sample_goal`` answers)."""
-    return frame_id in ACCEPTED_FRAMES or (prefixed and frame_id.endswith(BASE_FRAME))
 
 
 def format_xyz_m(xyz) -> str:

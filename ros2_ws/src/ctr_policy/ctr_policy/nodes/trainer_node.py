@@ -71,9 +71,8 @@ from ctr_policy.nodes.command_arbiter import joint_delta_conflict
 from ctr_policy.control.controller import answers_command, tip_matches_joints
 from ctr_policy.learning.config import TrainConfig, field_kind, field_problems, field_range, option_name
 from ctr_policy.deploy.file_checks import NonFiniteError
-from ctr_policy.deploy.policy_validation import is_base_frame
 from ctr_policy.learning.train import Trainer, TrainingHooks
-from ctr_sim.core.frames import BASE_FRAME
+from ctr_sim.core.frames import BASE_FRAME, is_base_frame
 from ctr_sim.core.limits import DEFAULT_EPISODE_STEPS, StepLimits
 from ctr_sim.core.mdp import action_size, action_to_joint_delta, goal_errors_m, is_success, joint_observation, observation_size, sparse_reward
 from ctr_sim.ros_common.node_parameters import (STEP_LIMITS_SOURCE, NodeParameter, declare, help_rows, problem, renamed_problem,

@@ -21,3 +21,15 @@ def frame_prefix_problem(prefix: str) -> str | None:
 def prefixed(prefix: str, frame: str) -> str:
     """``frame`` with the robot's ``frame_prefix`` (``robot1/`` + ``ctr_base``)."""
     return f"{prefix}{frame}"
+
+
+ACCEPTED_FRAMES = (BASE_FRAME, "")
+"""The frames a goal or path may be given in (the one list of them): ``ctr_base``, or empty, which
+means ``ctr_base``. policy_node transforms other frames into ``ctr_base`` before it checks them."""
+
+
+def is_base_frame(frame_id: str, prefixed: bool = False) -> bool:
+    """Whether ``frame_id`` is one of :data:`ACCEPTED_FRAMES`; with ``prefixed`` also a robot's
+    prefixed base frame (``<frame_prefix>ctr_base``, as the driver of one robot of several names
+    its goals; trainer_node's check of ``sample_goal`` answers)."""
+    return frame_id in ACCEPTED_FRAMES or (prefixed and frame_id.endswith(BASE_FRAME))
