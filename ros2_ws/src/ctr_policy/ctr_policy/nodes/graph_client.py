@@ -79,10 +79,7 @@ class GraphClient:
         # while a restarted policy_node's server is not matched yet is lost in DDS, and a killed server still
         # counts as ready until its lease ends (docs/faults.md). Should a lost-looking request arrive after all,
         # the server takes the newer goal (preempting the older): the newest accepted one is followed.
-        requests, deadline = [], time.monotonic() + self.GOAL_ANSWER_S
-        while not any(f.done() for f in requests) and time.monotonic() < deadline:
-            requests.append(client.send_goal_async(goal, feedback_callback=callback))
-            self.spin_until(lambda: any(f.done() for f in requests), min(self.RESEND_S, max(deadline - time.monotonic(), 0.0)))
+        requests = self._send_until_answered(lambda: client.send_goal_async(goal, feedback_callback=callback), self.GOAL_ANSWER_S)
         if not any(f.done() for f in requests):
             raise TimeoutError(f"'{name}': no answer to the goal request ({len(requests)} sent in {self.GOAL_ANSWER_S:g} s)")
         if len(requests) > 1:
@@ -138,18 +135,23 @@ class GraphClient:
         # Sent again every RESEND_S while unanswered (a sample is as good as another): a request
         # written while a restarted sim_node's service is not matched yet is lost in DDS (volatile),
         # and a killed server still counts as "ready" until its lease ends (docs/faults.md).
-        deadline = time.monotonic() + timeout_s
-        futures = []
-        while time.monotonic() < deadline:
-            futures.append(client.call_async(SampleGoal.Request()))
-            if self.spin_until(lambda: any(f.done() for f in futures), min(self.RESEND_S, max(deadline - time.monotonic(), 0.0))):
-                for future in futures:
-                    if not future.done():
-                        client.remove_pending_request(future)
-                return next(f for f in futures if f.done()).result()
+        futures = self._send_until_answered(lambda: client.call_async(SampleGoal.Request()), timeout_s)
         for future in futures:
-            client.remove_pending_request(future)
-        raise TimeoutError(f"sample_goal: no response within {timeout_s:g} s ({len(futures)} requests)")
+            if not future.done():
+                client.remove_pending_request(future)
+        answered = next((f for f in futures if f.done()), None)
+        if answered is None:
+            raise TimeoutError(f"sample_goal: no response within {timeout_s:g} s ({len(futures)} requests)")
+        return answered.result()
+
+    def _send_until_answered(self, send, timeout_s: float) -> list:
+        """``send()`` (a request, returning its future) again every ``RESEND_S`` until one is answered or
+        ``timeout_s`` passed; the futures of every copy sent (none done: no answer in time)."""
+        futures, deadline = [], time.monotonic() + timeout_s
+        while not any(f.done() for f in futures) and time.monotonic() < deadline:
+            futures.append(send())
+            self.spin_until(lambda: any(f.done() for f in futures), min(self.RESEND_S, max(deadline - time.monotonic(), 0.0)))
+        return futures
 
     def set_parameters(self, node_name: str, values: dict, timeout_s: float = 10.0) -> list:
         """Set parameters of another node (what ``ros2 param set`` does); returns the results
