@@ -136,3 +136,20 @@ def make_plant(tubes: TubeSet, name: str = DOMINANT_STIFFNESS):
     the tube and field when the Cosserat model lacks mechanics)."""
     check_plant_name(name)
     return DominantStiffnessModel(tubes) if name == DOMINANT_STIFFNESS else CosseratPlant(tubes)
+
+
+def node_robot(tubes_spec: str, model: str):
+    """A node's robot from its ``tubes`` and ``model`` parameters: ``(tubes, plant)``, ``plant`` None for
+    dominant stiffness (the nodes call :mod:`ctr_sim.core.kinematics` directly), else the Cosserat model
+    of the tubes with the preset's mechanics where they have none. ``ValueError`` naming the parameter."""
+    try:
+        tubes = kinematics.resolve_tubes(tubes_spec)
+    except kinematics.TubeSetError as exc:
+        raise ValueError(f"tubes: {exc}") from exc
+    if model != COSSERAT:  # dominant stiffness (an unknown name is the parameter table's to refuse)
+        return tubes, None
+    try:
+        tubes = with_preset_mechanics(tubes)
+        return tubes, make_plant(tubes, COSSERAT)
+    except kinematics.TubeSetError as exc:
+        raise ValueError(f"model: {exc}") from exc

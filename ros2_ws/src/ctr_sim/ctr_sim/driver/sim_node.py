@@ -79,6 +79,7 @@ from ctr_sim.driver.command_validation import (
 )
 from ctr_sim.core.limits import StepLimits
 from ctr_sim.core.mdp import apply_increment, feasible_joints
+from ctr_sim.core.plants import node_robot
 from ctr_sim.ros_common.visualization import quaternion_xyzw
 from ctr_sim.ros_common.node_parameters import declare, help_rows
 from ctr_sim.ros_common.ros_conversions import (
@@ -108,19 +109,9 @@ class SimNode(Node):
             # Declared with a value ([], dynamically typed) so that get_parameters / `ros2 param dump`
             # return it; an uninitialised DOUBLE_ARRAY declaration answers nothing.
             self.declare_parameter(name, [], ParameterDescriptor(description=text, dynamic_typing=True))
-        try:
-            self.tubes = kinematics.resolve_tubes(self._param("tubes"))
-        except kinematics.TubeSetError as exc:
-            raise ValueError(f"tubes: {exc}") from exc
-        self._plant = None  # the Cosserat plant (model:=cosserat); None: the dominant-stiffness functions
-        if self._param("model") == "cosserat":
-            from ctr_sim.core.plants import make_plant, with_preset_mechanics
-
-            try:
-                self.tubes = with_preset_mechanics(self.tubes)
-                self._plant = make_plant(self.tubes, "cosserat")
-            except kinematics.TubeSetError as exc:
-                raise ValueError(f"model: {exc}") from exc
+        # the Cosserat plant (model:=cosserat); None: the dominant-stiffness functions
+        self.tubes, self._plant = node_robot(self._param("tubes"), self._param("model"))
+        if self._plant is not None:
             self._plant_tracker = self._plant.tracker()  # warm start from the last state: the robot stays on its branch
         self.n_tubes = self.tubes.n_tubes
         problems = [p for p in (self._problem(n, self._param(n)) for n in list(PARAMETERS) + list(JOINT_PARAMETERS)) if p]

@@ -28,6 +28,7 @@ from rclpy.qos import QoSProfile
 
 from ctr_sim.core import kinematics
 from ctr_sim.core.frames import BASE_FRAME, frame_prefix_problem, prefixed
+from ctr_sim.core.plants import node_robot
 from ctr_sim.driver.command_validation import SERVICE_QUEUE_DEPTH, validate_joints
 from ctr_sim.ros_common.node_parameters import NodeParameter, declare, help_rows, problem
 from ctr_sim.task.sampler import TaskSampler
@@ -64,16 +65,7 @@ class TaskNode(Node):
         problems = [p for p in (problem(PARAMETERS, n, v) for n, v in value.items()) if p]
         if problems:
             raise ValueError("; ".join(problems))
-        try:
-            tubes = kinematics.resolve_tubes(value["tubes"])
-            plant = None
-            if value["model"] == "cosserat":
-                from ctr_sim.core.plants import make_plant, with_preset_mechanics
-
-                tubes = with_preset_mechanics(tubes)
-                plant = make_plant(tubes, "cosserat")
-        except kinematics.TubeSetError as exc:
-            raise ValueError(f"tubes: {exc}") from exc
+        tubes, plant = node_robot(value["tubes"], value["model"])
         self.tubes = tubes
         self._initial = self._initial_joints()
         self.driver_timeout_s = float(value["driver_timeout_s"])
