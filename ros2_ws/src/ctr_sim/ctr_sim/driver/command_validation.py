@@ -104,6 +104,24 @@ def _outside_range(name: str, arr: np.ndarray, bound: float, unit: str, problems
     return True
 
 
+def _check_policy(policy: str) -> None:
+    if policy not in OVER_LIMIT_POLICIES:
+        raise ValueError(f"over_limit_policy: must be one of {OVER_LIMIT_POLICIES}, got {policy!r}")
+
+
+def _physical_arrays(rotation, extension, names: tuple[str, str], n_tubes: int, allow_empty: bool, problems: list[str]):
+    """``(rotation, extension)`` as float arrays of ``n_tubes`` finite values within the physical ranges,
+    or None with the reasons (naming the fields ``names``) appended to ``problems``."""
+    rot = _as_array(rotation, names[0], n_tubes, allow_empty, problems)
+    ext = _as_array(extension, names[1], n_tubes, allow_empty, problems)
+    if rot is None or ext is None:
+        return None
+    if (_outside_range(names[0], rot, MAX_ABS_ROTATION_RAD, "rad", problems)
+            or _outside_range(names[1], ext, MAX_ABS_EXTENSION_M, "m", problems)):
+        return None
+    return rot, ext
+
+
 def _within_limits(rotation_delta_rad, extension_delta_m, n_tubes: int, limits: StepLimits) -> CommandCheck | None:
     """The usual command (n finite values each, all within the limits) accepted in Python floats,
     a fraction of the NumPy path's cost on n values; None for anything else, which the full rules
@@ -130,19 +148,15 @@ def validate_joint_delta(
     policy: str = "clip",
 ) -> CommandCheck:
     """Check one joint-delta command; see the module docstring for the rules."""
-    if policy not in OVER_LIMIT_POLICIES:
-        raise ValueError(f"over_limit_policy: must be one of {OVER_LIMIT_POLICIES}, got {policy!r}")
+    _check_policy(policy)
     within = _within_limits(rotation_delta_rad, extension_delta_m, n_tubes, limits)
     if within is not None:
         return within
     problems: list[str] = []
-    rot = _as_array(rotation_delta_rad, "rotation_delta_rad", n_tubes, True, problems)
-    ext = _as_array(extension_delta_m, "extension_delta_m", n_tubes, True, problems)
-    if rot is None or ext is None:
+    arrays = _physical_arrays(rotation_delta_rad, extension_delta_m, ("rotation_delta_rad", "extension_delta_m"), n_tubes, True, problems)
+    if arrays is None:
         return CommandCheck(False, problems=problems)
-    if (_outside_range("rotation_delta_rad", rot, MAX_ABS_ROTATION_RAD, "rad", problems)
-            or _outside_range("extension_delta_m", ext, MAX_ABS_EXTENSION_M, "m", problems)):
-        return CommandCheck(False, problems=problems)
+    rot, ext = arrays
     clipped = False
     for name, arr, limit, unit in (
         ("rotation_delta_rad", rot, limits.rotation_rad, "rad"),
@@ -171,17 +185,12 @@ def validate_joints(
     (-pi, pi]; extensions outside the constraints of Eqs. 4 and 5 are
     projected onto them (``policy='clip'``) or rejected (``policy='reject'``).
     """
-    if policy not in OVER_LIMIT_POLICIES:
-        raise ValueError(f"over_limit_policy: must be one of {OVER_LIMIT_POLICIES}, got {policy!r}")
-    n = tubes.n_tubes
+    _check_policy(policy)
     problems: list[str] = []
-    rot = _as_array(rotation_rad, "rotation_rad", n, False, problems)
-    ext = _as_array(extension_m, "extension_m", n, False, problems)
-    if rot is None or ext is None:
+    arrays = _physical_arrays(rotation_rad, extension_m, ("rotation_rad", "extension_m"), tubes.n_tubes, False, problems)
+    if arrays is None:
         return CommandCheck(False, problems=problems)
-    if (_outside_range("rotation_rad", rot, MAX_ABS_ROTATION_RAD, "rad", problems)
-            or _outside_range("extension_m", ext, MAX_ABS_EXTENSION_M, "m", problems)):
-        return CommandCheck(False, problems=problems)
+    rot, ext = arrays
     rot = wrap_angle_rad(rot)
     clipped = False
     if not extensions_feasible(tubes, ext):
