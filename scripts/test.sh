@@ -24,7 +24,7 @@ colcon_test() {
     cd "$ROOT/ros2_ws"
     rm -rf build/*/pytest.xml build/*/test_results
     # Test failures are reported by colcon test-result; this fails only when colcon itself does.
-    colcon test --event-handlers console_cohesion+ status- --pytest-args -p no:cacheprovider --timeout=300
+    colcon test --event-handlers console_cohesion+ status- --pytest-args -p no:cacheprovider --timeout=300 --durations=15
 }
 
 colcon_test_result() {
@@ -49,7 +49,7 @@ pytest_ran_in_every_python_package() {
 }
 
 cross_package_tests() {
-    cd "$ROOT" && python -m pytest -p no:cacheprovider --timeout=300 -q tests/
+    cd "$ROOT" && python -m pytest -p no:cacheprovider --timeout=300 --durations=15 -q tests/
 }
 
 run_step "colcon test (ros2_ws)" colcon_test

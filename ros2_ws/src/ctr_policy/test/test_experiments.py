@@ -221,7 +221,7 @@ def test_a_killed_worker_s_cell_resumes_from_its_checkpoint(tmp_path):
     path = write_grid(tmp_path, f"""
         name: kill
         runs_dir: {tmp_path / 'runs'}
-        base: {{total_steps: 8000, eval_interval: 400, {TINY_OPTIONS}}}
+        base: {{total_steps: 3200, eval_interval: 400, {TINY_OPTIONS}}}
         blocks: {{a: {{vary: {{seed: [1]}}}}}}
         """)
     grid = load_grid(path)

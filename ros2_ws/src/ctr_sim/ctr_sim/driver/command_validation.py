@@ -224,6 +224,13 @@ SIM_NODE_PARAMETERS = {
     "service_queue_depth": NodeParameter(SERVICE_QUEUE_DEPTH, "requests each service (reset_robot, set_joints, sample_goal) "
                                          "holds unanswered; a burst beyond it loses its oldest requests in DDS (docs/faults.md); "
                                          "read-only", "int", low=1, high=100_000, read_only=True),
+    "tip_noise_m": NodeParameter(0.0, "standard deviation of the simulated tip tracker per axis (m): tip_pose, robot_state and "
+                                 "the services' tips are measured, true_tip_pose stays true (rung 4 of the sim-to-real ladder: "
+                                 "0.0008; ctr_sim.driver.measurement_noise)", unit="m", low=0.0, high=0.01),
+    "joint_noise_rad": NodeParameter(0.0, "standard deviation of the simulated rotation encoders (rad) on what is published as "
+                                     "measured; the robot moves from its true joints (rung 4: 0.01745, 1 degree)", unit="rad",
+                                     low=0.0, high=0.2),
+    "noise_seed": NodeParameter(0, "seed of the measurement noise (tip_noise_m, joint_noise_rad)", "int", low=0, high=2**63 - 1),
     "executor": EXECUTOR_PARAMETER,
     "realtime_priority": REALTIME_PRIORITY_PARAMETER,
     "task_services": NodeParameter(True, "also serve the training task's sample_goal and reset_robot (ctr_sim.task); false: "

@@ -15,6 +15,11 @@ Publishes
         in one message under one stamp, with the same timing (policy_node's ``state_topic:=robot_state``:
         one message per state instead of two). Each of the three state topics is sent only while it
         has a subscriber; none is latched, so a new subscriber gets the next state.
+        With ``tip_noise_m`` / ``joint_noise_rad`` above 0 the three carry a fresh reading of the
+        simulated sensors at every publication (:mod:`ctr_sim.driver.measurement_noise`).
+    ``true_tip_pose`` (geometry_msgs/PoseStamped): the true tip under the measured one's stamp, with
+        the same timing, while it has a subscriber: the simulator's ground truth for scores (equal to
+        ``tip_pose`` without noise; a hardware driver has no such topic).
     ``/tf_static`` ``world -> ctr_base`` (parameters ``world_frame``, ``base_xyz_m``,
         ``base_rpy_rad``) and ``robot_markers`` (visualization_msgs/MarkerArray of the tubes, with
         the backbone): :mod:`ctr_sim.ros_common.visualization`.
@@ -80,6 +85,7 @@ from ctr_sim.driver.command_validation import (
 from ctr_sim.core.limits import StepLimits
 from ctr_sim.core.mdp import apply_increment, feasible_joints
 from ctr_sim.core.plants import node_robot
+from ctr_sim.driver.measurement_noise import MeasurementNoise
 from ctr_sim.ros_common.visualization import quaternion_xyzw
 from ctr_sim.ros_common.node_parameters import declare, help_rows
 from ctr_sim.ros_common.ros_conversions import (
@@ -93,6 +99,7 @@ from ctr_sim.ros_common.ros_conversions import (
 
 BACKBONE_POINTS_PER_SECTION = 10
 PARAMETERS = SIM_NODE_PARAMETERS  # the table of ctr_sim.driver.command_validation (ROS-free, so its rules are testable alone)
+NOISE_PARAMETERS = ("tip_noise_m", "joint_noise_rad", "noise_seed")
 JOINT_PARAMETERS = {
     "initial_rotation_rad": "initial rotation per tube (rad), innermost first; empty = all 0",
     "initial_extension_m": "initial extension per tube (m), innermost first; empty = every tube half extended",
@@ -118,6 +125,7 @@ class SimNode(Node):
         if problems:
             raise ValueError("; ".join(problems))
         self._apply_settings()
+        self._make_noise()
         self.commands_applied = self.commands_rejected = self.commands_stale = self.states_published = 0
         self.last_problem = ""
         self._last_command_s: float | None = None
@@ -128,6 +136,7 @@ class SimNode(Node):
         self._joint_pub = self.create_publisher(JointState, "joint_states", state_qos)
         self._tip_pub = self.create_publisher(PoseStamped, "tip_pose", state_qos)
         self._robot_state_pub = self.create_publisher(RobotState, "robot_state", state_qos)
+        self._true_tip_pub = self.create_publisher(PoseStamped, "true_tip_pose", state_qos)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._backbone_pub = self.create_publisher(Path, "backbone", latched)
         self._backbone_msg = None  # built at the first publication, then updated in place
@@ -154,6 +163,7 @@ class SimNode(Node):
         self._joint_msg = joint_state_msg(None, np.zeros(self.n_tubes), np.zeros(self.n_tubes), self._names)
         self._joint_msg.header.frame_id = self.base_frame
         self._tip_msg = pose_stamped_msg(None, np.zeros(3), self.base_frame)
+        self._true_tip_msg = pose_stamped_msg(None, np.zeros(3), self.base_frame)
         self._robot_state_msg = RobotState()
         self._robot_state_msg.header.frame_id = self._tip_msg.header.frame_id
         self._robot_state_msg.tip = self._tip_msg.pose  # one Pose object for both: the tip is written once
@@ -202,6 +212,8 @@ class SimNode(Node):
 
     def _after_set_parameters(self, params: list[Parameter]) -> None:
         self._apply_settings()
+        if any(p.name in NOISE_PARAMETERS for p in params):
+            self._make_noise()
         if self.task is not None and any(p.name == "seed" for p in params):
             self.task.sampler.reseed(self._param("seed"))
         if any(p.name in ("rate_hz", "backbone_rate_hz") for p in params):
@@ -211,6 +223,12 @@ class SimNode(Node):
         self.limits = StepLimits(float(self._param("max_rotation_step_rad")), float(self._param("max_extension_step_m")))
         self.command_timeout_s = float(self._param("command_timeout_s"))
         self.over_limit_policy = self._param("over_limit_policy")
+
+    def _make_noise(self) -> None:
+        """The simulated sensors (a parameter change starts their draws again from ``noise_seed``)."""
+        self.noise = MeasurementNoise(self._param("tip_noise_m"), self._param("joint_noise_rad"), self._param("noise_seed"))
+        if hasattr(self, "tip_transform"):  # noise turned off: no reading of the last noisy publication stays in the messages
+            self._write_state_msgs()
 
     def _make_timers(self) -> None:
         for timer in (self._state_timer, self._backbone_timer):
@@ -257,6 +275,10 @@ class SimNode(Node):
             self.tip_transform = self._plant_tracker.solve(rotation_rad, extension_m).frames.copy()
         self.rotation_rad, self.extension_m = rotation_rad, extension_m
         self.tip_m = self.tip_transform[:3, 3].copy()
+        self._write_state_msgs()
+
+    def _write_state_msgs(self) -> None:
+        """The true state into the state messages (a noisy publication overwrites its copy of the readings)."""
         quaternion = quaternion_xyzw(self.tip_transform)
         # The state messages are built once and updated in place (published synchronously, so a
         # later update never reaches an earlier publication).
@@ -265,6 +287,9 @@ class SimNode(Node):
         p, q = self._tip_msg.pose.position, self._tip_msg.pose.orientation  # also robot_state's tip (one object)
         p.x, p.y, p.z = self.tip_m.tolist()
         q.x, q.y, q.z, q.w = quaternion
+        true_pose = self._true_tip_msg.pose
+        true_pose.position.x, true_pose.position.y, true_pose.position.z = self.tip_m.tolist()
+        true_pose.orientation.x, true_pose.orientation.y, true_pose.orientation.z, true_pose.orientation.w = quaternion
         self._robot_state_msg.rotation_rad = rotation
         self._robot_state_msg.extension_m = extension
         self._vis.set_tip(self.tip_transform, quaternion)
@@ -286,8 +311,14 @@ class SimNode(Node):
         if command:
             self._command_state_ns = now.nanoseconds
         stamp = now.to_msg()
+        if self.noise.active:  # a fresh reading of the simulated sensors in the three measured messages
+            rotation, extension, tip = (a.tolist() for a in self.noise.measure(self.rotation_rad, self.extension_m, self.tip_m))
+            self._joint_msg.position = rotation + extension
+            self._robot_state_msg.rotation_rad = rotation
+            p = self._tip_msg.pose.position
+            p.x, p.y, p.z = tip
         for publisher, msg in ((self._joint_pub, self._joint_msg), (self._tip_pub, self._tip_msg),
-                               (self._robot_state_pub, self._robot_state_msg)):
+                               (self._robot_state_pub, self._robot_state_msg), (self._true_tip_pub, self._true_tip_msg)):
             if publisher.get_subscription_count() > 0:  # a message to nobody still costs its conversion
                 msg.header.stamp = stamp
                 publisher.publish(msg)
@@ -376,12 +407,14 @@ class SimNode(Node):
             self.get_logger().info(f"no joint_delta for {self.command_timeout_s} s: holding still")
 
     # --- services -----------------------------------------------------------------------------
-    def _fill_joints(self, response, message: str):
-        response.success = True
+    def _fill_joints(self, response, message: str, success: bool = True):
+        """A move's answer with the joints and tip after it, as measured (the truth without noise)."""
+        rotation, extension, tip = self.noise.measure(self.rotation_rad, self.extension_m, self.tip_m)
+        response.success = success
         response.message = message
-        response.rotation_rad = self.rotation_rad.tolist()
-        response.extension_m = self.extension_m.tolist()
-        response.tip = point_msg(self.tip_m)
+        response.rotation_rad = rotation.tolist()
+        response.extension_m = extension.tolist()
+        response.tip = point_msg(tip)
         return response
 
     def _move_for_task(self, rotation_rad, extension_m, message: str, response: ResetRobot.Response):
@@ -394,12 +427,7 @@ class SimNode(Node):
         check = validate_joints(request.rotation_rad, request.extension_m, self.tubes, self.over_limit_policy)
         if not check.accepted:
             self._warn(f"set_joints rejected: {check.message}")
-            response.success = False
-            response.message = check.message
-            response.rotation_rad = self.rotation_rad.tolist()
-            response.extension_m = self.extension_m.tolist()
-            response.tip = point_msg(self.tip_m)
-            return response
+            return self._fill_joints(response, check.message, success=False)
         self._set_state(check.rotation_rad, check.extension_m)
         self._publish_state()
         return self._fill_joints(response, f"applied with clipping: {check.message}" if check.clipped else "applied")
