@@ -6,7 +6,12 @@ sends the circle of Table 3 (z = 125 mm for 3 tubes, 100 mm for 2) through the `
 action, and prints the mean tracking error and, beside it, the settled error: the tip's distance
 from the last waypoint after a ``reach_goal`` on it at the node's finest tolerance (1 um) for at most
 ``--settle-s`` seconds (what a user sees when the robot stops). policy_node runs ``--controller``,
-default ``policy+fine`` (the best measured; ``--controller policy`` for the policy alone). Leaves in
+default ``policy+fine`` (the best measured; ``--controller policy`` for the policy alone).
+``--sim-param NAME=VALUE`` / ``--policy-param NAME=VALUE`` pass node parameters (a Cosserat plant,
+``model=cosserat``; another robot than the policy's tubes, ``tubes=FILE``; measurement noise,
+``tip_noise_m=0.0008``; a filter, ``hold_and_average_window=5``): the scores are then also given on the
+true tip of each followed tip (sim_node's ``true_tip_pose`` of the same stamp; :class:`TrueTipLog`),
+``true_*`` in ``result.json``; ``benchmarks/graph_ladder.py`` runs the sim-to-real ladder that way. Leaves in
 ``demo_output/``:
 
 * ``circle_<tubes>.png``: desired (green) vs followed (red) path, as Fig. 7;
@@ -62,7 +67,16 @@ def main() -> int:
     parser.add_argument("--settle-s", type=float, default=3.0, help="time allowed to settle on the last waypoint after the path (s)")
     parser.add_argument("--require-tolerance", action="store_true",
                         help="exit 3 when the path was completed but some waypoints were left beyond the tolerance")
+    parser.add_argument("--sim-param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a sim_node parameter (YAML value), repeatable: model=cosserat, tip_noise_m=0.0008, "
+                             "tubes=FILE (a plant other than the policy's tubes)")
+    parser.add_argument("--policy-param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a policy_node parameter (YAML value), repeatable: hold_and_average_window=5")
     args = parser.parse_args()
+    try:
+        sim_params, policy_params = node_params(args.sim_param, "--sim-param"), node_params(args.policy_param, "--policy-param")
+    except ValueError as exc:
+        parser.error(str(exc))
 
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     domain_id = int(os.environ.get("ROS_DOMAIN_ID") or (os.getpid() % 100 + 1))
@@ -104,11 +118,12 @@ def main() -> int:
     # The recorder subscribes before the nodes start, so the bag holds the run from its first message.
     client = GraphClient("demo_policy", domain_id=domain_id)
     recorder, path_pub = start_recorder(client.node, bag_dir)
-    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes}, domain_id, out / "sim_node.log")
+    truth = TrueTipLog(client.node)  # sim_node's ground truth, for the scores of a plant with measurement noise
+    sim = NodeProcess("ctr_sim", "sim_node", {"tubes": args.tubes, **sim_params}, domain_id, out / "sim_node.log")
     # settle_s 0.1 as in ctr_bringup's policy.yaml: on a loaded machine sim_node can take over the node's default
     # 20 ms to apply a command, and the policy then sends more from the same state (the tip overshoots).
     pol = NodeProcess("ctr_policy", "policy_node", {"tubes": args.tubes, "settle_s": 0.1, "controller": args.controller,
-                                                    **({"policy_path": policy} if policy else {})}, domain_id,
+                                                    **({"policy_path": policy} if policy else {}), **policy_params}, domain_id,
                       out / "policy_node.log")
     status, result = "not started", None
     try:
@@ -131,12 +146,13 @@ def main() -> int:
         status, result = client.follow(waypoints, tolerance_m=args.tolerance_mm * 1e-3, on_feedback=feedback,
                                        wait_s=max(10.0, args.timeout_s - 30.0))
         elapsed = time.monotonic() - started
-        settled = None
+        settled = true_settled = None
         if result is not None and len(result.followed_tips):
             # 1 um: the finest tolerance the node takes, so that the reach runs until the tip stops or --settle-s ends
             _, reach = client.reach(waypoints[len(result.followed_tips) - 1], tolerance_m=1e-6, timeout_s=args.settle_s,
                                     wait_s=args.settle_s + 10.0)
             settled = None if reach is None else float(reach.final_error_m)
+            true_settled = truth.distance_m(waypoints[len(result.followed_tips) - 1])
         client.spin_for(0.3)  # the last state messages into the bag
     except (TimeoutError, RuntimeError) as exc:
         print(f"demo: {exc}", file=sys.stderr)
@@ -162,16 +178,87 @@ def main() -> int:
     summary = {"outcome": verdict, "exit_status": code, "status": status, "message": result.message, "shape": args.shape, "tubes": args.tubes, "policy": policy,
                "controller": args.controller, "waypoints": len(waypoints), "followed": len(followed), "elapsed_s": elapsed, **stats,
                "settled_error_mm": None if settled is None else settled * 1e3,
+               "sim_params": sim_params, "policy_params": policy_params,
+               **truth.scores(waypoints[: len(followed)], followed, true_settled, args.tolerance_mm),
                "png": str(png), "bag": str(bag_dir), "bag_counts": dict(recorder.counts)}
     (out / "result.json").write_text(json.dumps(summary, indent=2))
     print(f"demo: follow_path {status}: {result.message}")
     print(f"demo: mean tracking error {stats['mean_mm']:.3f} mm (std {stats['std_mm']:.3f} mm, max {stats['max_mm']:.3f} mm) "
           f"over {len(followed)} waypoints in {elapsed:.1f} s; "
           + (f"settled error {settled * 1e3:.3f} mm on the last waypoint" if settled is not None else "settled error: not measured"))
+    if summary.get("true_mean_mm") is not None:
+        print(f"demo: on the true tip (true_tip_pose): mean tracking error {summary['true_mean_mm']:.3f} mm "
+              f"(max {summary['true_max_mm']:.3f} mm, {summary['true_within_tolerance']} of {len(followed)} within "
+              f"{args.tolerance_mm:g} mm); settled error "
+              + ("not measured" if summary["true_settled_error_mm"] is None else f"{summary['true_settled_error_mm']:.3f} mm"))
     print(f"demo: plot {png}")
     print(f"demo: bag {bag_dir} ({sum(recorder.counts.values())} messages: {dict(recorder.counts)})")
     print(f"demo: {verdict} (exit {code})")
     return code
+
+
+def node_params(items: list[str], flag: str) -> dict:
+    """``NAME=VALUE`` strings as a parameter dict (values read as YAML: 0.0008 a float, true a bool)."""
+    import yaml
+
+    params = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"{flag}: expected NAME=VALUE, got {item!r}")
+        params[name.strip()] = yaml.safe_load(value)
+    return params
+
+
+class TrueTipLog:
+    """sim_node's ``true_tip_pose`` and measured ``tip_pose`` by stamp: the true tip of each followed tip.
+
+    follow_path's result names, per waypoint, the measured tip policy_node left it at: one reading of
+    ``tip_pose`` (also ``robot_state``'s, the same reading), found here by its exact coordinates; the
+    ``true_tip_pose`` of the same stamp is where the robot really was.
+    """
+
+    def __init__(self, node):
+        from geometry_msgs.msg import PoseStamped
+        from rclpy.qos import QoSProfile
+
+        self.latest_m = None
+        self._true_by_stamp: dict[int, np.ndarray] = {}
+        self._stamp_by_reading: dict[tuple, int] = {}
+        node.create_subscription(PoseStamped, "true_tip_pose", self._on_true, QoSProfile(depth=100))
+        node.create_subscription(PoseStamped, "tip_pose", self._on_measured, QoSProfile(depth=100))
+
+    @staticmethod
+    def _stamp_ns(msg) -> int:
+        return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+    def _on_true(self, msg) -> None:
+        p = msg.pose.position
+        self.latest_m = np.array([p.x, p.y, p.z])
+        self._true_by_stamp[self._stamp_ns(msg)] = self.latest_m
+
+    def _on_measured(self, msg) -> None:
+        p = msg.pose.position
+        self._stamp_by_reading[(p.x, p.y, p.z)] = self._stamp_ns(msg)
+
+    def true_tip_of(self, reading_m) -> np.ndarray | None:
+        """The true tip under the stamp of the measured ``reading_m`` (None: that reading was not heard)."""
+        stamp = self._stamp_by_reading.get(tuple(float(v) for v in reading_m))
+        return None if stamp is None else self._true_by_stamp.get(stamp)
+
+    def distance_m(self, point_m) -> float | None:
+        return None if self.latest_m is None else float(np.linalg.norm(self.latest_m - np.asarray(point_m)))
+
+    def scores(self, waypoints_m: np.ndarray, followed_m: np.ndarray, settled_m: float | None, tolerance_mm: float) -> dict:
+        """Tracking errors on the true tip (mm); None when a followed tip's truth was not heard."""
+        tips = [self.true_tip_of(f) for f in followed_m]
+        if not len(tips) or any(t is None for t in tips):
+            missing = sum(t is None for t in tips)
+            return {"true_mean_mm": None, "true_settled_error_mm": None, "true_tips_missing": missing}
+        errors = np.linalg.norm(np.array(tips) - waypoints_m, axis=1) * 1e3
+        return {"true_mean_mm": float(errors.mean()), "true_std_mm": float(errors.std()), "true_max_mm": float(errors.max()),
+                "true_median_mm": float(np.median(errors)), "true_within_tolerance": int(np.sum(errors <= tolerance_mm)),
+                "true_errors_mm": errors.tolist(), "true_settled_error_mm": None if settled_m is None else settled_m * 1e3}
 
 
 def outcome(status: str, n_waypoints: int, errors_m, tolerance_m: float, require_tolerance: bool = False) -> tuple[int, str]:

@@ -36,3 +36,16 @@ def test_the_demo_records_the_whole_graph_from_the_start():
     recorded = _demo().RECORDED
     assert {"/backbone", "/current_goal", "/current_path", "/tf", "/robot_markers", "/joint_states", "/tip_pose",
             "/joint_delta"} <= set(recorded)
+
+
+def test_node_parameter_flags_take_yaml_values_and_name_a_malformed_one():
+    demo = _demo()
+    assert demo.node_params(["tip_noise_m=0.0008", "model=cosserat", "task_services=false"], "--sim-param") == {
+        "tip_noise_m": 0.0008, "model": "cosserat", "task_services": False}
+    for bad in ("tip_noise_m", "=3"):
+        try:
+            demo.node_params([bad], "--sim-param")
+        except ValueError as exc:
+            assert "--sim-param" in str(exc) and repr(bad) in str(exc)
+        else:
+            raise AssertionError(f"{bad!r} was accepted")

@@ -3,11 +3,13 @@ once (not after its 90 s wait) and never leaves sim_node / policy_node running."
 
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ctr_sim.testing import ros_env, wait_until
@@ -99,3 +101,23 @@ def test_a_custom_tube_file_runs_with_the_jacobian_controller_and_no_policy(tmp_
     assert "controller jacobian, policy (none)" in output, output
     assert (tmp_path / "out" / "circle_my_lab_tubes.png").is_file(), output
     assert proc.returncode == 0, output
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    # without measurement noise the true tip of each followed tip is that tip (scripts/demo_policy.py: TrueTipLog)
+    assert result["true_mean_mm"] == pytest.approx(result["mean_mm"], abs=1e-9), result
+    assert result["true_settled_error_mm"] == pytest.approx(result["settled_error_mm"], abs=1e-9), result
+
+
+def test_with_measurement_noise_the_demo_scores_the_true_tip_beside_the_measured_one(tmp_path, domain_id):
+    """--sim-param tip_noise_m: sim_node publishes noisy readings, the demo scores the true tip (true_tip_pose) too."""
+    proc = start_demo(tmp_path, domain_id, "--controller", "jacobian", "--points", "8", "--timeout-s", "150",
+                      "--sim-param", "tip_noise_m=0.002", "--sim-param", "noise_seed=5")
+    output, _ = proc.communicate(timeout=170)
+    assert proc.returncode == 0, output
+    assert "on the true tip (true_tip_pose)" in output, output
+    result = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert result["sim_params"] == {"tip_noise_m": 0.002, "noise_seed": 5}
+    true_errors = np.array(result["true_errors_mm"])
+    assert len(true_errors) == 8 and np.all(np.isfinite(true_errors))
+    # the readings are 2 mm-noisy: measured and true scores differ, by about the noise (not by a path's length)
+    assert result["true_mean_mm"] != pytest.approx(result["mean_mm"], abs=1e-6)
+    assert abs(result["true_mean_mm"] - result["mean_mm"]) < 10.0

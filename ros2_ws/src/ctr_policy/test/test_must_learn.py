@@ -1,10 +1,12 @@
 """The learner really learns: a short 2-tube run with a loose tolerance must beat a success threshold.
 
-Budget: about 125 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
+Budget: about 85 s of CPU (one torch thread) on the 2-core machine. Measured 2026-12-14: an
 untrained actor reaches 5.5-8 % of these 200 held-out goals at 10 mm (three seeds), holding
-still reaches 4 % (python benchmarks/must_learn_baseline.py); this run, with the trainer's
-defaults (twin critics), reaches 90.0 % (seed 3), against the threshold of 50 %
-(python benchmarks/must_learn_baseline.py --train runs this exact configuration and prints it).
+still reaches 4 % (python benchmarks/must_learn_baseline.py). Measured 2026-12-25 with the trainer's
+defaults (twin critics) and an evaluation every 6000 steps: 88.5 / 73.0 / 78.0 % at 24k steps on seeds
+1 / 2 / 3 (53.5-83.0 % at 12k, 90.0-92.0 % at 36k, the test's budget before that day); this run is
+seed 3 at 24k, against the threshold of 50 % (python benchmarks/must_learn_baseline.py --train runs
+this exact configuration and prints it).
 """
 
 import json
@@ -19,15 +21,15 @@ MUST_LEARN_SUCCESS = 0.5
 
 
 def must_learn_config(out_dir) -> TrainConfig:
-    """The run of this test: 36k steps on 2 tubes at 10 mm, seed 3, otherwise the trainer's defaults."""
+    """The run of this test: 24k steps on 2 tubes at 10 mm, seed 3, otherwise the trainer's defaults."""
     return TrainConfig(
-        tubes="paper2", noise_type="type4", total_steps=36_000, num_envs=8, seed=3,
+        tubes="paper2", noise_type="type4", total_steps=24_000, num_envs=8, seed=3,
         tolerance_initial_mm=10.0, tolerance_final_mm=10.0, eval_tolerance_mm=10.0,
         eval_interval=12_000, eval_goals=200, checkpoint_interval=100_000, out_dir=str(out_dir), progress=False, threads=1,
     )
 
 
-@pytest.mark.timeout(600)  # about 130 s on a quiet machine; test.sh's 300 s default was hit on a loaded one
+@pytest.mark.timeout(600)  # about 90 s on a quiet machine; test.sh's 300 s default was hit on a loaded one
 def test_short_run_reaches_loose_goals(tmp_path, capsys):
     config = must_learn_config(tmp_path)
     summary = Trainer(config).run()

@@ -317,8 +317,9 @@ class SimNode(Node):
             self._robot_state_msg.rotation_rad = rotation
             p = self._tip_msg.pose.position
             p.x, p.y, p.z = tip
-        for publisher, msg in ((self._joint_pub, self._joint_msg), (self._tip_pub, self._tip_msg),
-                               (self._robot_state_pub, self._robot_state_msg), (self._true_tip_pub, self._true_tip_msg)):
+        # the truth first: a client that hears a controller's answer to the measured state has heard the truth of it
+        for publisher, msg in ((self._true_tip_pub, self._true_tip_msg), (self._joint_pub, self._joint_msg),
+                               (self._tip_pub, self._tip_msg), (self._robot_state_pub, self._robot_state_msg)):
             if publisher.get_subscription_count() > 0:  # a message to nobody still costs its conversion
                 msg.header.stamp = stamp
                 publisher.publish(msg)
