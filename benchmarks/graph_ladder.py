@@ -97,9 +97,40 @@ def main(argv=None) -> int:
                              "policy_params": policy_params, "command": " ".join(cmd[1:]), **keep})
                 runs_path.write_text(json.dumps(runs, indent=1))
                 print("  ", json.dumps(keep), flush=True)
+    runs.sort(key=lambda r: r["rung"])  # stable: within a rung, in the order they ran
     (out / "table.md").write_text(table(runs, args))
+    plot(runs, out / "graph_ladder.png", args.tubes)
     print((out / "table.md").read_text())
     return 0
+
+
+def plot(runs: list[dict], path: Path, tubes: str) -> None:
+    """Waypoints within 1 mm on the true tip, all shapes together, per rung and controller (a bar each)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rung_names = list(dict.fromkeys(r["rung"] for r in runs))
+    labels = list(dict.fromkeys(r["label"] for r in runs))
+    fig, ax = plt.subplots(figsize=(10, 4.2))
+    width = 0.8 / len(labels)
+    for j, label in enumerate(labels):
+        xs, ys = [], []
+        for i, rung in enumerate(rung_names):
+            cell = [r for r in runs if r["rung"] == rung and r["label"] == label and r.get("true_within_tolerance") is not None]
+            if cell:
+                xs.append(i + (j - (len(labels) - 1) / 2) * width)
+                ys.append(100.0 * sum(r["true_within_tolerance"] for r in cell) / sum(r["waypoints"] for r in cell))
+        ax.bar(xs, ys, width, label=label)
+    ax.set_xticks(range(len(rung_names)), [f"rung {r}" for r in rung_names])
+    ax.set_ylabel("waypoints within 1 mm, true tip (%)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"{tubes}: the paper's circle, square and triangle over the ROS graph")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _mm(v) -> str:

@@ -98,3 +98,24 @@ def test_set_joints_service_refuses_1e308_rad_and_a_float_for_an_integer_paramet
         executor.shutdown()
         sim.destroy_node()
         client.destroy_node()
+
+
+@pytest.mark.parametrize("name, value, accepted", [("rate_hz", 3.4386724268220124e-159, False), ("rate_hz", 0.009, False), ("rate_hz", 0.01, True),
+                                                   ("backbone_rate_hz", 1e-9, False), ("backbone_rate_hz", 0.0, True)])
+def test_a_rate_too_slow_for_a_timer_is_refused_and_nothing_is_applied(ros_context, name, value, accepted):
+    """3.4e-159 Hz (found by test_fuzz_nodes) passed the old '> 0' bound, was applied, and then made rclpy's
+    create_timer raise: a refused-looking value that stayed. Rates start at 0.01 Hz (0 still turns the backbone off)."""
+    from rclpy.parameter import Parameter
+
+    from ctr_sim.driver.sim_node import SimNode
+
+    sim = SimNode(context=ros_context)
+    try:
+        before = sim.get_parameter(name).value
+        result = sim.set_parameters([Parameter(name, value=value)])[0]
+        assert result.successful == accepted, result.reason
+        assert sim.get_parameter(name).value == (value if accepted else before)
+        if not accepted:
+            assert name in result.reason, result.reason
+    finally:
+        sim.destroy_node()

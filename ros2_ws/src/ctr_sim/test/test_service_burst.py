@@ -1,11 +1,11 @@
-"""Issue #34, class 4: a burst of service requests is queued and answered, not dropped.
+"""Issue #34, class 4: a burst of service requests is answered, or refused to the caller, never dropped.
 
 Before, sim_node's services had rclpy's default request queue (keep-last 10): 2000 ``sample_goal``
-and 500 ``reset_robot`` calls sent at once got 461 answers, the rest were lost without a word. Here
-the whole burst is written before sim_node takes a single request (one executor, not spun while
-sending), the worst case for the queue: every request must still be in it. The bound is the
-read-only parameter ``service_queue_depth`` (docs/faults.md); the process-to-process figure is
-benchmarks/service_burst.py.
+and 500 ``reset_robot`` calls sent at once got 461 answers, the rest were lost without a word; a
+keep-last queue of 5000 (the next default) lost what went beyond it. Now the queues keep all
+(``service_queue_depth`` 0, :mod:`ctr_sim.ros_common.service_qos`). Here the whole burst is written
+before sim_node takes a single request (one executor, not spun while sending), the worst case for
+the queue. docs/faults.md; the process-to-process figure is benchmarks/service_burst.py.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ pytest.importorskip("rclpy")
 pytestmark = pytest.mark.timeout(120)
 
 
-def _burst(context, sample_goal: int, reset: int, **sim_parameters) -> tuple[int, int]:
+def _burst(context, sample_goal: int, reset: int, quiet_s: float = 3.0, **sim_parameters) -> tuple[int, int]:
     from ctr_interfaces.srv import ResetRobot, SampleGoal
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -50,8 +50,8 @@ def _burst(context, sample_goal: int, reset: int, **sim_parameters) -> tuple[int
                 answered, quiet_since = now_answered, time.monotonic()
             elif quiet_since is None:
                 quiet_since = time.monotonic()
-            elif time.monotonic() - quiet_since > 3.0:
-                break  # no answer for 3 s: the rest were dropped
+            elif time.monotonic() - quiet_since > quiet_s:
+                break  # no answer for quiet_s: the rest were dropped
         assert all(f.result().success for f in futures if f.done())
         return answered, len(futures)
     finally:
@@ -66,7 +66,65 @@ def test_a_burst_of_1000_calls_is_answered_in_full(ros_context):
     assert answered == sent == 1000
 
 
-def test_beyond_service_queue_depth_requests_are_lost_the_documented_bound(ros_context):
-    """The old queue (10) loses almost the whole burst: what the parameter bounds, and why the default is deep."""
+def test_a_keep_last_queue_loses_what_goes_beyond_it_the_documented_bound(ros_context):
+    """service_queue_depth N > 0 is keep-last N: the old queue (10) loses almost the whole burst, without a word."""
     answered, sent = _burst(ros_context, 200, 50, service_queue_depth=10)
     assert answered <= 2 * 10 + 5 < sent, answered
+
+
+@pytest.mark.timeout(240)
+def test_across_processes_a_keep_all_callers_8000_requests_are_each_answered_or_refused_at_its_send(domain_id):
+    """sim_node as a process, a keep-all caller (GraphClient's QoS) bursting 8000 requests while its executor
+    spins: each call is answered, or its send raises (the explicit rejection beyond DDS's limits); none is left
+    hanging. (Within one process Fast DDS delivers without the reliable protocol's resends, so there a burst
+    beyond the reader's 5000 samples is still lost: docs/faults.md.)"""
+    import subprocess
+    import sys
+    import threading
+
+    import rclpy
+    from ctr_interfaces.srv import SampleGoal
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from ctr_sim.ros_common.service_qos import request_qos
+    from ctr_sim.testing import python_env, ros_env, stop_processes, wait_until
+
+    env = ros_env(int(domain_id))
+    env["PYTHONPATH"] = python_env()["PYTHONPATH"]
+    sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.driver.sim_node import main; main()"], env=env,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(domain_id))
+    client = Node("keep_all_client", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(client)
+    caller = client.create_client(SampleGoal, "sample_goal", qos_profile=request_qos())
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.02)
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    try:
+        wait_until(caller.service_is_ready, 60.0, "sim_node's sample_goal", [sim], interval_s=0.05)
+        spinner.start()
+        futures, refused = [], []
+        for _ in range(8000):
+            try:
+                futures.append(caller.call_async(SampleGoal.Request()))
+            except Exception as exc:  # rclpy's RCLError: "failed to send request: cannot publish data"
+                refused.append(str(exc))
+        assert all("failed to send request" in r for r in refused), refused[:3]
+        wait_until(lambda: all(f.done() for f in futures), 150.0, lambda: f"{sum(f.done() for f in futures)} of {len(futures)} answered",
+                   interval_s=0.1)
+        assert len(futures) + len(refused) == 8000 and all(f.result().success for f in futures)
+    finally:
+        stop.set()
+        if spinner.is_alive():
+            spinner.join(5.0)
+        executor.shutdown()
+        client.destroy_node()
+        context.try_shutdown()
+        stop_processes(sim)

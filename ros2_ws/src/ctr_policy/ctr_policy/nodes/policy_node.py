@@ -105,6 +105,7 @@ from ctr_sim.core.limits import StepLimits
 from ctr_sim.ros_common.node_parameters import STEP_LIMITS_SOURCE, NodeParameter, declare, help_rows, step_limit_parameters, step_limits_from
 from ctr_sim.ros_common.node_parameters import problem as parameter_problem
 from ctr_sim.ros_common.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
+from ctr_sim.ros_common.service_qos import request_qos
 from ctr_sim.core.tubes import TubeSetError, resolve_tubes
 
 STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
@@ -114,7 +115,7 @@ PARAMETERS = {
                                  "controllers, which need none (read-only)", "str", read_only=True),
     "tubes": NodeParameter("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)",
                            "str", read_only=True),
-    "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.0, high=2000.0, low_open=True),
+    "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.01, high=2000.0),  # a slower timer overflows
     "catch_up_periods": NodeParameter(1, "command periods of lateness the rate schedule makes up for after a stall, by sending "
                                       "each command as soon as a newer state arrives; a longer backlog is dropped", "int", low=1, high=1000),
     "goal_tolerance_m": NodeParameter(0.001, "default goal / waypoint tolerance (m); may change at run time", unit="m",
@@ -155,7 +156,6 @@ class PolicyNode(Node):
 
     PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
     RESULT_KEEP_S = 60
-    REQUEST_QUEUE_DEPTH = 1000
     REFUSAL_LOG_PERIOD_S = 1.0
 
     def __init__(self, **node_kwargs):
@@ -263,13 +263,14 @@ class PolicyNode(Node):
                 goal_callback=lambda _request: GoalResponse.ACCEPT,
                 cancel_callback=lambda _handle: CancelResponse.ACCEPT,
                 # rclpy keeps every finished goal's result for result_timeout (default 900 s: about
-                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Deep
-                # request queues (default 10) so that many goals sent at once (each preempting the
-                # one before) are all answered and all get their results.
+                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Keep-all
+                # request queues (rclpy's default keeps 10) so that many goals sent at once (each
+                # preempting the one before) are all answered and all get their results, or a keep-all
+                # client's send fails (ctr_sim.ros_common.service_qos): none is dropped without a word.
                 result_timeout=self.RESULT_KEEP_S,
-                goal_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
-                result_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
-                cancel_service_qos_profile=QoSProfile(depth=self.REQUEST_QUEUE_DEPTH),
+                goal_service_qos_profile=request_qos(),
+                result_service_qos_profile=request_qos(),
+                cancel_service_qos_profile=request_qos(),
             )
         self._timer = None
         self._schedule = CommandSchedule(1.0 / float(self._param("control_rate_hz")), int(self._param("catch_up_periods")), self.PACING_SLACK_S)

@@ -43,7 +43,7 @@ from ctr_sim.ros_common.node_parameters import NodeParameter, problem, step_limi
 OVER_LIMIT_POLICIES = ("clip", "reject")
 # Each service's request queue (keep-last, reliable). rclpy's default of 10 lost 2460 of a burst of 2500
 # calls without a word (issue #34); a queued request costs ~100 bytes (benchmarks/service_burst.py).
-SERVICE_QUEUE_DEPTH = 5000
+SERVICE_QUEUE_DEPTH = 0  # keep all (ctr_sim.ros_common.service_qos): no request is dropped by the server
 MAX_ABS_ROTATION_RAD = 2.0 * math.pi  # physical range of an absolute rotation and of a rotation increment (rad)
 MAX_ABS_EXTENSION_M = 1.0  # physical range of an absolute extension and of an increment (m): longer than any tube
 LIMIT_SLACK = 1.0 + 1e-12  # a value up to this factor over a per-step limit is within it (rounding of a limit-sized command)
@@ -205,14 +205,20 @@ def validate_joints(
     return CommandCheck(True, rot, ext, problems, clipped)
 
 
+def _off_or_at_least_a_hundredth_hz(value) -> str | None:
+    """0 (off) or a rate from 0.01 Hz (a slower timer's period overflows rclpy's timer)."""
+    return None if value == 0 or value >= 0.01 else f"must be 0 (off) or at least 0.01 Hz, got {value!r}"
+
+
 SIM_NODE_PARAMETERS = {
     "tubes": NodeParameter("paper3", "tube set: 'paper2', 'paper3', 'paper4' (Table 1) or a YAML file path; read-only", "str", read_only=True),
     "model": NodeParameter("dominant_stiffness", "kinematic model of the simulated robot: 'dominant_stiffness' (the paper's) or "
                            "'cosserat' (torsionally compliant, ctr_sim.core.cosserat; needs tube mechanics); read-only", "str",
                            choices=("dominant_stiffness", "cosserat"), read_only=True),
-    "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.0, high=10000.0, low_open=True),
+    # at least 0.01 Hz: a slower timer's period (ns) overflows rclpy's timer (3e-159 Hz did, applied and then raising)
+    "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.01, high=10000.0),
     "backbone_rate_hz": NodeParameter(10.0, "publication rate of the backbone Path (Hz); 0 disables it", unit="Hz", low=0.0, high=1000.0,
-                                      note="(0 disables the backbone)"),
+                                      note="(0 disables the backbone)", check=_off_or_at_least_a_hundredth_hz),
     **step_limit_parameters(),  # max_rotation_step_rad, max_extension_step_m (also policy_node's and trainer_node's)
     "command_timeout_s": NodeParameter(0.5, "commands stamped earlier than this are stale (s); 0 = no check", unit="s", low=0.0,
                                        high=3600.0, note="(0 = no stale check)"),
@@ -221,9 +227,11 @@ SIM_NODE_PARAMETERS = {
     "seed": NodeParameter(0, "seed of the RNG used by sample_goal and reset_robot(randomize)", "int", low=0, high=2**63 - 1),
     "state_qos": NodeParameter("reliable", "QoS of joint_states/tip_pose: 'reliable' or 'sensor_data'; read-only", "str",
                                choices=("reliable", "sensor_data"), read_only=True),
-    "service_queue_depth": NodeParameter(SERVICE_QUEUE_DEPTH, "requests each service (reset_robot, set_joints, sample_goal) "
-                                         "holds unanswered; a burst beyond it loses its oldest requests in DDS (docs/faults.md); "
-                                         "read-only", "int", low=1, high=100_000, read_only=True),
+    "service_queue_depth": NodeParameter(SERVICE_QUEUE_DEPTH, "request queue of each service (reset_robot, set_joints, "
+                                         "sample_goal): 0 keeps all (no request is dropped; a keep-all client beyond DDS's limits "
+                                         "gets an error from its send); N keeps the last N (a burst beyond N loses its oldest "
+                                         "requests without a word; rclpy's default is 10); docs/faults.md; read-only", "int",
+                                         low=0, high=100_000, read_only=True, note="(0 = keep all)"),
     "tip_noise_m": NodeParameter(0.0, "standard deviation of the simulated tip tracker per axis (m): tip_pose, robot_state and "
                                  "the services' tips are measured, true_tip_pose stays true (rung 4 of the sim-to-real ladder: "
                                  "0.0008; ctr_sim.driver.measurement_noise)", unit="m", low=0.0, high=0.01),

@@ -46,7 +46,8 @@ Services
     (:mod:`ctr_sim.driver.contract`); with ``task_services`` (default true) also the training
     task's ``reset_robot`` (ctr_interfaces/ResetRobot) and ``sample_goal`` (ctr_interfaces/SampleGoal),
     :mod:`ctr_sim.task`, which task_node serves beside a driver without them. Each queues
-    ``service_queue_depth`` requests (a burst is answered, not dropped; docs/faults.md). Another node of this name or another
+    requests by ``service_queue_depth`` (default keep-all: a burst is answered, or refused to a keep-all caller
+    at its send, never dropped without a word; :mod:`ctr_sim.ros_common.service_qos`, docs/faults.md). Another node of this name or another
     publisher of the state topics is logged as an error (:class:`ctr_sim.ros_common.graph_checks.DuplicateWatch`).
 
 Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
@@ -88,6 +89,7 @@ from ctr_sim.core.plants import node_robot
 from ctr_sim.driver.measurement_noise import MeasurementNoise
 from ctr_sim.ros_common.visualization import quaternion_xyzw
 from ctr_sim.ros_common.node_parameters import declare, help_rows
+from ctr_sim.ros_common.service_qos import request_qos
 from ctr_sim.ros_common.ros_conversions import (
     joint_names,
     joint_state_msg,
@@ -146,7 +148,7 @@ class SimNode(Node):
         from ctr_sim.ros_common.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
         self._vis = SimVisualization(self, self.tubes)
-        requests = QoSProfile(depth=int(self._param("service_queue_depth")))  # a burst is queued, not dropped (issue #34)
+        requests = request_qos(int(self._param("service_queue_depth")))  # keep all: a burst is answered or refused to the caller (#34)
         self.create_service(SetJoints, "set_joints", self._on_set_joints, qos_profile=requests)
         self.task = None  # the training task's services (ctr_sim.task), mounted beside the driver contract
         if self._param("task_services"):

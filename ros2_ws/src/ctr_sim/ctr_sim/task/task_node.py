@@ -24,13 +24,13 @@ from ctr_interfaces.srv import ResetRobot, SetJoints
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 
 from ctr_sim.core import kinematics
 from ctr_sim.core.frames import BASE_FRAME, frame_prefix_problem, prefixed
 from ctr_sim.core.plants import node_robot
-from ctr_sim.driver.command_validation import SERVICE_QUEUE_DEPTH, validate_joints
+from ctr_sim.driver.command_validation import SIM_NODE_PARAMETERS, validate_joints
 from ctr_sim.ros_common.node_parameters import NodeParameter, declare, help_rows, problem
+from ctr_sim.ros_common.service_qos import request_qos
 from ctr_sim.task.sampler import TaskSampler
 from ctr_sim.task.services import TaskServices
 
@@ -44,8 +44,7 @@ PARAMETERS = {
                                   check=frame_prefix_problem),
     "driver_timeout_s": NodeParameter(5.0, "how long reset_robot waits for the driver's set_joints answer (s)", unit="s",
                                       low=0.0, high=3600.0, low_open=True),
-    "service_queue_depth": NodeParameter(SERVICE_QUEUE_DEPTH, "requests each service holds unanswered; read-only", "int",
-                                         low=1, high=100_000, read_only=True),
+    "service_queue_depth": SIM_NODE_PARAMETERS["service_queue_depth"],  # the same queues as sim_node's services
 }
 JOINT_PARAMETERS = {
     "initial_rotation_rad": "joints of reset_robot(randomize=false): rotation of each tube (rad); [] = 0",
@@ -73,7 +72,7 @@ class TaskNode(Node):
         # node's default, mutually exclusive group): they get a group of their own.
         self._driver_group = MutuallyExclusiveCallbackGroup()
         self._set_joints = self.create_client(SetJoints, "set_joints", callback_group=self._driver_group)
-        requests = QoSProfile(depth=int(value["service_queue_depth"]))
+        requests = request_qos(int(value["service_queue_depth"]))
         self.task = TaskServices(self, TaskSampler(tubes, value["seed"], plant), lambda: self._initial, self._move,
                                  prefixed(value["frame_prefix"], BASE_FRAME), requests)
         self.get_logger().info(f"task services for {tubes.n_tubes} tubes ({value['tubes']}, {value['model']}), "
