@@ -73,10 +73,11 @@ def test_a_keep_last_queue_loses_what_goes_beyond_it_the_documented_bound(ros_co
 
 
 @pytest.mark.timeout(240)
-def test_across_processes_a_keep_all_callers_8000_requests_are_each_answered_or_refused_at_its_send(domain_id):
-    """sim_node as a process, a keep-all caller (GraphClient's QoS) bursting 8000 requests while its executor
-    spins: each call is answered, or its send raises (the explicit rejection beyond DDS's limits); none is left
-    hanging. (Within one process Fast DDS delivers without the reliable protocol's resends, so there a burst
+def test_across_processes_a_burst_of_8000_beyond_the_old_keep_last_5000_is_answered_in_full(domain_id):
+    """sim_node as a process (its services keep all), a caller with GraphClient's QoS (deep keep-last)
+    bursting 8000 requests while its executor spins: every call is answered. With the 2026-12-24 queue
+    (``service_queue_depth:=5000``, keep-last) 5418 of 8000 were, and the rest were lost without a word.
+    (Within one process Fast DDS delivers without the reliable protocol's resends, so there a burst
     beyond the reader's 5000 samples is still lost: docs/faults.md.)"""
     import subprocess
     import sys
@@ -87,7 +88,7 @@ def test_across_processes_a_keep_all_callers_8000_requests_are_each_answered_or_
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from ctr_sim.ros_common.service_qos import request_qos
+    from ctr_sim.ros_common.service_qos import caller_qos
     from ctr_sim.testing import python_env, ros_env, stop_processes, wait_until
 
     env = ros_env(int(domain_id))
@@ -96,10 +97,10 @@ def test_across_processes_a_keep_all_callers_8000_requests_are_each_answered_or_
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(domain_id))
-    client = Node("keep_all_client", context=context)
+    client = Node("burst_caller", context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(client)
-    caller = client.create_client(SampleGoal, "sample_goal", qos_profile=request_qos())
+    caller = client.create_client(SampleGoal, "sample_goal", qos_profile=caller_qos)
     stop = threading.Event()
 
     def spin():
@@ -110,16 +111,10 @@ def test_across_processes_a_keep_all_callers_8000_requests_are_each_answered_or_
     try:
         wait_until(caller.service_is_ready, 60.0, "sim_node's sample_goal", [sim], interval_s=0.05)
         spinner.start()
-        futures, refused = [], []
-        for _ in range(8000):
-            try:
-                futures.append(caller.call_async(SampleGoal.Request()))
-            except Exception as exc:  # rclpy's RCLError: "failed to send request: cannot publish data"
-                refused.append(str(exc))
-        assert all("failed to send request" in r for r in refused), refused[:3]
-        wait_until(lambda: all(f.done() for f in futures), 150.0, lambda: f"{sum(f.done() for f in futures)} of {len(futures)} answered",
-                   interval_s=0.1)
-        assert len(futures) + len(refused) == 8000 and all(f.result().success for f in futures)
+        futures = [caller.call_async(SampleGoal.Request()) for _ in range(8000)]
+        wait_until(lambda: all(f.done() for f in futures), 150.0, lambda: f"{sum(f.done() for f in futures)} of 8000 answered",
+                   [sim], interval_s=0.1)
+        assert all(f.result().success for f in futures)
     finally:
         stop.set()
         if spinner.is_alive():
@@ -128,3 +123,32 @@ def test_across_processes_a_keep_all_callers_8000_requests_are_each_answered_or_
         client.destroy_node()
         context.try_shutdown()
         stop_processes(sim)
+
+
+def test_an_answer_dds_refuses_is_counted_and_logged_and_the_service_keeps_serving(ros_context):
+    """ctr_sim.ros_common.service_qos.serve: an answer whose send fails (for a keep-all caller that does not
+    read its answers, DDS's "cannot publish data") is lost, counted and logged; it does not stop the node."""
+    from ctr_interfaces.srv import SampleGoal
+
+    from ctr_sim.driver.sim_node import SimNode
+    from ctr_sim.testing import spin_until
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    sim = SimNode(context=ros_context)
+    client = Node("after_loss", context=ros_context)
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (sim, client):
+        executor.add_node(node)
+    try:
+        (service,) = [s for s in sim.services if s.srv_name.rsplit("/", 1)[-1] == "sample_goal"]
+        service.send_response(SampleGoal.Response(), None)  # rclpy refuses to send it (no request header)
+        assert service.answers_lost == 1
+        caller = client.create_client(SampleGoal, "sample_goal")
+        assert spin_until(executor, caller.service_is_ready, 10.0)
+        future = caller.call_async(SampleGoal.Request())
+        assert spin_until(executor, future.done, 10.0) and future.result().success
+    finally:
+        executor.shutdown()
+        sim.destroy_node()
+        client.destroy_node()

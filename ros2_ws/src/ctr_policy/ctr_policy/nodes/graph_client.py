@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from ctr_sim.core.frames import BASE_FRAME
-from ctr_sim.ros_common.service_qos import request_qos
+from ctr_sim.ros_common.service_qos import caller_qos
 
 
 ROS_ARGS: list[str] = []  # rclpy arguments of the command line (``ctr ... --ros-args -r __ns:=/robot1``): its nodes' remaps
@@ -58,7 +58,7 @@ class GraphClient:
         from rclpy.action import ActionClient
 
         if name not in self._action_clients:
-            qos = request_qos()  # keep-all: a request is answered or its send fails, never dropped in this client's queue
+            qos = caller_qos  # deep keep-last: every answer of a burst fits, and the server is never pushed back (service_qos)
             self._action_clients[name] = ActionClient(self.node, action_type, name, goal_service_qos_profile=qos,
                                                       result_service_qos_profile=qos, cancel_service_qos_profile=qos)
         return self._action_clients[name]
@@ -132,7 +132,7 @@ class GraphClient:
         # participant of the domain keeps (sim_node and policy_node grew about 13 and 6 kB a call).
         client = self._service_clients.get("sample_goal")
         if client is None:
-            client = self._service_clients["sample_goal"] = self.node.create_client(SampleGoal, "sample_goal", qos_profile=request_qos())
+            client = self._service_clients["sample_goal"] = self.node.create_client(SampleGoal, "sample_goal", qos_profile=caller_qos)
         if not self.spin_until(client.service_is_ready, timeout_s):
             raise TimeoutError("service 'sample_goal' not available (is sim_node running?)")
         # Sent again every RESEND_S while unanswered (a sample is as good as another): a request

@@ -156,6 +156,7 @@ class PolicyNode(Node):
 
     PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
     RESULT_KEEP_S = 60
+    REQUEST_QUEUE_DEPTH = 1000
     REFUSAL_LOG_PERIOD_S = 1.0
 
     def __init__(self, **node_kwargs):
@@ -263,14 +264,16 @@ class PolicyNode(Node):
                 goal_callback=lambda _request: GoalResponse.ACCEPT,
                 cancel_callback=lambda _handle: CancelResponse.ACCEPT,
                 # rclpy keeps every finished goal's result for result_timeout (default 900 s: about
-                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Keep-all
-                # request queues (rclpy's default keeps 10) so that many goals sent at once (each
-                # preempting the one before) are all answered and all get their results, or a keep-all
-                # client's send fails (ctr_sim.ros_common.service_qos): none is dropped without a word.
+                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Deep
+                # request queues (default 10) so that many goals sent at once (each preempting the
+                # one before) are all answered and all get their results. Keep-last, not keep-all
+                # as sim_node's services: rclpy's action server answers inside its own code, where
+                # an answer a keep-all client does not read would raise in the executor
+                # (ctr_sim.ros_common.service_qos, docs/faults.md).
                 result_timeout=self.RESULT_KEEP_S,
-                goal_service_qos_profile=request_qos(),
-                result_service_qos_profile=request_qos(),
-                cancel_service_qos_profile=request_qos(),
+                goal_service_qos_profile=request_qos(self.REQUEST_QUEUE_DEPTH),
+                result_service_qos_profile=request_qos(self.REQUEST_QUEUE_DEPTH),
+                cancel_service_qos_profile=request_qos(self.REQUEST_QUEUE_DEPTH),
             )
         self._timer = None
         self._schedule = CommandSchedule(1.0 / float(self._param("control_rate_hz")), int(self._param("catch_up_periods")), self.PACING_SLACK_S)

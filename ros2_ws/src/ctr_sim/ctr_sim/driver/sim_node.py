@@ -89,7 +89,7 @@ from ctr_sim.core.plants import node_robot
 from ctr_sim.driver.measurement_noise import MeasurementNoise
 from ctr_sim.ros_common.visualization import quaternion_xyzw
 from ctr_sim.ros_common.node_parameters import declare, help_rows
-from ctr_sim.ros_common.service_qos import request_qos
+from ctr_sim.ros_common.service_qos import request_qos, serve
 from ctr_sim.ros_common.ros_conversions import (
     joint_names,
     joint_state_msg,
@@ -149,7 +149,7 @@ class SimNode(Node):
 
         self._vis = SimVisualization(self, self.tubes)
         requests = request_qos(int(self._param("service_queue_depth")))  # keep all: a burst is answered or refused to the caller (#34)
-        self.create_service(SetJoints, "set_joints", self._on_set_joints, qos_profile=requests)
+        serve(self, SetJoints, "set_joints", self._on_set_joints, requests)
         self.task = None  # the training task's services (ctr_sim.task), mounted beside the driver contract
         if self._param("task_services"):
             from ctr_sim.task.sampler import TaskSampler

@@ -1,30 +1,62 @@
-"""The request queues of this project's services and action servers, and of its clients (issue #34).
+"""The request queues of this project's services and of its callers (issue #34).
 
 A DDS service is a request topic and a response topic. With rclpy's default (keep-last 10) a burst
 of requests that arrives faster than the server takes them overwrites the oldest unread ones, and
-neither side is told: the caller waits for an answer that never comes. With **keep-all**
-(:func:`request_qos` ``(0)``, the default of every server here) the server's reader keeps every
-request it has accepted, and when its history is full (Fast DDS's resource limits) it stops
-acknowledging, so the reliable writer of the client holds the rest and sends them again: nothing is
-dropped by the server. A client that is itself keep-all then blocks in its send while the server
-is that far behind, and after Fast DDS's blocking time its send fails with ``RCLError: failed to
-send request: cannot publish data``: the explicit rejection of a request beyond the bound, seen by
-the caller. A keep-last client shorter than its own burst still loses its oldest requests or
-answers in its own queues (its choice; :class:`ctr_policy.nodes.graph_client.GraphClient` and the
-``ctr`` CLI use keep-all). Measured in docs/faults.md (section 4).
+neither side is told: the caller waits for an answer that never comes.
+
+* **Servers keep all** (:func:`request_qos` ``(0)``, the default of sim_node's and task_node's
+  services, ``service_queue_depth`` 0). The server's reader keeps every request it has accepted; when
+  its history is full (Fast DDS's resource limit, 5000 samples) it stops acknowledging, so the
+  caller's reliable writer holds the rest and sends them again: between processes no request is
+  dropped by the server, a burst is answered more slowly (docs/faults.md, section 4).
+* **Callers keep the last** :data:`CALLER_DEPTH` (:data:`caller_qos`, GraphClient's and the ``ctr``
+  CLI's): deep enough for any burst they make, and a keep-last reader never pushes back on the
+  server. A call beyond it would be lost in the caller's own queue, and its time limit ends it with
+  an error the caller sees.
+* **A keep-all caller** pushes back: its send fails (``failed to send request: cannot publish
+  data``) while the server is that far behind, and when it does not read its answers as fast as they
+  come, the server's answer to it blocks (Fast DDS's blocking time, 100 ms) and then fails. Such an
+  answer is lost and logged (:func:`serve`), the node keeps running; a Python caller whose sends
+  block its own executor is such a caller (measured: docs/faults.md).
 """
 
 from __future__ import annotations
 
+import functools
+
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 KEEP_ALL = 0  # ``service_queue_depth`` value (and :func:`request_qos` argument) for a keep-all queue
+CALLER_DEPTH = 10_000
 
 
 def request_qos(depth: int = KEEP_ALL) -> QoSProfile:
-    """A service's (or a client's) QoS: keep-all reliable for ``depth`` 0, keep-last ``depth`` otherwise."""
+    """A service's QoS: keep-all reliable for ``depth`` 0, keep-last ``depth`` otherwise."""
     if depth == KEEP_ALL:
         return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
     if depth < 0:
         raise ValueError(f"service_queue_depth: must be 0 (keep all) or a depth >= 1, got {depth}")
     return QoSProfile(depth=int(depth), reliability=ReliabilityPolicy.RELIABLE)
+
+
+caller_qos = request_qos(CALLER_DEPTH)  # a client's QoS (requests and answers): see the module docstring
+
+
+def serve(node, srv_type, name: str, callback, qos: QoSProfile, **kwargs):
+    """``node.create_service`` whose answers never stop the node: an answer DDS refuses (a keep-all
+    caller that does not read its answers) is lost, counted in ``service.answers_lost`` and logged."""
+    service = node.create_service(srv_type, name, callback, qos_profile=qos, **kwargs)
+    send = service.send_response
+    service.answers_lost = 0
+
+    @functools.wraps(send)
+    def send_response(response, header):
+        try:
+            send(response, header)
+        except Exception as exc:  # rclpy's RCLError "failed to send response: cannot publish data"
+            service.answers_lost += 1
+            node.get_logger().error(f"{name}: an answer was lost ({service.answers_lost} so far; a caller does not read its "
+                                    f"answers): {exc}", throttle_duration_sec=5.0)
+
+    service.send_response = send_response  # the executor calls the instance's send_response
+    return service

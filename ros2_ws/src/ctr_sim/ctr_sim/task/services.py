@@ -14,6 +14,7 @@ from ctr_interfaces.srv import ResetRobot, SampleGoal
 
 from ctr_sim.ros_common.ros_conversions import point_msg
 from ctr_sim.task.sampler import TaskSampler
+from ctr_sim.ros_common.service_qos import serve
 
 # move(rotation_rad, extension_m, message, response) fills and returns a ResetRobot response
 # (success, message, joints applied, tip), or an awaitable of it.
@@ -26,8 +27,8 @@ class TaskServices:
 
     def __init__(self, node, sampler: TaskSampler, initial_joints: Callable, move: MoveFn, base_frame: str, qos):
         self.node, self.sampler, self.initial_joints, self.move, self.base_frame = node, sampler, initial_joints, move, base_frame
-        node.create_service(ResetRobot, "reset_robot", self._on_reset, qos_profile=qos)
-        node.create_service(SampleGoal, "sample_goal", self._on_sample_goal, qos_profile=qos)
+        serve(node, ResetRobot, "reset_robot", self._on_reset, qos)
+        serve(node, SampleGoal, "sample_goal", self._on_sample_goal, qos)
 
     async def _on_reset(self, request: ResetRobot.Request, response: ResetRobot.Response):
         joints = self.sampler.random_joints() if request.randomize else self.initial_joints()
