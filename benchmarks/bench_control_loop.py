@@ -104,28 +104,30 @@ def percentiles_ms(values_s) -> dict:
 
 
 def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, float], search: int = 40) -> dict:
-    """Match commands to states (see the module docstring). ``states``: [(stamp_s, rot, ext)] in
-    arrival order; ``commands``: [(stamp_s, rot_delta, ext_delta)] in arrival order."""
+    """Match commands to states (see the module docstring). ``states``: [(stamp_s, rot, ext[, tip])] in
+    arrival order (a state's tip as published, or None: recomputed with the dominant-stiffness model, which
+    is sim_node's unless ``model:=cosserat``; use ``--state-topic robot_state`` there); ``commands``:
+    [(stamp_s, rot_delta, ext_delta)] in arrival order."""
     steps = policy_step_sizes(policy)
     # distinct states: consecutive messages with equal joints are one state (timer republications)
     distinct: list[dict] = []
-    for stamp, rot, ext in sorted(states, key=lambda s: s[0]):
+    for stamp, rot, ext, *tip in sorted(states, key=lambda s: s[0]):
         if distinct and np.array_equal(distinct[-1]["rot"], rot) and np.array_equal(distinct[-1]["ext"], ext):
             distinct[-1]["stamps"].append(stamp)
         else:
-            distinct.append({"rot": rot, "ext": ext, "stamps": [stamp], "action": None})
+            distinct.append({"rot": rot, "ext": ext, "tip": tip[0] if tip else None, "stamps": [stamp], "action": None})
     firsts = np.array([d["stamps"][0] for d in distinct])
 
     def increments(i):
         d = distinct[i]
         if d["action"] is None:
-            tip = kinematics.tip_positions(tubes, d["rot"][None], d["ext"][None])[0]
+            tip = d["tip"] if d["tip"] is not None else kinematics.tip_positions(tubes, d["rot"][None], d["ext"][None])[0]
             d["action"] = policy_increments(policy, d["rot"], d["ext"], tip, goal_m, steps)
         return d["action"]
 
     previous = None
     stale = unmatched = applied_checked = 0
-    latency, policy_part, gaps, stamps, stale_gaps = [], [], [], [], []
+    latency, policy_part, gaps, stamps, stale_gaps, command_to_state = [], [], [], [], [], []
     previous_stamp = 0.0
     for stamp, rot_delta, ext_delta in commands:
         if not window_s[0] <= stamp <= window_s[1]:
@@ -158,6 +160,7 @@ def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, floa
             if np.allclose(nxt["rot"], rot_next, atol=1e-12) and np.allclose(nxt["ext"], ext_next, atol=1e-12):
                 applied_checked += 1
                 latency.append(nxt["stamps"][0] - state_stamp)
+                command_to_state.append(nxt["stamps"][0] - stamp)  # the command's stamp -> the state that answers it
     stamps = np.asarray(stamps)
     gaps = np.diff(stamps)
     rate = float((len(stamps) - 1) / (stamps[-1] - stamps[0])) if len(stamps) > 1 else 0.0
@@ -166,6 +169,7 @@ def analyse(states, commands, policy, tubes, goal_m, window_s: tuple[float, floa
         "stale_gap_to_previous_command_ms": percentiles_ms(stale_gaps),
         "latency_checked": applied_checked,
         "latency_state_to_sim_ms": percentiles_ms(latency),
+        "latency_command_to_state_ms": percentiles_ms(command_to_state),
         "latency_state_to_command_stamp_ms": percentiles_ms(policy_part),
         "gap_ms": percentiles_ms(gaps),
         "distinct_states": len(distinct),
@@ -293,11 +297,13 @@ def main() -> int:
     states = []
     for raw in raw_states:
         msg = deserialize_message(raw, state_type)
+        tip = None  # joint_states: the tip is recomputed with the dominant-stiffness model (analyse)
         if state_type is RobotState:
             rot, ext = np.asarray(msg.rotation_rad), np.asarray(msg.extension_m)
+            tip = np.array([msg.tip.position.x, msg.tip.position.y, msg.tip.position.z])  # the plant's own tip (any model)
         else:
             rot, ext = joints_from_joint_state(msg, tubes.n_tubes)
-        states.append((stamp_to_s(msg.header.stamp), rot, ext))
+        states.append((stamp_to_s(msg.header.stamp), rot, ext, tip))
     commands = []
     for raw in raw_commands:
         msg = deserialize_message(raw, JointDelta)
