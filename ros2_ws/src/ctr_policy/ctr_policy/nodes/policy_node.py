@@ -102,7 +102,8 @@ from ctr_policy.control.reach_task import ReachTask, TaskFeedback
 from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER
 from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.core.limits import StepLimits
-from ctr_sim.ros_common.node_parameters import STEP_LIMITS_SOURCE, NodeParameter, declare, help_rows, step_limit_parameters, step_limits_from
+from ctr_sim.ros_common.node_parameters import (STEP_LIMITS_SOURCE, NodeParameter, at_least_a_hundredth_hz, declare, help_rows,
+                                                step_limit_parameters, step_limits_from)
 from ctr_sim.ros_common.node_parameters import problem as parameter_problem
 from ctr_sim.ros_common.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
 from ctr_sim.ros_common.service_qos import request_qos
@@ -115,7 +116,8 @@ PARAMETERS = {
                                  "controllers, which need none (read-only)", "str", read_only=True),
     "tubes": NodeParameter("paper3", "tube set of the robot: 'paper2'..'paper4' or a YAML path; must match the policy and sim (read-only)",
                            "str", read_only=True),
-    "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.01, high=2000.0),  # a slower timer overflows
+    "control_rate_hz": NodeParameter(100.0, "largest command rate (Hz)", unit="Hz", low=0.0, high=2000.0, low_open=True,
+                                     check=at_least_a_hundredth_hz),  # a slower timer's period overflows rclpy's timer
     "catch_up_periods": NodeParameter(1, "command periods of lateness the rate schedule makes up for after a stall, by sending "
                                       "each command as soon as a newer state arrives; a longer backlog is dropped", "int", low=1, high=1000),
     "goal_tolerance_m": NodeParameter(0.001, "default goal / waypoint tolerance (m); may change at run time", unit="m",

@@ -38,7 +38,7 @@ from ctr_sim.core.kinematics import TubeSet, extensions_feasible, project_extens
 from ctr_sim.core.limits import DEFAULT_LIMITS, StepLimits
 from ctr_sim.ros_common.executors import EXECUTOR_PARAMETER
 from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
-from ctr_sim.ros_common.node_parameters import NodeParameter, problem, step_limit_parameters
+from ctr_sim.ros_common.node_parameters import NodeParameter, at_least_a_hundredth_hz, problem, step_limit_parameters
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
 # Each service's request queue (keep-last, reliable). rclpy's default of 10 lost 2460 of a burst of 2500
@@ -206,8 +206,8 @@ def validate_joints(
 
 
 def _off_or_at_least_a_hundredth_hz(value) -> str | None:
-    """0 (off) or a rate from 0.01 Hz (a slower timer's period overflows rclpy's timer)."""
-    return None if value == 0 or value >= 0.01 else f"must be 0 (off) or at least 0.01 Hz, got {value!r}"
+    """0 (off) or a rate from 0.01 Hz."""
+    return None if value == 0 else at_least_a_hundredth_hz(value)
 
 
 SIM_NODE_PARAMETERS = {
@@ -216,7 +216,8 @@ SIM_NODE_PARAMETERS = {
                            "'cosserat' (torsionally compliant, ctr_sim.core.cosserat; needs tube mechanics); read-only", "str",
                            choices=("dominant_stiffness", "cosserat"), read_only=True),
     # at least 0.01 Hz: a slower timer's period (ns) overflows rclpy's timer (3e-159 Hz did, applied and then raising)
-    "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.01, high=10000.0),
+    "rate_hz": NodeParameter(100.0, "publication rate of joint_states and tip_pose (Hz)", unit="Hz", low=0.0, high=10000.0, low_open=True,
+                             check=at_least_a_hundredth_hz),
     "backbone_rate_hz": NodeParameter(10.0, "publication rate of the backbone Path (Hz); 0 disables it", unit="Hz", low=0.0, high=1000.0,
                                       note="(0 disables the backbone)", check=_off_or_at_least_a_hundredth_hz),
     **step_limit_parameters(),  # max_rotation_step_rad, max_extension_step_m (also policy_node's and trainer_node's)

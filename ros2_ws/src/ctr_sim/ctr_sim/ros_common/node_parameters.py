@@ -21,6 +21,12 @@ def _is_number(value) -> bool:  # bool is an int in Python; False must not pass 
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def at_least_a_hundredth_hz(value) -> str | None:
+    """A ``check`` for a timer's rate: from 0.01 Hz (a slower timer's period overflows rclpy's timer;
+    3e-159 Hz passed a '> 0' bound, was applied and then raised in create_timer)."""
+    return None if value >= 0.01 else f"must be at least 0.01 Hz, got {value!r}"
+
+
 @dataclass(frozen=True)
 class NodeParameter:
     """One parameter. ``kind``: ``"float"`` (int or float accepted), ``"int"``, ``"str"``, ``"bool"`` or ``"any"``.
