@@ -1,7 +1,7 @@
 """The sim-to-real ladder over the ROS graph (issue #31): the paper's shapes tracked by sim_node + policy_node.
 
     python benchmarks/graph_ladder.py [--tubes paper3] [--rungs 0,2,4] [--shapes circle,square,triangle]
-        [--out docs/results/graph_ladder] [--plant-seed 1] [--noise-seed 1]
+        [--out runs/graph_ladder] [--plant-seed 1] [--noise-seed 1]
 
 For each rung, controller and shape it runs ``scripts/demo_policy.py`` (installed sim_node and
 policy_node as processes, ``follow_path`` of 100 waypoints at 1 mm, then a settle on the last one)
@@ -10,7 +10,8 @@ rung 3 the Cosserat robot "as built" (the tubes of ``ctr_policy.evaluation.ladde
 +-5 % diameters, E, G and curvature, ``--plant-seed``) written to a YAML that only sim_node reads;
 rung 4 rung 3 plus 0.8 mm tracker and 1 degree encoder noise on what sim_node publishes
 (``tip_noise_m``, ``joint_noise_rad``). The scores are on the true tip (``true_tip_pose``) beside the
-measured one. Writes ``runs.json`` (every run's result) and ``table.md``.
+measured one. Writes ``runs.json`` (every run's result), ``table.md`` and ``graph_ladder.png``
+(committed copies: results/graph_ladder/, docs/figures/cosserat/graph_ladder.png).
 """
 
 from __future__ import annotations

@@ -129,6 +129,10 @@ def main() -> int:
     try:
         if not wait_for_nodes(client, (sim, pol), 90.0):
             raise RuntimeError(f"policy_node did not come up; see {out / 'policy_node.log'}")
+        # this client must hear sim_node's states before the path starts (a fast path can end before discovery
+        # matches it, and then no followed tip's truth is heard)
+        if not client.spin_until(truth.heard, 30.0):
+            raise RuntimeError(f"no tip_pose / true_tip_pose from sim_node within 30 s; see {out / 'sim_node.log'}")
         print(f"demo: following a {args.shape} of {len(waypoints)} waypoints on z = {waypoints[0, 2] * 1e3:.0f} mm "
               f"(centre ({np.mean(waypoints[:, 0]) * 1e3:.1f}, {np.mean(waypoints[:, 1]) * 1e3:.1f}) mm)", flush=True)
         progress = {"last": 0.0}
@@ -225,8 +229,9 @@ class TrueTipLog:
         self.latest_m = None
         self._true_by_stamp: dict[int, np.ndarray] = {}
         self._stamp_by_reading: dict[tuple, int] = {}
-        node.create_subscription(PoseStamped, "true_tip_pose", self._on_true, QoSProfile(depth=100))
-        node.create_subscription(PoseStamped, "tip_pose", self._on_measured, QoSProfile(depth=100))
+        # deep: every state of a fast loop is kept until this (busy) client takes it, or a followed tip's truth is missed
+        node.create_subscription(PoseStamped, "true_tip_pose", self._on_true, QoSProfile(depth=10_000))
+        node.create_subscription(PoseStamped, "tip_pose", self._on_measured, QoSProfile(depth=10_000))
 
     @staticmethod
     def _stamp_ns(msg) -> int:
@@ -246,14 +251,19 @@ class TrueTipLog:
         stamp = self._stamp_by_reading.get(tuple(float(v) for v in reading_m))
         return None if stamp is None else self._true_by_stamp.get(stamp)
 
+    def heard(self) -> bool:
+        """Whether a true and a measured tip have arrived (both subscriptions matched)."""
+        return bool(self._true_by_stamp) and bool(self._stamp_by_reading)
+
     def distance_m(self, point_m) -> float | None:
         return None if self.latest_m is None else float(np.linalg.norm(self.latest_m - np.asarray(point_m)))
 
     def scores(self, waypoints_m: np.ndarray, followed_m: np.ndarray, settled_m: float | None, tolerance_mm: float) -> dict:
         """Tracking errors on the true tip (mm); None when a followed tip's truth was not heard."""
         tips = [self.true_tip_of(f) for f in followed_m]
-        if not len(tips) or any(t is None for t in tips):
-            missing = sum(t is None for t in tips)
+        missing = sum(t is None for t in tips)
+        if not len(tips) or missing:
+            print(f"demo: the true tip of {missing} of {len(tips)} followed tips was not heard; no true-tip scores", file=sys.stderr)
             return {"true_mean_mm": None, "true_settled_error_mm": None, "true_tips_missing": missing}
         errors = np.linalg.norm(np.array(tips) - waypoints_m, axis=1) * 1e3
         return {"true_mean_mm": float(errors.mean()), "true_std_mm": float(errors.std()), "true_max_mm": float(errors.max()),

@@ -54,7 +54,7 @@ Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' 
 environments 5 degrees and 1 mm; the defaults here are 5 degrees (0.0872664626 rad) and 1 mm.
 Set ``max_extension_step_m:=0.0001`` for the paper's text.
 
-QoS: state topics are reliable, keep-last 10 by default (like joint_state_publisher, so that
+QoS: state topics are reliable, keep-last 100 on the writer by default (reliable like joint_state_publisher, so that
 robot_state_publisher, rosbag2 and best-effort subscribers all match); ``state_qos:=sensor_data``
 makes them best effort.
 """
@@ -101,6 +101,7 @@ from ctr_sim.ros_common.ros_conversions import (
 
 BACKBONE_POINTS_PER_SECTION = 10
 PARAMETERS = SIM_NODE_PARAMETERS  # the table of ctr_sim.driver.command_validation (ROS-free, so its rules are testable alone)
+STATE_HISTORY_DEPTH = 100  # the state writers' history (a slow reliable reader misses none of a burst this long)
 NOISE_PARAMETERS = ("tip_noise_m", "joint_noise_rad", "noise_seed")
 JOINT_PARAMETERS = {
     "initial_rotation_rad": "initial rotation per tube (rad), innermost first; empty = all 0",
@@ -134,7 +135,9 @@ class SimNode(Node):
         self._holding_logged = True
         self._names = joint_names(self.n_tubes)
 
-        state_qos = qos_profile_sensor_data if self._param("state_qos") == "sensor_data" else QoSProfile(depth=10)
+        # reliable, keep-last STATE_HISTORY_DEPTH on this writer: a subscriber that falls behind by a burst of states (a
+        # recorder, a scoring client) still gets each; its own queue decides what it keeps (a controller: the latest)
+        state_qos = qos_profile_sensor_data if self._param("state_qos") == "sensor_data" else QoSProfile(depth=STATE_HISTORY_DEPTH)
         self._joint_pub = self.create_publisher(JointState, "joint_states", state_qos)
         self._tip_pub = self.create_publisher(PoseStamped, "tip_pose", state_qos)
         self._robot_state_pub = self.create_publisher(RobotState, "robot_state", state_qos)
