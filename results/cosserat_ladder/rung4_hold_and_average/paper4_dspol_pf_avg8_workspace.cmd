@@ -1,0 +1,1 @@
+python -m ctr_policy.evaluate --tubes paper4 --plant cosserat --manufacturing-error 0.05 --plant-seed 1 --tip-noise-mm 0.8 --joint-noise-deg 1 --stop-window 5 --dwell-steps 3 --seed 13 --goal-sampler workspace --hold-and-average 8 --policy ros2_ws/src/ctr_policy/policies/paper4.pt --controller policy+fine --goals 1000

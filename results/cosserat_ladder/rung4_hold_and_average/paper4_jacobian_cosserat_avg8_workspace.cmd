@@ -1,0 +1,1 @@
+python -m ctr_policy.evaluate --tubes paper4 --plant cosserat --manufacturing-error 0.05 --plant-seed 1 --tip-noise-mm 0.8 --joint-noise-deg 1 --stop-window 5 --dwell-steps 3 --seed 13 --goal-sampler workspace --hold-and-average 8 --controller jacobian-cosserat --goals 300
