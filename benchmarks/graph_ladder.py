@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -89,7 +88,7 @@ def main(argv=None) -> int:
                 cmd += [a for k, v in params.items() for a in ("--sim-param", f"{k}={v}")]
                 cmd += [a for k, v in policy_params.items() for a in ("--policy-param", f"{k}={v}")]
                 print(f"rung {rung}, {label}, {shape}", flush=True)
-                proc = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ))
+                proc = subprocess.run(cmd, capture_output=True, text=True)
                 result = json.loads((run_dir / "result.json").read_text()) if (run_dir / "result.json").exists() else {}
                 keep = {k: result.get(k) for k in ("outcome", "waypoints", "followed", "elapsed_s", "mean_mm", "max_mm", "settled_error_mm",
                                                    "true_mean_mm", "true_median_mm", "true_max_mm", "true_within_tolerance",

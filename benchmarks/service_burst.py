@@ -27,11 +27,12 @@ def burst(sample_goal: int, reset: int, wait_s: float, domain_id: int, depth: in
           log_lines: list | None = None) -> dict:
     """Start sim_node on ``domain_id``, send the burst, return the counts (see the module docstring).
 
-    ``keep_all_client``: the caller's queues keep all (GraphClient's QoS, ctr_sim.ros_common.service_qos) and its
-    executor spins in a thread while it sends, so a send the server is too far behind for fails with an error
-    (counted in ``refused_at_send``) instead of being queued."""
-    import threading
+    ``keep_all_client``: the caller's queues keep all (not GraphClient's QoS, which keeps the last 10 000:
+    ctr_sim.ros_common.service_qos) and its executor spins in a thread while it sends, so a send the server is
+    too far behind for fails with an error (counted in ``refused_at_send``) instead of being queued."""
     import subprocess
+    import tempfile
+    import threading
 
     import rclpy
     from ctr_interfaces.srv import ResetRobot, SampleGoal
@@ -44,8 +45,6 @@ def burst(sample_goal: int, reset: int, wait_s: float, domain_id: int, depth: in
     env = ros_env(domain_id)
     env.update({k: v for k, v in python_env().items() if k == "PYTHONPATH"})
     ros_args = [] if depth is None else ["--ros-args", "-p", f"service_queue_depth:={int(depth)}"]
-    import tempfile
-
     log = tempfile.TemporaryFile("w+")  # sim_node's log (a pipe nobody reads would stall it once full)
     sim = subprocess.Popen([sys.executable, "-c", "from ctr_sim.driver.sim_node import main; main()", *ros_args], env=env,
                            stdout=subprocess.DEVNULL, stderr=log, text=True)
@@ -69,7 +68,11 @@ def burst(sample_goal: int, reset: int, wait_s: float, domain_id: int, depth: in
         futures = {name: [] for name in clients}
         refused_at_send = {name: 0 for name in clients}
         stop = threading.Event()
-        spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.02) for _ in iter(stop.is_set, True)], daemon=True)
+        def spin():
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.02)
+
+        spinner = threading.Thread(target=spin, daemon=True)
         if keep_all_client:
             spinner.start()
         start = time.monotonic()

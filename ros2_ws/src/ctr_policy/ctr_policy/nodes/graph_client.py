@@ -58,9 +58,9 @@ class GraphClient:
         from rclpy.action import ActionClient
 
         if name not in self._action_clients:
-            qos = caller_qos  # deep keep-last: every answer of a burst fits, and the server is never pushed back (service_qos)
-            self._action_clients[name] = ActionClient(self.node, action_type, name, goal_service_qos_profile=qos,
-                                                      result_service_qos_profile=qos, cancel_service_qos_profile=qos)
+            # deep keep-last (service_qos.caller_qos): every answer of a burst fits, and the server is never pushed back
+            self._action_clients[name] = ActionClient(self.node, action_type, name, goal_service_qos_profile=caller_qos,
+                                                      result_service_qos_profile=caller_qos, cancel_service_qos_profile=caller_qos)
         return self._action_clients[name]
 
     def wait_for_server(self, name: str, timeout_s: float = 30.0) -> bool:

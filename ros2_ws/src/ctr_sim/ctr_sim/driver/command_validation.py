@@ -41,9 +41,10 @@ from ctr_sim.ros_common.realtime import REALTIME_PRIORITY_PARAMETER
 from ctr_sim.ros_common.node_parameters import NodeParameter, at_least_a_hundredth_hz, problem, step_limit_parameters
 
 OVER_LIMIT_POLICIES = ("clip", "reject")
-# Each service's request queue (keep-last, reliable). rclpy's default of 10 lost 2460 of a burst of 2500
-# calls without a word (issue #34); a queued request costs ~100 bytes (benchmarks/service_burst.py).
-SERVICE_QUEUE_DEPTH = 0  # keep all (ctr_sim.ros_common.service_qos): no request is dropped by the server
+# Each service's request queue: 0 keeps all (ctr_sim.ros_common.service_qos.KEEP_ALL; this module stays ROS-free),
+# N > 0 keeps the last N. rclpy's default of 10 lost 2460 of a burst of 2500 calls without a word, and a
+# keep-last 5000 lost what went beyond it (issue #34; benchmarks/service_burst.py, docs/faults.md).
+SERVICE_QUEUE_DEPTH = 0
 MAX_ABS_ROTATION_RAD = 2.0 * math.pi  # physical range of an absolute rotation and of a rotation increment (rad)
 MAX_ABS_EXTENSION_M = 1.0  # physical range of an absolute extension and of an increment (m): longer than any tube
 LIMIT_SLACK = 1.0 + 1e-12  # a value up to this factor over a per-step limit is within it (rounding of a limit-sized command)

@@ -46,8 +46,8 @@ Services
     (:mod:`ctr_sim.driver.contract`); with ``task_services`` (default true) also the training
     task's ``reset_robot`` (ctr_interfaces/ResetRobot) and ``sample_goal`` (ctr_interfaces/SampleGoal),
     :mod:`ctr_sim.task`, which task_node serves beside a driver without them. Each queues
-    requests by ``service_queue_depth`` (default keep-all: a burst is answered, or refused to a keep-all caller
-    at its send, never dropped without a word; :mod:`ctr_sim.ros_common.service_qos`, docs/faults.md). Another node of this name or another
+    requests by ``service_queue_depth`` (default keep-all: between processes no request of a burst is dropped
+    by the server; :mod:`ctr_sim.ros_common.service_qos`, docs/faults.md). Another node of this name or another
     publisher of the state topics is logged as an error (:class:`ctr_sim.ros_common.graph_checks.DuplicateWatch`).
 
 Step limits: the paper's text gives 5 degrees and 0.1 mm per step, the authors' released
@@ -151,7 +151,7 @@ class SimNode(Node):
         from ctr_sim.ros_common.visualization import SimVisualization  # TF and markers for RViz / Foxglove
 
         self._vis = SimVisualization(self, self.tubes)
-        requests = request_qos(int(self._param("service_queue_depth")))  # keep all: a burst is answered or refused to the caller (#34)
+        requests = request_qos(int(self._param("service_queue_depth")))  # keep all by default (service_qos, #34)
         serve(self, SetJoints, "set_joints", self._on_set_joints, requests)
         self.task = None  # the training task's services (ctr_sim.task), mounted beside the driver contract
         if self._param("task_services"):
@@ -219,6 +219,7 @@ class SimNode(Node):
         self._apply_settings()
         if any(p.name in NOISE_PARAMETERS for p in params):
             self._make_noise()
+            self._write_state_msgs()  # noise turned off: no reading of the last noisy publication stays in the messages
         if self.task is not None and any(p.name == "seed" for p in params):
             self.task.sampler.reseed(self._param("seed"))
         if any(p.name in ("rate_hz", "backbone_rate_hz") for p in params):
@@ -232,8 +233,6 @@ class SimNode(Node):
     def _make_noise(self) -> None:
         """The simulated sensors (a parameter change starts their draws again from ``noise_seed``)."""
         self.noise = MeasurementNoise(self._param("tip_noise_m"), self._param("joint_noise_rad"), self._param("noise_seed"))
-        if hasattr(self, "tip_transform"):  # noise turned off: no reading of the last noisy publication stays in the messages
-            self._write_state_msgs()
 
     def _make_timers(self) -> None:
         for timer in (self._state_timer, self._backbone_timer):
