@@ -33,9 +33,9 @@ def robot1(tmp_path, domain_id):
 
 
 def test_lists_params_and_echo_reach_the_namespaced_robot(robot1):
-    nodes = _ctr(robot1, "node-list", "--wait-s", "3")
+    nodes = _ctr(robot1, "node-list", "--wait-s", "30")
     assert "/robot1/sim_node" in nodes.stdout.split(), nodes.stdout
-    topics = _ctr(robot1, "topic-list", "--wait-s", "3")
+    topics = _ctr(robot1, "topic-list", "--wait-s", "30")
     assert "/robot1/joint_states [sensor_msgs/msg/JointState]" in topics.stdout
     assert "/diagnostics [diagnostic_msgs/msg/DiagnosticArray]" in topics.stdout
     params = _ctr(robot1, "param-list", "robot1/sim_node")

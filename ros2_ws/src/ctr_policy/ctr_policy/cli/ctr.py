@@ -193,11 +193,32 @@ def _status_value(status, key: str) -> int:
     return int(next((kv.value for kv in status.values if kv.key == key), "0"))
 
 
+GRAPH_SETTLE_S = 1.0  # the graph view must stay the same this long before a list is printed
+
+
+def _listen_until_graph_settles(client: GraphClient, wait_s: float, settle_s: float = GRAPH_SETTLE_S) -> bool:
+    """Spin until discovery shows another node and the node and topic view has not changed for ``settle_s``,
+    at most ``wait_s``; True when it settled. Discovery's pace depends on the machine's load, so a fixed
+    listening time either wastes seconds on an idle machine or lists nothing on a loaded one."""
+    node, own = client.node, client.node.get_fully_qualified_name()
+    seen = {"view": None, "since": time.monotonic()}
+
+    def settled() -> bool:
+        nodes = frozenset(f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()) - {own}
+        view = (nodes, frozenset((name, tuple(types)) for name, types in node.get_topic_names_and_types()))
+        now = time.monotonic()
+        if view != seen["view"]:
+            seen.update(view=view, since=now)
+        return bool(nodes) and now - seen["since"] >= settle_s
+
+    return client.spin_until(settled, wait_s)
+
+
 def cmd_graph_list(args) -> int:
     """Topic (with types) or node names on the graph (ros2 topic list -t / ros2 node list)."""
     client = GraphClient("ctr_list")
     try:
-        client.spin_for(args.wait_s)  # discovery takes a moment
+        _listen_until_graph_settles(client, args.wait_s)
         if args.command == "topic-list":
             for name, types in sorted(client.node.get_topic_names_and_types()):
                 print(f"{name} [{', '.join(types)}]")
@@ -334,7 +355,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     for verb, text in (("topic-list", "topics and their types (ros2 topic list -t)"), ("node-list", "nodes (ros2 node list)")):
         p = sub.add_parser(verb, help=text)
-        p.add_argument("--wait-s", type=float, default=2.0, help="how long to listen to discovery (s)")
+        p.add_argument("--wait-s", type=float, default=10.0,
+                       help=f"the longest to listen to discovery (s); it lists once the graph has not changed for {GRAPH_SETTLE_S:g} s")
         p.set_defaults(func=cmd_graph_list)
     p = sub.add_parser("param-list", help="parameter names of a node (ros2 param list)")
     p.add_argument("node", help="node name, e.g. policy_node or robot1/policy_node")
