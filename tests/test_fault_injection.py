@@ -9,6 +9,8 @@ have time limits. Every goal must end with an answer the caller sees: a freeze o
 (SIGSTOP ... SIGCONT) or a crash and restart of either node may cost the goal in progress, never
 the goals after it.
 
+A burst of action goals (``benchmarks/action_burst.py``): every goal answered and every result delivered.
+
 The last test is a short run of the soak with random faults (``benchmarks/soak.py --faults``,
 docs/soak.md): every fault's calls and the goals around it answered, the refusals as documented,
 both nodes alive at the end.
@@ -107,6 +109,19 @@ def test_freeze_and_restart_of_each_node_costs_at_most_the_goal_in_progress(doma
         client.close()
         for proc in nodes.values():
             proc.stop()
+
+
+def test_a_burst_of_goals_beyond_the_old_action_queue_is_answered_in_full(domain_id, tmp_path):
+    """1500 reach_goal goals written at once (each preempting the one before), beyond the keep-last 1000
+    that policy_node's action servers had before 2026-12-25 (there 1101 of 3000 were answered, the rest lost
+    without a word): with keep-all queues (``action_queue_depth`` 0) every goal is answered and accepted
+    and every result comes, all but the last preempted."""
+    from ctr_sim.testing import import_script
+
+    bench = import_script(ROOT / "benchmarks" / "action_burst.py")
+    out = bench.burst(1500, 120.0, domain_id, log_dir=tmp_path)
+    assert out["policy_node_running"], out
+    assert out["goals_answered"] == out["accepted"] == out["results"] == 1500, out
 
 
 def test_a_short_soak_with_random_faults_answers_every_goal_and_keeps_both_nodes(domain_id, tmp_path):

@@ -286,7 +286,10 @@ def import_script(path: str | Path, name: str | None = None):
 
 # --------------------------------------------------------------------------- pytest plugin
 def pytest_configure(config) -> None:
+    from ctr_sim.ros_common.dds_defaults import apply_fastdds_profile_default
+
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    apply_fastdds_profile_default()  # the nodes' Fast DDS settings also for nodes created in the test process
 
 
 if pytest is not None:

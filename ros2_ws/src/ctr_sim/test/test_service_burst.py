@@ -77,8 +77,7 @@ def test_across_processes_a_burst_of_8000_beyond_the_old_keep_last_5000_is_answe
     """sim_node as a process (its services keep all), a caller with GraphClient's QoS (deep keep-last)
     bursting 8000 requests while its executor spins: every call is answered. With the 2026-12-24 queue
     (``service_queue_depth:=5000``, keep-last) 5418 of 8000 were, and the rest were lost without a word.
-    (Within one process Fast DDS delivers without the reliable protocol's resends, so there a burst
-    beyond the reader's 5000 samples is still lost: docs/faults.md.)"""
+    (Within one process, see the test below.)"""
     import subprocess
     import sys
     import threading
@@ -123,6 +122,51 @@ def test_across_processes_a_burst_of_8000_beyond_the_old_keep_last_5000_is_answe
         client.destroy_node()
         context.try_shutdown()
         stop_processes(sim)
+
+
+def test_within_one_process_a_burst_beyond_the_keep_all_history_is_answered_in_full(ros_context):
+    """A keep-all server and its caller in one process (one DDS participant), 6000 requests written before
+    the server takes one: beyond Fast DDS's 5000-sample history. With Fast DDS's intra-process delivery
+    (its default) the rest were lost without a word (6400 of 7000 answered to sim_node); the nodes' Fast
+    DDS profile turns it off (ctr_sim.ros_common.dds_defaults, applied by the test plugin as by every
+    node executable), and every request is answered."""
+    import os
+
+    from ctr_interfaces.srv import ResetRobot
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from ctr_sim.ros_common.dds_defaults import PROFILE_FILE
+    from ctr_sim.ros_common.service_qos import caller_qos, request_qos, serve
+    from ctr_sim.testing import spin_until
+
+    pass  # TEMP
+    server, caller_node = Node("bare_server", context=ros_context), Node("bare_caller", context=ros_context)
+
+    def answer(request, response):
+        response.success = True
+        return response
+
+    serve(server, ResetRobot, "bare_reset", answer, request_qos(0))
+    executor = SingleThreadedExecutor(context=ros_context)
+    for node in (server, caller_node):
+        executor.add_node(node)
+    try:
+        caller = caller_node.create_client(ResetRobot, "bare_reset", qos_profile=caller_qos)
+        assert spin_until(executor, caller.service_is_ready, 20.0)
+        done = []
+        for _ in range(6000):
+            caller.call_async(ResetRobot.Request()).add_done_callback(done.append)
+        answered, quiet_since = 0, time.monotonic()
+        while answered < 6000 and time.monotonic() - quiet_since < 5.0:
+            executor.spin_once(timeout_sec=0.05)
+            if len(done) != answered:
+                answered, quiet_since = len(done), time.monotonic()
+        assert answered == 6000, f"{answered} of 6000 answered, then none for 5 s"
+    finally:
+        executor.shutdown()
+        server.destroy_node()
+        caller_node.destroy_node()
 
 
 def test_an_answer_dds_refuses_is_counted_and_logged_and_the_service_keeps_serving(ros_context):

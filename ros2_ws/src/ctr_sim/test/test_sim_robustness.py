@@ -12,7 +12,7 @@ import pytest
 
 from ctr_sim.core import kinematics
 from ctr_sim.driver.command_validation import command_stamp_problem
-from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
+from ctr_sim.ros_common.dds_defaults import PROFILE_FILE, apply_dds_defaults, apply_fastdds_profile_default, apply_local_discovery_default
 from ctr_sim.testing import installed_executable, run_bounded, spin_until
 from ctr_sim.core.tubes import MAX_TUBE_FILE_BYTES, MAX_TUBES, Tube, TubeSet, TubeSetError, load_tubes_yaml
 
@@ -110,6 +110,28 @@ def test_local_discovery_is_the_default_unless_the_user_chose():
     env = {"ROS_LOCALHOST_ONLY": "0"}
     apply_local_discovery_default(env)
     assert "ROS_AUTOMATIC_DISCOVERY_RANGE" not in env
+
+
+def test_the_fastdds_profile_is_the_default_unless_the_user_has_one(tmp_path):
+    """The shipped profile (intra-process delivery off, docs/faults.md section 4) unless the RMW is another
+    DDS or the user names or keeps a profile file of their own."""
+    env = {}
+    assert "intra-process delivery off" in apply_fastdds_profile_default(env, working_dir=tmp_path)
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(PROFILE_FILE) and PROFILE_FILE.is_file()
+    assert "<intraprocess_delivery>OFF</intraprocess_delivery>" in PROFILE_FILE.read_text()
+    env = {"RMW_IMPLEMENTATION": "rmw_fastrtps_cpp"}
+    apply_fastdds_profile_default(env, working_dir=tmp_path)
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(PROFILE_FILE)
+    for env in ({"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}, {"FASTRTPS_DEFAULT_PROFILES_FILE": "/mine.xml"},
+                {"FASTDDS_DEFAULT_PROFILES_FILE": "/mine.xml"}):
+        before = dict(env)
+        apply_fastdds_profile_default(env, working_dir=tmp_path)
+        assert env == before
+    (tmp_path / "DEFAULT_FASTRTPS_PROFILES.xml").write_text("<dds/>")
+    env = {}
+    assert "working directory" in apply_fastdds_profile_default(env, working_dir=tmp_path) and env == {}
+    env = {}
+    assert apply_dds_defaults(env).startswith("discovery range LOCALHOST") and "ROS_AUTOMATIC_DISCOVERY_RANGE" in env
 
 
 # --- in-process sim_node ------------------------------------------------------------------------

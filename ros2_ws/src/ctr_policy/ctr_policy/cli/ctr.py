@@ -388,9 +388,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_dds_defaults
 
-    apply_local_discovery_default()
+    apply_dds_defaults()
     from ctr_policy.nodes import graph_client
     from ctr_sim.driver import cli as sim_cli
 

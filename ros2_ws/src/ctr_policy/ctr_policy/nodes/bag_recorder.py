@@ -271,9 +271,9 @@ def main(args=None) -> None:
 
     exit_if_help("recorder_node", __doc__, [("output", "", "bag folder or .mcap file; empty = bags/recording_<time>"),
                  ("topics", ["/joint_states", "/tip_pose"], "topics to record"), ("flush_interval_s", 1.0, "seconds between flushes")], args)
-    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_dds_defaults
 
-    apply_local_discovery_default()
+    apply_dds_defaults()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = SingleThreadedExecutor()

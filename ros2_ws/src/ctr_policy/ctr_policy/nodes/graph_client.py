@@ -30,7 +30,9 @@ class GraphClient:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
 
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        from ctr_sim.ros_common.dds_defaults import apply_dds_defaults
+
+        apply_dds_defaults()
         self._owns_context = context is None
         if context is None:
             context = rclpy.Context()

@@ -76,7 +76,7 @@ from ctr_interfaces.msg import RobotState
 from geometry_msgs.msg import PointStamped, PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action import CancelResponse, GoalResponse
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import JointState
@@ -106,7 +106,7 @@ from ctr_sim.ros_common.node_parameters import (STEP_LIMITS_SOURCE, NodeParamete
                                                 step_limit_parameters, step_limits_from)
 from ctr_sim.ros_common.node_parameters import problem as parameter_problem
 from ctr_sim.ros_common.ros_conversions import JointSetMismatch, joints_from_joint_state, point_msg, stamp_to_s
-from ctr_sim.ros_common.service_qos import request_qos
+from ctr_sim.ros_common.service_qos import KEEP_ALL, GuardedActionServer, request_qos
 from ctr_sim.core.tubes import TubeSetError, resolve_tubes
 
 STATE_TOPICS = ("joint_states", "robot_state")  # joint_states + tip_pose, or both in one RobotState message
@@ -140,6 +140,10 @@ PARAMETERS = {
                                              "still and averages up to N state readings before a command, holding within 0.5 mm: "
                                              "for a noisy tracker; ctr_policy.control.measurement_averaging); read-only", "int",
                                              low=0, high=1000, read_only=True),
+    "action_queue_depth": NodeParameter(KEEP_ALL, "request queues of reach_goal and follow_path (goal, result and cancel "
+                                        "requests): 0 keeps all (no goal of a burst is dropped); N keeps the last N (a burst "
+                                        "beyond N loses goals without a word; rclpy's default is 10); docs/faults.md; read-only",
+                                        "int", low=0, high=100_000, read_only=True, note="(0 = keep all)"),
     "command_interface": COMMAND_INTERFACE_PARAMETER,
     **GOAL_FRAME_PARAMETERS,
     "executor": EXECUTOR_PARAMETER,
@@ -158,7 +162,6 @@ class PolicyNode(Node):
 
     PACING_SLACK_S = 1e-3  # a command may go out this much before its slot (timer jitter)
     RESULT_KEEP_S = 60
-    REQUEST_QUEUE_DEPTH = 1000
     REFUSAL_LOG_PERIOD_S = 1.0
 
     def __init__(self, **node_kwargs):
@@ -256,26 +259,23 @@ class PolicyNode(Node):
         self._display = GoalDisplay(self, self.goal_frames.base_frame)
         self.create_subscription(Path, "path", self._on_path_topic, QoSProfile(depth=1))
         self.action_servers = {}
+        requests = request_qos(int(self._param("action_queue_depth")))
         self._outcomes: dict[bytes, tuple[str, object]] = {}  # goal id -> (status, result), until _conclude_goal
         for name, action_type, accept in (
             ("reach_goal", ReachGoal, self._accept_reach),
             ("follow_path", FollowPath, self._accept_path),
         ):
-            self.action_servers[name] = ActionServer(
+            self.action_servers[name] = GuardedActionServer(
                 self, action_type, name, execute_callback=self._conclude_goal, handle_accepted_callback=accept,
                 goal_callback=lambda _request: GoalResponse.ACCEPT,
                 cancel_callback=lambda _handle: CancelResponse.ACCEPT,
                 # rclpy keeps every finished goal's result for result_timeout (default 900 s: about
-                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Deep
-                # request queues (default 10) so that many goals sent at once (each preempting the
-                # one before) are all answered and all get their results. Keep-last, not keep-all
-                # as sim_node's services: rclpy's action server answers inside its own code, where
-                # an answer a keep-all client does not read would raise in the executor
-                # (ctr_sim.ros_common.service_qos, docs/faults.md).
+                # 80 kB a goal); clients ask for it on acceptance, so a minute is plenty. Request
+                # queues that keep all by default (rclpy's is keep-last 10), so that every goal of
+                # a burst (each preempting the one before) is answered and gets its result; an
+                # answer DDS refuses is logged, never raised (GuardedActionServer, docs/faults.md).
                 result_timeout=self.RESULT_KEEP_S,
-                goal_service_qos_profile=request_qos(self.REQUEST_QUEUE_DEPTH),
-                result_service_qos_profile=request_qos(self.REQUEST_QUEUE_DEPTH),
-                cancel_service_qos_profile=request_qos(self.REQUEST_QUEUE_DEPTH),
+                goal_service_qos_profile=requests, result_service_qos_profile=requests, cancel_service_qos_profile=requests,
             )
         self._timer = None
         self._schedule = CommandSchedule(1.0 / float(self._param("control_rate_hz")), int(self._param("catch_up_periods")), self.PACING_SLACK_S)

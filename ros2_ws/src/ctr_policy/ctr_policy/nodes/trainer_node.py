@@ -666,9 +666,9 @@ def main(args=None) -> None:
 
     exit_if_help("trainer_node", __doc__, help_rows(NODE_PARAMETERS) + help_rows(
         {n: s for n, s in PARAMETERS.items() if n not in NODE_PARAMETERS}), args)
-    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_dds_defaults
 
-    apply_local_discovery_default()
+    apply_dds_defaults()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     # SingleThreadedExecutor spun in a thread: the main thread adds subscriptions (a new bag) while it

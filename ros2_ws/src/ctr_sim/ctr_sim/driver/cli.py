@@ -178,9 +178,9 @@ def _param_set(node: Node, args) -> int:
 def _run(handler):
     """``handler(node, args)`` on a node of its own (rclpy set up and shut down around it)."""
     def run(args) -> int:
-        from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
+        from ctr_sim.ros_common.dds_defaults import apply_dds_defaults
 
-        apply_local_discovery_default()
+        apply_dds_defaults()
         rclpy.init(args=ROS_ARGS or None)
         node = Node("ctr_cli")
         try:

@@ -33,7 +33,7 @@ def exit_if_help(executable: str, doc: str, parameters: Iterable[tuple[str, obje
 
 
 def run_node(executable: str, make_node, args=None, spin=None) -> None:
-    """The ``main`` of a node executable: local discovery by default, ``rclpy.init``, build, spin, shut down.
+    """The ``main`` of a node executable: the DDS defaults (local discovery, Fast DDS profile), ``rclpy.init``, build, spin, shut down.
 
     ``make_node()`` builds the node; a ``ValueError`` from it (a bad parameter, policy or tube file) or
     rclpy's ``ParameterException`` (a value outside a declared range)
@@ -44,14 +44,14 @@ def run_node(executable: str, make_node, args=None, spin=None) -> None:
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
-    from ctr_sim.ros_common.dds_defaults import apply_local_discovery_default
+    from ctr_sim.ros_common.dds_defaults import apply_dds_defaults
 
-    discovery = apply_local_discovery_default()
+    dds = apply_dds_defaults()
     rclpy.init(args=args)
     node = None
     try:
         node = make_node()
-        node.get_logger().info(f"DDS discovery range: {discovery}")
+        node.get_logger().info(f"DDS {dds}")
         (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
