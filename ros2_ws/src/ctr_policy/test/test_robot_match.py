@@ -72,6 +72,42 @@ def test_a_goal_in_progress_is_aborted_when_the_robot_changes_tube_count(policy_
     assert "'tube_3_rotation' missing" in g.policy.last_outcome
 
 
+def _tube_file(folder, change=None, rename: bool = False):
+    """paper3 as a tube file, with ``change(spec)`` applied and, with ``rename``, other tube names."""
+    import yaml
+
+    spec = resolve_tubes("paper3").to_dict()
+    if change:
+        change(spec)
+    if rename:
+        for i, tube in enumerate(spec["tubes"]):
+            tube["name"] = f"nitinol_{i}"
+    path = folder / ("renamed.yaml" if rename else "other.yaml")
+    path.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return path
+
+
+def test_a_robot_of_the_same_tube_count_with_other_tubes_is_refused_naming_both_sides(policy_graph, stand_in_policy, tmp_path):
+    """Before, a 3-tube robot with other tubes than policy_node's paper3 sent states that read as valid and
+    was driven without a word; now its driver's own ``tubes`` parameter is asked for (ctr_policy.nodes.driver_tubes)."""
+    path = _tube_file(tmp_path, lambda spec: spec["tubes"][1].update(curvature_per_m=spec["tubes"][1]["curvature_per_m"] * 1.2))
+    g = _graph_with_sim(policy_graph, stand_in_policy, "paper3", str(path))
+    assert g.client.spin_until(lambda: g.policy.robot_match.problem(), 20.0), "the driver's tubes were never compared"
+    status, result = g.client.reach(_reachable("paper3"), timeout_s=5.0)
+    assert status == "aborted" and not result.success, result.message
+    assert f"robot driver /sim_node has tubes:={path}" in result.message, result.message
+    assert "policy_node tubes:=paper3" in result.message and "curvatures" in result.message, result.message
+    assert g.policy.commands_sent == 0
+
+
+def test_the_same_tubes_under_another_file_and_other_names_are_the_same_robot(policy_graph, stand_in_policy, tmp_path):
+    g = _graph_with_sim(policy_graph, stand_in_policy, "paper3", str(_tube_file(tmp_path, rename=True)))
+    assert g.client.spin_until(lambda: g.policy.robot_match.driver_tubes.answers > 0, 20.0), "the driver was never asked"
+    assert g.policy.robot_match.problem() == ""
+    status, result = g.client.reach(_reachable("paper3"), timeout_s=20.0)
+    assert status == "succeeded", result.message
+
+
 def _second_sim(g, tubes: str = "paper3"):
     from ctr_sim.driver.sim_node import SimNode
 

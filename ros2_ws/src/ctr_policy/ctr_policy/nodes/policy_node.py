@@ -41,8 +41,9 @@ Actions
     (trainer_node, a second policy_node: :mod:`ctr_policy.nodes.command_arbiter`), so two controllers
     never drive the robot at once. A non-finite state is ignored; a non-finite policy output
     sends no command and aborts the goal. Goals are also refused, and the active one aborted,
-    naming both sides, while the state is of another tube count than ``tubes`` or comes from two
-    publishers at once (:mod:`ctr_policy.nodes.robot_match`, docs/faults.md); a path goal's poses
+    naming both sides, while the state is of another tube count than ``tubes``, the driver's own
+    ``tubes`` parameter names other tubes (:mod:`ctr_policy.nodes.driver_tubes`), or the state comes
+    from two publishers at once (:mod:`ctr_policy.nodes.robot_match`, docs/faults.md); a path goal's poses
     are not kept after they are read (:mod:`ctr_policy.nodes.goal_memory`).
 
 A goal ends when the tip is within the tolerance (success), on its timeout, or when cancelled
@@ -240,7 +241,7 @@ class PolicyNode(Node):
         with_info = self._param("executor") != "events"  # rclpy's EventsExecutor passes no message info (robot_match)
         self.robot_match = RobotMatch(self, ("robot_state",) if self._param("state_topic") == "robot_state" else ("joint_states", "tip_pose"),
                                       self.n_tubes, f"policy_node tubes:={self._param('tubes')} " + (f"(policy {path})" if path else f"(controller {self._param('controller')})"),
-                                      sequence_numbers=with_info)
+                                      sequence_numbers=with_info, tubes=self.tubes)
         self.goal_frames = GoalFrames(self, self._param("frame_prefix"), float(self._param("goal_plane_z_m")))
         self._tf_pending, self._tf_deadline, self._tf_timer = None, None, None  # a goal waiting for its transform
         self.command_output = CommandOutput(self, self._param("command_interface"), self.n_tubes, self.goal_frames.base_frame)

@@ -22,6 +22,9 @@ while :meth:`problem` is not empty and aborts the active one with it. A state of
 count clears the mismatch (the right robot came back); the interleaving clears
 ``INTERLEAVE_HOLD_S`` after it stops.
 
+A robot of the same tube count with other tubes is found by asking the driver for its ``tubes``
+parameter (:class:`ctr_policy.nodes.driver_tubes.DriverTubes`, when ``tubes`` is given).
+
 rclpy's EventsExecutor (``executor:=events``) cannot pass message info to a callback (it fails with
 "SystemError: null argument to internal routine"), so there (``sequence_numbers=False``) the graph
 decides alone: the safe side, at the price of refusing goals for up to a lease after a driver was
@@ -45,8 +48,13 @@ class RobotMatch:
     INTERLEAVE_BACKSTEPS = 3
     INTERLEAVE_HOLD_S = 2.0
 
-    def __init__(self, node, topics, n_tubes: int, side: str, sequence_numbers: bool = True):
+    def __init__(self, node, topics, n_tubes: int, side: str, sequence_numbers: bool = True, tubes=None):
         self._node, self._topics, self.n_tubes, self.side = node, tuple(topics), n_tubes, side
+        self.driver_tubes = None
+        if tubes is not None:  # a ctr_sim.core.tubes.TubeSet: the driver of the first state topic is asked for its own
+            from ctr_policy.nodes.driver_tubes import DriverTubes
+
+            self.driver_tubes = DriverTubes(node, self._topics[0], tubes, side)
         self.sequence_numbers = sequence_numbers
         self.mismatch = ""
         self.mismatches = 0
@@ -108,4 +116,4 @@ class RobotMatch:
 
     def problem(self, now_s: float | None = None) -> str:
         """Why the node must not drive now ("" when it may)."""
-        return self.mismatch or self.duplicate_problem(now_s)
+        return self.mismatch or (self.driver_tubes.problem if self.driver_tubes else "") or self.duplicate_problem(now_s)

@@ -50,6 +50,14 @@ def publisher_name(node_name: str, namespace: str) -> str:
     return f"{namespace.rstrip('/')}/{node_name}"
 
 
+def publisher_node_names(node, topic: str) -> list[str]:
+    """Fully qualified names of the nodes other than ``node`` that publish ``topic``, each once; a
+    publisher whose node discovery has not named yet is left out (it is named a moment later)."""
+    infos = node.get_publishers_info_by_topic(node.resolve_topic_name(topic))
+    names = {publisher_name(i.node_name, i.node_namespace) for i in infos if i.node_name and i.node_name != UNKNOWN_NODE}
+    return sorted(names - {node.get_fully_qualified_name()})
+
+
 def publishers_problem(node, topics: Iterable[str], allowed: int = 0) -> str:
     """A message naming each of ``topics`` that has more than ``allowed`` publishers besides ``node``'s
     own (with their node names), or "" when none has."""
