@@ -50,6 +50,12 @@ DRIVER_CONTRACT: tuple[Endpoint, ...] = (
              "1 Hz: state rate, commands applied / rejected / stale, the last problem"),
 )
 
+# Parameters a driver may declare (optional: without them the named check is skipped), (name, type, meaning).
+DRIVER_PARAMETERS: tuple[tuple[str, str, str], ...] = (
+    ("tubes", "string", "the robot's tube set (a preset name or a tube file): policy_node compares its geometry with its "
+     "own and refuses a robot with other tubes (ctr_policy.nodes.driver_tubes)"),
+)
+
 FAILURE_BEHAVIOUR: tuple[str, ...] = (
     "the robot moves only on a command (joint_delta, joint_commands, set_joints): a silent controller leaves it still",
     "a refused command changes nothing and is logged with the field it broke; the driver keeps running",
