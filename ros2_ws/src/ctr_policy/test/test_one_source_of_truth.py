@@ -38,6 +38,9 @@ def test_step_limit_mismatch_names_both_sides_and_the_quantity():
     ("noise_type", "type9"), ("tolerance_schedule", "cosine"), ("step_preset", "fast"), ("batch_size", 0),
     ("gamma", 1.5), ("tau", 0.0), ("random_eps", -0.1), ("learning_rate", math.nan), ("hidden_sizes", "128,,x"),
     ("policy_average_tau", 1.0), ("buffer_size", 0), ("seed", -1), ("tubes", "paper9"), ("action_l2", -1.0),
+    # upper bounds (issue #34: every numeric input has a range; before, each of these was accepted)
+    ("total_steps", 10**30), ("learning_rate", 50.0), ("batch_size", 10**9), ("buffer_size", 10**12), ("threads", 10**6),
+    ("sigma_rotation_rad", 1e308), ("updates_per_step", 1e6), ("eval_tolerance_mm", 1e9), ("future_k", 10**6),
 ])
 def test_a_bad_field_is_named_by_the_config_itself_and_refused_by_the_trainer(field, value, tmp_path):
     from ctr_policy.learning.train import Trainer
@@ -52,6 +55,14 @@ def test_a_bad_field_is_named_by_the_config_itself_and_refused_by_the_trainer(fi
 
 def test_the_default_config_is_valid():
     assert field_problems(TrainConfig()) == {}
+
+
+def test_every_numeric_field_has_both_bounds():
+    from ctr_policy.learning.config import field_kind, field_range
+
+    numeric = [f.name for f in dataclasses.fields(TrainConfig) if field_kind(f) in ("int", "float")]
+    unbounded = [name for name in numeric if field_range(name) is None or field_range(name)[1] is None]
+    assert numeric and unbounded == []
 
 
 def test_policy_node_refuses_a_policy_trained_with_other_step_sizes(ros_context):

@@ -117,7 +117,7 @@ def test_invalid_config_ends_the_trial_fail_not_the_search(tmp_path):
     objective = search.SearchObjective(TrainConfig(), {"batch_size": IntDistribution(0, 0)}, "reward", tmp_path)
     ran = search.run_worker(study, objective, 2, search.TrialSlot("memory", None, "s"))
     assert ran == 2 and [t.state for t in study.trials] == [TrialState.FAIL] * 2
-    assert "--batch-size: must be an integer >= 1" in study.trials[0].user_attrs["fail_reason"]
+    assert "--batch-size: must be an integer in [1, " in study.trials[0].user_attrs["fail_reason"]
 
 
 def test_train_command_round_trips_through_train_cli():

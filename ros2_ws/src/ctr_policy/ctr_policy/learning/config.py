@@ -160,6 +160,20 @@ _INT_MINIMUM = {
 _POSITIVE = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m", "ou_theta",
              "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "lr_final_scale", "target_noise_clip", "eval_tolerance_mm")
 _NON_NEGATIVE = ("action_l2", "updates_per_step", "target_policy_noise", "fine_delta_scale_m", "dr_length_offset_mm", "dr_tip_noise_mm")
+# Upper bounds of the fields above (issue #34: every numeric input has a range): far beyond any run on
+# one machine, but a typo (1e30 steps, a 1e6-tube batch, a learning rate of 50) is refused naming the field.
+_MAXIMUM = {
+    "total_steps": 10**10, "num_envs": 65_536, "batch_size": 1_048_576, "eval_interval": 10**10, "eval_goals": 1_000_000,
+    "checkpoint_interval": 10**10, "buffer_size": 100_000_000, "param_adapt_interval": 10**9, "threads": 1024,
+    "policy_delay": 10_000, "episode_steps": 1_000_000, "future_k": 64, "warmup_steps": 10**10, "seed": 2**63 - 1,
+    "eval_seed": 2**63 - 1, "lr_decay_start_steps": 10**10, "tolerance_decay_steps": 10**10, "dr_command_delay_steps": 100_000,
+    "param_adapt_updates": 10**9,
+    "learning_rate": 1.0, "sigma_single": 10.0, "sigma_rotation_rad": 2 * 3.141592653589793, "sigma_extension_m": 1.0,
+    "ou_sigma_extension_m": 1.0, "ou_theta": 1000.0, "param_sigma": 10.0, "tolerance_initial_mm": 1000.0,
+    "tolerance_final_mm": 1000.0, "lr_final_scale": 10.0, "target_noise_clip": 10.0, "eval_tolerance_mm": 1000.0,
+    "action_l2": 1000.0, "updates_per_step": 1000.0, "target_policy_noise": 10.0, "fine_delta_scale_m": 1.0,
+    "dr_length_offset_mm": 1000.0, "dr_tip_noise_mm": 1000.0,
+}
 _INTERVALS = {  # name: (low, high, low inclusive, high inclusive)
     "random_eps": (0.0, 1.0, True, True), "gamma": (0.0, 1.0, False, True), "tau": (0.0, 1.0, False, True),
     "tolerance_decay_fraction": (0.0, 1.0, False, True), "policy_average_tau": (0.0, 1.0, True, False),
@@ -183,11 +197,11 @@ def field_range(name: str) -> tuple[float | None, float | None, bool, bool] | No
 
     For a node's range descriptor (trainer_node declares every field as a parameter)."""
     if name in _INT_MINIMUM:
-        return (_INT_MINIMUM[name], None, False, False)
+        return (_INT_MINIMUM[name], _MAXIMUM[name], False, False)
     if name in _POSITIVE:
-        return (0.0, None, True, False)
+        return (0.0, _MAXIMUM[name], True, False)
     if name in _NON_NEGATIVE:
-        return (0.0, None, False, False)
+        return (0.0, _MAXIMUM[name], False, False)
     if name in _INTERVALS:
         low, high, low_in, high_in = _INTERVALS[name]
         return (low, high, not low_in, not high_in)
@@ -207,14 +221,14 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
             problems[name] = f"must be one of {', '.join(choices)}, got {getattr(c, name)!r}"
     for name, minimum in _INT_MINIMUM.items():
         value = getattr(c, name)
-        if not (_is_int(value) and value >= minimum):
-            problems[name] = f"must be an integer >= {minimum}, got {value!r}"
+        if not (_is_int(value) and minimum <= value <= _MAXIMUM[name]):
+            problems[name] = f"must be an integer in [{minimum}, {_MAXIMUM[name]:g}], got {value!r}"
     for name in _POSITIVE:
-        if not (_is_finite(getattr(c, name)) and getattr(c, name) > 0.0):
-            problems[name] = f"must be a finite value > 0, got {getattr(c, name)!r}"
+        if not (_is_finite(getattr(c, name)) and 0.0 < getattr(c, name) <= _MAXIMUM[name]):
+            problems[name] = f"must be a finite value in (0, {_MAXIMUM[name]:g}], got {getattr(c, name)!r}"
     for name in _NON_NEGATIVE:
-        if not (_is_finite(getattr(c, name)) and getattr(c, name) >= 0.0):
-            problems[name] = f"must be a finite value >= 0, got {getattr(c, name)!r}"
+        if not (_is_finite(getattr(c, name)) and 0.0 <= getattr(c, name) <= _MAXIMUM[name]):
+            problems[name] = f"must be a finite value in [0, {_MAXIMUM[name]:g}], got {getattr(c, name)!r}"
     for name, (low, high, low_in, high_in) in _INTERVALS.items():
         v = getattr(c, name)
         if not (_is_finite(v) and (v >= low if low_in else v > low) and (v <= high if high_in else v < high)):
