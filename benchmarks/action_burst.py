@@ -73,10 +73,12 @@ def burst(goals: int, wait_s: float, domain_id: int, depth: int | None = None, l
         start = time.monotonic()
         answers = [client.send_goal_async(goal) for _ in range(goals)]  # all written before the server takes one
         send_s = time.monotonic() - start
+        results = []  # each result asked for as its goal is accepted (as GraphClient does): results expire after 60 s
+        for future in answers:
+            future.add_done_callback(lambda f: f.result().accepted and results.append(f.result().get_result_async()))
         spin_until(lambda: all(f.done() for f in answers), wait_s)
         goals_answered_s = time.monotonic() - start
         accepted = [f.result() for f in answers if f.done() and f.result().accepted]
-        results = [handle.get_result_async() for handle in accepted]
         spin_until(lambda: all(f.done() for f in results), wait_s)
         done = [f.result().result for f in results if f.done()]
         return {"goals_sent": goals, "goals_answered": sum(f.done() for f in answers), "accepted": len(accepted),

@@ -8,6 +8,10 @@ that request for the whole result lifetime. This script starts a policy_node pro
 with policy_node's resident memory (VmRSS, /proc) before, after each goal and ``--settle-s`` later.
 
     python benchmarks/oversized_goal_memory.py --goals 6 --poses 130000 --settle-s 10
+
+``--at-once`` sends every goal before the first is answered (a burst: they wait in DDS's request
+queue, ``action_queue_depth``, which ``--depth N`` sets) and reports the peak RSS while they are
+refused as well.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ def rss_mb(pid: int) -> float:
     raise RuntimeError(f"no VmRSS for {pid}")
 
 
-def measure(goals: int, poses: int, settle_s: float, domain_id: int) -> dict:
+def measure(goals: int, poses: int, settle_s: float, domain_id: int, at_once: bool = False, depth: int | None = None) -> dict:
     import subprocess
 
     import rclpy
@@ -41,7 +45,8 @@ def measure(goals: int, poses: int, settle_s: float, domain_id: int) -> dict:
 
     env = ros_env(domain_id)
     env["PYTHONPATH"] = python_env()["PYTHONPATH"]
-    policy = subprocess.Popen([sys.executable, "-c", "from ctr_policy.nodes.policy_node import main; main()"], env=env,
+    ros_args = [] if depth is None else ["--ros-args", "-p", f"action_queue_depth:={int(depth)}"]
+    policy = subprocess.Popen([sys.executable, "-c", "from ctr_policy.nodes.policy_node import main; main()", *ros_args], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -68,6 +73,28 @@ def measure(goals: int, poses: int, settle_s: float, domain_id: int) -> dict:
         time.sleep(1.0)
         before = rss_mb(policy.pid)
         after, messages = [], []
+        if at_once:
+            peak = [before]
+
+            def sampled(predicate):
+                peak.append(rss_mb(policy.pid))
+                return predicate()
+
+            results = []  # each result asked for as its goal is answered (as GraphClient does): results expire after 60 s
+            sent = [client.send_goal_async(goal) for _ in range(goals)]
+            for future in sent:
+                future.add_done_callback(lambda f: results.append(f.result().get_result_async()))
+            if not spin_until(lambda: sampled(lambda: len(results) == goals and all(f.done() for f in results)), 300.0):
+                raise RuntimeError(f"{sum(f.done() for f in sent)} of {goals} goals answered, {sum(f.done() for f in results)} results")
+            messages = [f.result().result.message for f in results]
+            after = [round(rss_mb(policy.pid), 1)]
+            time.sleep(settle_s)
+            settled = rss_mb(policy.pid)
+            return {"goals": goals, "poses": poses, "at_once": True, "action_queue_depth": depth, "rss_before_mb": round(before, 1),
+                    "rss_peak_mb": round(max(peak), 1), "rss_after_mb": after[0], "rss_settled_mb": round(settled, 1),
+                    "settle_s": settle_s, "peak_growth_mb": round(max(peak) - before, 1),
+                    "held_after_settle_mb": round(settled - before, 1), "refused": sum("poses" in m for m in messages),
+                    "result_message": messages[-1][:120], "messages": sorted({m[:60] for m in messages})}
         for _ in range(goals):
             sent = client.send_goal_async(goal)
             if not spin_until(sent.done, 120.0):
@@ -81,7 +108,7 @@ def measure(goals: int, poses: int, settle_s: float, domain_id: int) -> dict:
         settled = rss_mb(policy.pid)
         return {"goals": goals, "poses": poses, "rss_before_mb": round(before, 1), "rss_after_each_mb": after,
                 "rss_settled_mb": round(settled, 1), "settle_s": settle_s, "growth_mb": round(after[-1] - before, 1),
-                "held_after_settle_mb": round(settled - before, 1), "result_message": messages[-1][:120]}
+                "held_after_settle_mb": round(settled - before, 1), "result_message": messages[-1][:120], "messages": sorted({m[:60] for m in messages})}
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -94,11 +121,13 @@ def main(argv=None) -> int:
     parser.add_argument("--goals", type=int, default=6)
     parser.add_argument("--poses", type=int, default=130_000)
     parser.add_argument("--settle-s", type=float, default=10.0)
+    parser.add_argument("--at-once", action="store_true", help="send every goal before the first is answered")
+    parser.add_argument("--depth", type=int, default=None, help="policy_node's action_queue_depth (default: its own)")
     args = parser.parse_args(argv)
     from ctr_sim.testing import allocate_domain_id
 
     with allocate_domain_id() as domain:
-        print(json.dumps(measure(args.goals, args.poses, args.settle_s, domain.value)))
+        print(json.dumps(measure(args.goals, args.poses, args.settle_s, domain.value, args.at_once, args.depth)))
     return 0
 
 

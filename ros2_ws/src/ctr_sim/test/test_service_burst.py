@@ -140,7 +140,7 @@ def test_within_one_process_a_burst_beyond_the_keep_all_history_is_answered_in_f
     from ctr_sim.ros_common.service_qos import caller_qos, request_qos, serve
     from ctr_sim.testing import spin_until
 
-    pass  # TEMP
+    assert os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") == str(PROFILE_FILE)  # what this test is about
     server, caller_node = Node("bare_server", context=ros_context), Node("bare_caller", context=ros_context)
 
     def answer(request, response):
