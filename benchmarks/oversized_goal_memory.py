@@ -11,7 +11,8 @@ with policy_node's resident memory (VmRSS, /proc) before, after each goal and ``
 
 ``--at-once`` sends every goal before the first is answered (a burst: they wait in DDS's request
 queue, ``action_queue_depth``, which ``--depth N`` sets) and reports the peak RSS while they are
-refused as well.
+refused as well; ``--bursts K`` sends K such bursts one after another (is what stays held a
+high-water mark or a leak?).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ def rss_mb(pid: int) -> float:
     raise RuntimeError(f"no VmRSS for {pid}")
 
 
-def measure(goals: int, poses: int, settle_s: float, domain_id: int, at_once: bool = False, depth: int | None = None) -> dict:
+def measure(goals: int, poses: int, settle_s: float, domain_id: int, at_once: bool = False, depth: int | None = None,
+            bursts: int = 1) -> dict:
     import subprocess
 
     import rclpy
@@ -74,27 +76,26 @@ def measure(goals: int, poses: int, settle_s: float, domain_id: int, at_once: bo
         before = rss_mb(policy.pid)
         after, messages = [], []
         if at_once:
-            peak = [before]
+            peak, held, messages = [before], [], []
 
             def sampled(predicate):
                 peak.append(rss_mb(policy.pid))
                 return predicate()
 
-            results = []  # each result asked for as its goal is answered (as GraphClient does): results expire after 60 s
-            sent = [client.send_goal_async(goal) for _ in range(goals)]
-            for future in sent:
-                future.add_done_callback(lambda f: results.append(f.result().get_result_async()))
-            if not spin_until(lambda: sampled(lambda: len(results) == goals and all(f.done() for f in results)), 300.0):
-                raise RuntimeError(f"{sum(f.done() for f in sent)} of {goals} goals answered, {sum(f.done() for f in results)} results")
-            messages = [f.result().result.message for f in results]
-            after = [round(rss_mb(policy.pid), 1)]
-            time.sleep(settle_s)
-            settled = rss_mb(policy.pid)
-            return {"goals": goals, "poses": poses, "at_once": True, "action_queue_depth": depth, "rss_before_mb": round(before, 1),
-                    "rss_peak_mb": round(max(peak), 1), "rss_after_mb": after[0], "rss_settled_mb": round(settled, 1),
-                    "settle_s": settle_s, "peak_growth_mb": round(max(peak) - before, 1),
-                    "held_after_settle_mb": round(settled - before, 1), "refused": sum("poses" in m for m in messages),
-                    "result_message": messages[-1][:120], "messages": sorted({m[:60] for m in messages})}
+            for _ in range(bursts):
+                results = []  # each result asked for as its goal is answered (as GraphClient does): results expire after 60 s
+                sent = [client.send_goal_async(goal) for _ in range(goals)]
+                for future in sent:
+                    future.add_done_callback(lambda f: results.append(f.result().get_result_async()))
+                if not spin_until(lambda: sampled(lambda: len(results) == goals and all(f.done() for f in results)), 300.0):
+                    raise RuntimeError(f"{sum(f.done() for f in sent)} of {goals} goals answered, {sum(f.done() for f in results)} results")
+                messages += [f.result().result.message for f in results]
+                time.sleep(settle_s)
+                held.append(round(rss_mb(policy.pid) - before, 1))
+            return {"goals": goals, "bursts": bursts, "poses": poses, "at_once": True, "action_queue_depth": depth,
+                    "rss_before_mb": round(before, 1), "rss_peak_mb": round(max(peak), 1), "settle_s": settle_s,
+                    "peak_growth_mb": round(max(peak) - before, 1), "held_after_each_burst_mb": held,
+                    "refused": sum("poses" in m for m in messages), "messages": sorted({m[:60] for m in messages})}
         for _ in range(goals):
             sent = client.send_goal_async(goal)
             if not spin_until(sent.done, 120.0):
@@ -123,11 +124,12 @@ def main(argv=None) -> int:
     parser.add_argument("--settle-s", type=float, default=10.0)
     parser.add_argument("--at-once", action="store_true", help="send every goal before the first is answered")
     parser.add_argument("--depth", type=int, default=None, help="policy_node's action_queue_depth (default: its own)")
+    parser.add_argument("--bursts", type=int, default=1, help="with --at-once: this many bursts, one after another")
     args = parser.parse_args(argv)
     from ctr_sim.testing import allocate_domain_id
 
     with allocate_domain_id() as domain:
-        print(json.dumps(measure(args.goals, args.poses, args.settle_s, domain.value, args.at_once, args.depth)))
+        print(json.dumps(measure(args.goals, args.poses, args.settle_s, domain.value, args.at_once, args.depth, args.bursts)))
     return 0
 
 
