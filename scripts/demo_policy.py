@@ -190,7 +190,8 @@ def main() -> int:
     print(f"demo: mean tracking error {stats['mean_mm']:.3f} mm (std {stats['std_mm']:.3f} mm, max {stats['max_mm']:.3f} mm) "
           f"over {len(followed)} waypoints in {elapsed:.1f} s; "
           + (f"settled error {settled * 1e3:.3f} mm on the last waypoint" if settled is not None else "settled error: not measured"))
-    if summary.get("true_mean_mm") is not None:
+    noisy = any(float(sim_params.get(name, 0.0) or 0.0) > 0.0 for name in ("tip_noise_m", "joint_noise_rad"))
+    if noisy and summary.get("true_mean_mm") is not None:  # without noise the true tip is the measured one (result.json has both)
         print(f"demo: on the true tip (true_tip_pose): mean tracking error {summary['true_mean_mm']:.3f} mm "
               f"(max {summary['true_max_mm']:.3f} mm, {summary['true_within_tolerance']} of {len(followed)} within "
               f"{args.tolerance_mm:g} mm); settled error "

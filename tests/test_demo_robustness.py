@@ -105,6 +105,7 @@ def test_a_custom_tube_file_runs_with_the_jacobian_controller_and_no_policy(tmp_
     # without measurement noise the true tip of each followed tip is that tip (scripts/demo_policy.py: TrueTipLog)
     assert result["true_mean_mm"] == pytest.approx(result["mean_mm"], abs=1e-9), result
     assert result["true_settled_error_mm"] == pytest.approx(result["settled_error_mm"], abs=1e-9), result
+    assert "on the true tip" not in output, output  # the same figures: printed once
 
 
 def test_with_measurement_noise_the_demo_scores_the_true_tip_beside_the_measured_one(tmp_path, domain_id):
