@@ -162,11 +162,12 @@ _POSITIVE = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_exten
 _NON_NEGATIVE = ("action_l2", "updates_per_step", "target_policy_noise", "fine_delta_scale_m", "dr_length_offset_mm", "dr_tip_noise_mm")
 # Upper bounds of the fields above (issue #34: every numeric input has a range): far beyond any run on
 # one machine, but a typo (1e30 steps, a 1e6-tube batch, a learning rate of 50) is refused naming the field.
+_STEPS_MAX = 2**62  # trainer_node runs with no step budget: total_steps 2**62
 _MAXIMUM = {
-    "total_steps": 10**10, "num_envs": 65_536, "batch_size": 1_048_576, "eval_interval": 10**10, "eval_goals": 1_000_000,
-    "checkpoint_interval": 10**10, "buffer_size": 100_000_000, "param_adapt_interval": 10**9, "threads": 1024,
-    "policy_delay": 10_000, "episode_steps": 1_000_000, "future_k": 64, "warmup_steps": 10**10, "seed": 2**63 - 1,
-    "eval_seed": 2**63 - 1, "lr_decay_start_steps": 10**10, "tolerance_decay_steps": 10**10, "dr_command_delay_steps": 100_000,
+    "total_steps": _STEPS_MAX, "num_envs": 65_536, "batch_size": 1_048_576, "eval_interval": _STEPS_MAX, "eval_goals": 1_000_000,
+    "checkpoint_interval": _STEPS_MAX, "buffer_size": 100_000_000, "param_adapt_interval": 10**9, "threads": 1024,
+    "policy_delay": 10_000, "episode_steps": 1_000_000, "future_k": 64, "warmup_steps": _STEPS_MAX, "seed": 2**63 - 1,
+    "eval_seed": 2**63 - 1, "lr_decay_start_steps": _STEPS_MAX, "tolerance_decay_steps": _STEPS_MAX, "dr_command_delay_steps": 100_000,
     "param_adapt_updates": 10**9,
     "learning_rate": 1.0, "sigma_single": 10.0, "sigma_rotation_rad": 2 * 3.141592653589793, "sigma_extension_m": 1.0,
     "ou_sigma_extension_m": 1.0, "ou_theta": 1000.0, "param_sigma": 10.0, "tolerance_initial_mm": 1000.0,
