@@ -196,3 +196,28 @@ def test_an_answer_dds_refuses_is_counted_and_logged_and_the_service_keeps_servi
         executor.shutdown()
         sim.destroy_node()
         client.destroy_node()
+
+
+def test_an_action_result_answer_dds_refuses_is_counted_and_logged_not_raised(ros_context):
+    """service_qos.GuardedActionServer: rclpy raises out of the executor when its answer to a result request
+    for an unknown goal cannot be sent (here: no request header); the guard counts and logs it instead."""
+    import asyncio
+
+    from ctr_interfaces.action import ReachGoal
+    from rclpy.action import ActionServer
+    from rclpy.node import Node
+
+    from ctr_sim.ros_common.service_qos import GuardedActionServer, request_qos
+
+    node = Node("action_guard", context=ros_context)
+    try:
+        qos = {f"{kind}_service_qos_profile": request_qos(0) for kind in ("goal", "result", "cancel")}
+        request = (None, ReachGoal.Impl.GetResultService.Request())  # an unknown goal, an answer rcl refuses to send
+        plain = ActionServer(node, ReachGoal, "plain", execute_callback=lambda handle: ReachGoal.Result(), **qos)
+        with pytest.raises(Exception, match="result response"):
+            asyncio.run(plain._execute_get_result_request(request))
+        guarded = GuardedActionServer(node, ReachGoal, "guarded", execute_callback=lambda handle: ReachGoal.Result(), **qos)
+        asyncio.run(guarded._execute_get_result_request(request))
+        assert guarded.answers_lost == 1
+    finally:
+        node.destroy_node()
