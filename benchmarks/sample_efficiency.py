@@ -2,7 +2,8 @@
 
     python benchmarks/sample_efficiency.py [--tubes paper2] [--budgets 50000,100000,150000,300000]
         [--seeds 1] [--learners ours,sb3-ddpg,sb3-td3] [--eval-goals 1000] [--eval-seed 7]
-        [--ours key=value ...] [--ours-recipe auto|base|...] [--sb3-setup table2|zoo] [--sb3-normalize] [--json FILE]
+        [--ours key=value ...] [--ours-recipe auto|base|...] [--sb3-setup table2|zoo] [--sb3-normalize]
+        [--sb3 key=value ...] [--json FILE]
 
 Every learner trains on the same environment (``ctr_sim.envs.env``: the batched env inside our
 Trainer, its Gymnasium form ``CtrReachEnv`` for SB3, same tube set, step limits and episode
@@ -36,6 +37,12 @@ Learners:
 0.005) and turns on observation normalisation; ``--sb3-normalize`` turns it on with either setup:
 SB3's ``VecNormalize`` on every observation key (running mean / std, no reward normalisation), as
 baselines' HER normalises its inputs. Evaluation feeds the policy the normalised observation.
+``--sb3 key=value`` overrides one of the setup's values for the peer search (keys: those of ``TABLE2`` / ``ZOO``
+below plus ``noise_std``; ``net_arch`` as ``256,256``), e.g. ``--sb3 net_arch=128,128,128 --sb3 noise_std=0.1``.
+
+The replay buffer holds min(setup's size, largest budget) transitions: a buffer never full within the
+run drops nothing, so this is the same algorithm as RL-Zoo's 1e6, without SB3's HerReplayBuffer
+scanning a million empty slots per sample (about 8 % of a zoo run's time).
 
 Output: one line per learner, seed and budget, a summary table (mean over seeds), and with
 ``--json`` every figure. Needs stable-baselines3 (pinned in requirements/python.txt).
@@ -69,6 +76,25 @@ TABLE2 = {"buffer_size": 10_000, "batch_size": 256, "gamma": 0.95, "tau": 0.001,
 # learning_starts and normalize); tau is SB3's default for TD3 and SAC (none given there).
 ZOO = {"buffer_size": 1_000_000, "batch_size": 256, "gamma": 0.95, "tau": 0.005, "learning_rate": 1e-3, "net_arch": [256, 256, 256],
        "n_sampled_goal": 4, "noise_std": 0.2, "learning_starts": 1000, "normalize": True}
+
+
+SB3_KEYS = {"buffer_size": int, "batch_size": int, "gamma": float, "tau": float, "learning_rate": float, "n_sampled_goal": int,
+            "noise_std": float, "learning_starts": int, "net_arch": lambda v: [int(x) for x in v.split(",")]}
+
+
+def parse_sb3_overrides(pairs) -> dict:
+    """``--sb3 key=value`` pairs as typed values; a clear error naming the key or value otherwise."""
+    out = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        key = key.strip().replace("-", "_")
+        if key not in SB3_KEYS:
+            raise SystemExit(f"--sb3 {pair!r}: not one of {', '.join(SB3_KEYS)}")
+        try:
+            out[key] = SB3_KEYS[key](value)
+        except ValueError:
+            raise SystemExit(f"--sb3 {pair!r}: {value!r} is not a valid {key}") from None
+    return out
 
 
 def score(act, tubes, args) -> dict:
@@ -130,19 +156,21 @@ def run_sb3(kind: str, seed: int, budgets, args):
     limits = StepLimits.preset("release")
     config = TrainConfig()
     zoo = args.sb3_setup == "zoo"
-    values = ZOO if zoo else TABLE2
+    values = {**(ZOO if zoo else {**TABLE2, "buffer_size": args.sb3_buffer_size, "learning_starts": config.warmup_steps}),
+              **args.sb3_overrides}
+    values["buffer_size"] = min(values["buffer_size"], max(budgets))  # never full: the same algorithm, less scanning
     normalize = args.sb3_normalize or zoo
-    if zoo:
-        sigma = np.full(2 * n, ZOO["noise_std"])
+    if "noise_std" in values:
+        sigma = np.full(2 * n, values["noise_std"])
     else:  # the paper's best exploration, type 2 Gaussian noise, in normalised action units
         sigma = np.tile([config.sigma_rotation_rad / limits.rotation_rad, config.sigma_extension_m / limits.extension_m], n)
     vec_norm = VecNormalize(DummyVecEnv([lambda: raw]), norm_obs=True, norm_reward=False, gamma=values["gamma"]) if normalize else None
     common = dict(
         replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs={"n_sampled_goal": values["n_sampled_goal"], "goal_selection_strategy": "future"},
-        buffer_size=ZOO["buffer_size"] if zoo else args.sb3_buffer_size, batch_size=values["batch_size"], gamma=values["gamma"],
+        buffer_size=values["buffer_size"], batch_size=values["batch_size"], gamma=values["gamma"],
         tau=values["tau"], learning_rate=values["learning_rate"], policy_kwargs={"net_arch": values["net_arch"]},
-        learning_starts=ZOO["learning_starts"] if zoo else config.warmup_steps, seed=seed, device="cpu", verbose=0,
+        learning_starts=values["learning_starts"], seed=seed, device="cpu", verbose=0,
     )
     noise = NormalActionNoise(np.zeros(2 * n), sigma)
     train_env = vec_norm if vec_norm is not None else raw  # without normalisation: as before (SB3 wraps it itself)
@@ -183,6 +211,7 @@ def main() -> int:
     parser.add_argument("--sb3-setup", choices=("table2", "zoo"), default="table2",
                         help="SB3 values: table2 (the paper's) or zoo (RL-Baselines3-Zoo's HER hyperparameters, with normalisation)")
     parser.add_argument("--sb3-normalize", action="store_true", help="SB3: VecNormalize on the observations (always on with zoo)")
+    parser.add_argument("--sb3", action="append", default=[], metavar="KEY=VALUE", help="override one SB3 value (peer search)")
     parser.add_argument("--json", default="", help="write every figure to this JSON file")
     args = parser.parse_args()
     budgets = sorted(int(b) for b in args.budgets.split(","))
@@ -192,6 +221,7 @@ def main() -> int:
         if name not in LEARNERS:
             raise SystemExit(f"--learners: {name!r} is not one of {LEARNERS}")
     overrides = parse_overrides(args.ours)
+    args.sb3_overrides = parse_sb3_overrides(args.sb3)
     torch.set_num_threads(1)
     load = os.getloadavg()
     print(f"sample efficiency on {args.tubes}, budgets {budgets}, seeds {seeds}, {args.eval_goals} held-out goals of seed "
@@ -217,7 +247,7 @@ def main() -> int:
     if args.json:
         report = {"tubes": args.tubes, "budgets": budgets, "seeds": seeds, "eval_goals": args.eval_goals, "eval_seed": args.eval_seed,
                   "ours_overrides": overrides, "ours_recipe": args.ours_recipe, "sb3_setup": args.sb3_setup,
-                  "sb3_normalize": args.sb3_normalize or args.sb3_setup == "zoo", "sb3_buffer_size": args.sb3_buffer_size, "cpu_count": os.cpu_count(),
+                  "sb3_normalize": args.sb3_normalize or args.sb3_setup == "zoo", "sb3_buffer_size": args.sb3_buffer_size, "sb3_overrides": args.sb3_overrides, "cpu_count": os.cpu_count(),
                   "loadavg_start": load, "loadavg_end": os.getloadavg(), "rows": rows}
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2)
