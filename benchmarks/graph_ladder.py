@@ -61,6 +61,11 @@ def sim_params(tubes: str, rung: str, folder: Path, plant_seed: int, noise_seed:
     return params
 
 
+def repo_relative(value):
+    """``value`` with this checkout's root removed from paths, so that a committed runs.json names no machine's folders."""
+    return value.replace(f"{ROOT}/", "") if isinstance(value, str) else value
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tubes", default="paper3")
@@ -93,8 +98,9 @@ def main(argv=None) -> int:
                 keep = {k: result.get(k) for k in ("outcome", "waypoints", "followed", "elapsed_s", "mean_mm", "max_mm", "settled_error_mm",
                                                    "true_mean_mm", "true_median_mm", "true_max_mm", "true_within_tolerance",
                                                    "true_settled_error_mm")}
-                runs.append({"rung": rung, "label": label, "shape": shape, "exit": proc.returncode, "sim_params": params,
-                             "policy_params": policy_params, "command": " ".join(cmd[1:]), **keep})
+                runs.append({"rung": rung, "label": label, "shape": shape, "exit": proc.returncode,
+                             "sim_params": {k: repo_relative(v) for k, v in params.items()},
+                             "policy_params": policy_params, "command": repo_relative(" ".join(cmd[1:])), **keep})
                 runs_path.write_text(json.dumps(runs, indent=1))
                 print("  ", json.dumps(keep), flush=True)
     runs.sort(key=lambda r: r["rung"])  # stable: within a rung, in the order they ran
