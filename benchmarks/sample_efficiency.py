@@ -145,8 +145,9 @@ def run_ours(seed: int, budgets, args, overrides: dict):
             yield budget, trainer.env_steps, cpu, score(lambda o, g: trainer.agent.act(o, g, actor=actor), trainer.env.tubes, args)
 
 
-def run_sb3(kind: str, seed: int, budgets, args):
-    """Yield (budget, cpu_s, scores) for SB3 DDPG / TD3 / SAC + HER with Table 2's or RL-Zoo's values."""
+def build_sb3(kind: str, seed: int, budgets, args):
+    """``(model, act, tubes)``: SB3 DDPG / TD3 / SAC + HER with Table 2's or RL-Zoo's values and ``args.sb3_overrides``,
+    and the deterministic action function the evaluation calls (normalising as trained)."""
     from stable_baselines3 import DDPG, SAC, TD3, HerReplayBuffer
     from stable_baselines3.common.noise import NormalActionNoise
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -188,12 +189,18 @@ def run_sb3(kind: str, seed: int, budgets, args):
         action, _ = model.predict(observation, deterministic=True)
         return action
 
+    return model, act, raw.tubes
+
+
+def run_sb3(kind: str, seed: int, budgets, args):
+    """Yield (budget, cpu_s, scores) for an SB3 learner of :func:`build_sb3`, stopping at each budget."""
+    model, act, tubes = build_sb3(kind, seed, budgets, args)
     cpu = 0.0
     for budget in budgets:
         t0 = time.process_time()
         model.learn(total_timesteps=budget - model.num_timesteps, reset_num_timesteps=False, progress_bar=False)
         cpu += time.process_time() - t0
-        yield budget, model.num_timesteps, cpu, score(act, raw.tubes, args)
+        yield budget, model.num_timesteps, cpu, score(act, tubes, args)
 
 
 def main() -> int:
