@@ -18,7 +18,7 @@ SHIPPED = {"total_steps": 100_000, "hidden_sizes": "256,256,256", "workspace_goa
 
 @pytest.mark.parametrize("tubes, recipe, width, goals", [("paper2", "td3-3x256-ws05", "256,256,256", 0.5),
                                                          ("paper3", "td3-3x256-ws05", "256,256,256", 0.5),
-                                                         ("paper4", "td3-3x128", "128,128,128", 0.0)])
+                                                         ("paper4", "td3-3x128-ws05", "128,128,128", 0.5)])
 def test_plain_train_uses_the_measured_recipe_of_the_tube_count_and_says_so(tubes, recipe, width, goals):
     config, note = parse_train_args(["--tubes", tubes])
     assert note.startswith(f"recipe {recipe} (auto")
@@ -41,6 +41,11 @@ def test_flags_and_config_files_override_the_recipe(tmp_path):
     assert config_from_args(["--tubes", "paper4", "--config", str(path)]) == TrainConfig(tubes="paper4")
 
 
+def test_the_earlier_4_tube_recipe_stays_one_flag_away():
+    config = config_from_args(["--tubes", "paper4", "--recipe", "td3-3x128"])
+    assert (config.hidden_sizes, config.workspace_goal_fraction, config.total_steps) == ("128,128,128", 0.0, 100_000)
+
+
 def test_recipe_base_is_the_pre_32_default():
     assert config_from_args(["--recipe", "base"]) == TrainConfig()
     assert RECIPES["base"] == {}
@@ -50,14 +55,14 @@ def test_recipe_base_is_the_pre_32_default():
 
 def test_unmeasured_tube_counts_take_the_nearest_measured_recipe():
     assert recipe_for_tubes(1)[0] == recipe_for_tubes(2)[0] == "td3-3x256-ws05"
-    assert recipe_for_tubes(6) == ("td3-3x128", "6 tubes not measured; the recipe of 4 tubes")
+    assert recipe_for_tubes(6) == ("td3-3x128-ws05", "6 tubes not measured; the recipe of 4 tubes")
 
 
 def test_a_tube_file_picks_the_recipe_of_its_tube_count(tmp_path):
     path = tmp_path / "four.yaml"
     path.write_text(yaml.safe_dump({"tubes": [{"length_m": 0.2 - 0.03 * i, "curvature_per_m": 5.0 + i} for i in range(4)]}))
     config, note = parse_train_args(["--tubes", str(path)])
-    assert "td3-3x128" in note and config.hidden_sizes == "128,128,128"
+    assert "td3-3x128-ws05" in note and (config.hidden_sizes, config.workspace_goal_fraction) == ("128,128,128", 0.5)
 
 
 def test_the_papers_table_2_is_a_shipped_config_by_name():

@@ -17,7 +17,11 @@ Where each recipe's figures come from (held-out seed 7, 1000 goals, 1 mm, stop a
 * ``td3-3x128``: the same TD3 options at Table 2's width, joint-uniform goals. 4 tubes at 100k:
   99.4 / 99.3 / 99.4 % (seeds 1-3), >= 99 % first at 80.4k steps after 184.5-195.8 s alone
   (docs/results/budget100k/five_min_2026-12-20, five_min_2026-12-24). On 2 tubes it reaches only
-  96.7 % (mean of 3 seeds), so it is the 4-tube choice only.
+  96.7 % (mean of 3 seeds). The 4-tube default until 2026-12-25; on workspace-uniform goals it held only
+  94.1 % (paper4) and 83.2 % (random_05) with the policy alone (docs/fit.md, Sessions 17-18).
+* ``td3-3x128-ws05``: ``td3-3x128`` with half the training goals workspace-uniform (as ``td3-3x256-ws05``);
+  the 4-tube default since 2026-12-25, measured on seed 1 of paper4, random_05 and random_06 against
+  ``td3-3x128`` (docs/fit.md, Session 19); seeds 2-3 not run yet.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ RECIPES: dict[str, dict] = {
     "base": {},
     "td3-3x256-ws05": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5},
     "td3-3x128": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.0},
+    "td3-3x128-ws05": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.5},
 }
 
 RECIPE_NOTES = {
@@ -42,14 +47,16 @@ RECIPE_NOTES = {
     "td3-3x256-ws05": "3 x 256, half workspace-uniform goals, TD3 options, 100k steps: >= 99 % of held-out goals on seeds 1-3 "
                       "of 2, 3 and 4 tubes (the shipped policies' recipe; about 8.5 min alone on 2 cores)",
     "td3-3x128": "3 x 128, TD3 options, 100k steps: 99.3-99.4 % on seeds 1-3 of 4 tubes, >= 99 % at 80.4k steps "
-                 "in about 3.2 min alone on 2 cores",
+                 "in about 3.2 min alone on 2 cores (joint-uniform training goals; the 4-tube default until 2026-12-25)",
+    "td3-3x128-ws05": "3 x 128, half workspace-uniform goals, TD3 options, 100k steps: on paper4 99.9 / 98.5 % of joint- / "
+                      "workspace-uniform held-out goals (seed 1; td3-3x128: 99.4 / 94.1 %), >= 99 % at 80.4k steps",
 }
 
 AUTO = "auto"
 RECIPE_CHOICES = (AUTO, *RECIPES)
 
 # The recipe measured best per tube count; counts not measured take the nearest measured one.
-_BY_TUBES = {2: "td3-3x256-ws05", 3: "td3-3x256-ws05", 4: "td3-3x128"}
+_BY_TUBES = {2: "td3-3x256-ws05", 3: "td3-3x256-ws05", 4: "td3-3x128-ws05"}
 
 
 def recipe_for_tubes(n_tubes: int) -> tuple[str, str]:
