@@ -82,19 +82,23 @@ SB3_KEYS = {"buffer_size": int, "batch_size": int, "gamma": float, "tau": float,
             "noise_std": float, "learning_starts": int, "net_arch": lambda v: [int(x) for x in v.split(",")]}
 
 
-def parse_sb3_overrides(pairs) -> dict:
-    """``--sb3 key=value`` pairs as typed values; a clear error naming the key or value otherwise."""
+def parse_key_values(pairs, flag: str, converters: dict) -> dict:
+    """``KEY=VALUE`` pairs of ``flag`` as typed values (``converters[key](value)``); a clear error naming the key or value."""
     out = {}
     for pair in pairs:
         key, _, value = pair.partition("=")
         key = key.strip().replace("-", "_")
-        if key not in SB3_KEYS:
-            raise SystemExit(f"--sb3 {pair!r}: not one of {', '.join(SB3_KEYS)}")
+        if key not in converters:
+            raise SystemExit(f"{flag} {pair!r}: not one of {', '.join(converters)}")
         try:
-            out[key] = SB3_KEYS[key](value)
+            out[key] = converters[key](value)
         except ValueError:
-            raise SystemExit(f"--sb3 {pair!r}: {value!r} is not a valid {key}") from None
+            raise SystemExit(f"{flag} {pair!r}: {value!r} is not a valid {key}") from None
     return out
+
+
+def parse_sb3_overrides(pairs) -> dict:
+    return parse_key_values(pairs, "--sb3", SB3_KEYS)
 
 
 def score(act, tubes, args) -> dict:
@@ -103,16 +107,13 @@ def score(act, tubes, args) -> dict:
 
 
 def parse_overrides(pairs) -> dict:
-    fields = {f.name: f for f in dataclasses.fields(TrainConfig)}
-    out = {}
-    for pair in pairs:
-        key, _, value = pair.partition("=")
-        key = key.strip().replace("-", "_")
-        if key not in fields:
-            raise SystemExit(f"--ours {pair!r}: TrainConfig has no field {key!r}")
-        kind = type(getattr(TrainConfig(), key))
-        out[key] = value.lower() in ("1", "true", "yes") if kind is bool else kind(value)
-    return out
+    """``--ours FIELD=VALUE`` pairs as TrainConfig field values."""
+    defaults = TrainConfig()
+    converters = {}
+    for field in dataclasses.fields(TrainConfig):
+        kind = type(getattr(defaults, field.name))
+        converters[field.name] = (lambda v: v.lower() in ("1", "true", "yes")) if kind is bool else kind
+    return parse_key_values(pairs, "--ours", converters)
 
 
 def ours_config(seed: int, budgets, args, overrides: dict, out_dir: str) -> TrainConfig:

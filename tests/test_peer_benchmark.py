@@ -87,3 +87,13 @@ def test_peer_report_refuses_files_of_different_tube_sets(tmp_path):
     b.write_text(json.dumps({**json.loads(a.read_text()), "tubes": "paper3"}))
     with pytest.raises(SystemExit, match="mix tube sets"):
         report.main([str(a), str(b)])
+
+
+def test_ours_overrides_are_typed_trainconfig_fields_and_unknown_fields_are_refused():
+    bench = _script("sample_efficiency")
+    assert bench.parse_overrides(["tolerance_decay_steps=90000", "twin-critics=false", "action_l2=0.2"]) == {
+        "tolerance_decay_steps": 90_000, "twin_critics": False, "action_l2": 0.2}
+    with pytest.raises(SystemExit, match="--ours 'hidden_units=3': not one of"):
+        bench.parse_overrides(["hidden_units=3"])
+    with pytest.raises(SystemExit, match="'x' is not a valid total_steps"):
+        bench.parse_overrides(["total_steps=x"])
