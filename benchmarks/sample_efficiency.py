@@ -204,6 +204,21 @@ def run_sb3(kind: str, seed: int, budgets, args):
         yield budget, model.num_timesteps, cpu, score(act, tubes, args)
 
 
+def write_json(args, budgets, seeds, overrides, load, rows) -> None:
+    """Every figure so far to ``--json`` (if given), with the run's settings; rewritten whole after each budget."""
+    if not args.json:
+        return
+    report = {"tubes": args.tubes, "budgets": budgets, "seeds": seeds, "eval_goals": args.eval_goals, "eval_seed": args.eval_seed,
+              "ours_overrides": overrides, "ours_recipe": args.ours_recipe, "sb3_setup": args.sb3_setup,
+              "sb3_normalize": args.sb3_normalize or args.sb3_setup == "zoo", "sb3_buffer_size": args.sb3_buffer_size,
+              "sb3_overrides": args.sb3_overrides, "cpu_count": os.cpu_count(), "loadavg_start": load, "loadavg_end": os.getloadavg(),
+              "complete": len(rows) == len(budgets) * len(seeds) * len(args.learners.split(",")), "rows": rows}
+    tmp = f"{args.json}.tmp"
+    with open(tmp, "w") as f:
+        json.dump(report, f, indent=2)
+    os.replace(tmp, args.json)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tubes", default="paper2")
@@ -241,6 +256,7 @@ def main() -> int:
             for budget, steps, cpu, result in runs:
                 row = {"learner": name, "seed": seed, "budget": budget, "env_steps": steps, "cpu_s": round(cpu, 1), **result}
                 rows.append(row)
+                write_json(args, budgets, seeds, overrides, load, rows)  # after every budget: a stopped run keeps what it measured
                 print(f"  {name:8s} seed {seed} {budget:7d} steps: success {result['success_rate'] * 100:5.1f} %, mean / median "
                       f"{result['mean_error_mm']:.2f} / {result['median_error_mm']:.2f} mm, CPU {cpu:7.1f} s", flush=True)
     print("\nmean over seeds: success % (CPU s)")
@@ -252,13 +268,7 @@ def main() -> int:
             sel = [r for r in rows if r["learner"] == name and r["budget"] == budget]
             cells.append(f"{np.mean([r['success_rate'] for r in sel]) * 100:.1f} ({np.mean([r['cpu_s'] for r in sel]):.0f})")
         print(f"| {name} | " + " | ".join(cells) + " |")
-    if args.json:
-        report = {"tubes": args.tubes, "budgets": budgets, "seeds": seeds, "eval_goals": args.eval_goals, "eval_seed": args.eval_seed,
-                  "ours_overrides": overrides, "ours_recipe": args.ours_recipe, "sb3_setup": args.sb3_setup,
-                  "sb3_normalize": args.sb3_normalize or args.sb3_setup == "zoo", "sb3_buffer_size": args.sb3_buffer_size, "sb3_overrides": args.sb3_overrides, "cpu_count": os.cpu_count(),
-                  "loadavg_start": load, "loadavg_end": os.getloadavg(), "rows": rows}
-        with open(args.json, "w") as f:
-            json.dump(report, f, indent=2)
+    write_json(args, budgets, seeds, overrides, load, rows)
     return 0
 
 

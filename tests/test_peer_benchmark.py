@@ -97,3 +97,19 @@ def test_ours_overrides_are_typed_trainconfig_fields_and_unknown_fields_are_refu
         bench.parse_overrides(["hidden_units=3"])
     with pytest.raises(SystemExit, match="'x' is not a valid total_steps"):
         bench.parse_overrides(["total_steps=x"])
+
+
+def test_the_benchmark_writes_its_json_after_every_budget(tmp_path, monkeypatch):
+    bench = _script("sample_efficiency")
+    out = tmp_path / "run.json"
+    monkeypatch.setattr("sys.argv", ["sample_efficiency.py", "--learners", "sb3-td3", "--sb3-setup", "zoo", "--budgets", "200,400",
+                                     "--sb3", "net_arch=16,16", "--sb3", "learning_starts=160", "--sb3", "batch_size=32",
+                                     "--eval-goals", "4", "--json", str(out)])
+    written = []
+    real = bench.write_json
+    monkeypatch.setattr(bench, "write_json", lambda *a: (real(*a), written.append(json.loads(out.read_text()))))
+    assert bench.main() == 0
+    assert [len(r["rows"]) for r in written] == [1, 2, 2]  # after each budget, then the final write
+    assert [r["complete"] for r in written] == [False, True, True]
+    assert written[-1]["sb3_overrides"] == {"net_arch": [16, 16], "learning_starts": 160, "batch_size": 32}
+    assert [row["budget"] for row in written[-1]["rows"]] == [200, 400]
