@@ -46,13 +46,22 @@ def collect(paths) -> tuple[dict, str]:
     return cells, tubes.pop() if tubes else "?"
 
 
+def setups_in_order(cells: dict) -> list[str]:
+    """Ours first, then the peers by name: the order of the table's rows and the figure's legend."""
+    return sorted(cells, key=lambda k: (not k.startswith("ours"), k))
+
+
+def seeds_of(per_budget: dict) -> list[int]:
+    return sorted({s for by_seed in per_budget.values() for s in by_seed})
+
+
 def table(cells: dict) -> str:
     budgets = sorted({b for per in cells.values() for b in per})
     lines = ["| setup | seeds | " + " | ".join(f"{b // 1000}k: mean (min-max)" for b in budgets) + " |",
              "| --- | --- |" + " --- |" * len(budgets)]
-    for label in sorted(cells, key=lambda k: (not k.startswith("ours"), k)):
+    for label in setups_in_order(cells):
         per = cells[label]
-        seeds = sorted({s for b in per.values() for s in b})
+        seeds = seeds_of(per)
         row = []
         for b in budgets:
             values = [per[b][s] * 100 for s in sorted(per.get(b, {}))]
@@ -69,11 +78,11 @@ def plot(cells: dict, tubes: str, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    for i, label in enumerate(sorted(cells, key=lambda k: (not k.startswith("ours"), k))):
+    for i, label in enumerate(setups_in_order(cells)):
         per = cells[label]
         color = f"C{i % 10}"
         budgets = sorted(per)
-        seeds = sorted({s for b in per.values() for s in b})
+        seeds = seeds_of(per)
         for s in seeds:
             xs = [b for b in budgets if s in per[b]]
             ax.plot([x / 1000 for x in xs], [per[x][s] * 100 for x in xs], color=color, lw=0.8, alpha=0.5)
