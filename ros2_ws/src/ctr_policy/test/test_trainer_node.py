@@ -157,6 +157,22 @@ def test_a_robot_of_another_tube_count_is_refused_before_anything_is_written(ros
     assert not (tmp_path / "run").exists()
 
 
+def test_a_warm_started_trainer_adapts_a_given_policy_on_the_robot(ros_context, tmp_path):
+    """init_policy / actor_freeze_steps as node parameters (issue #31: adapting a policy on the robot, recorded to a bag):
+    with the actor frozen the second run's policy is the first run's actor, its critics learned and its bag recorded."""
+    run_in_process(ros_context, tmp_path / "first", episodes=2)
+    source = torch.load(tmp_path / "first" / "policy.pt", weights_only=True)
+    summary = run_in_process(ros_context, tmp_path / "second", episodes=2, init_policy=str(tmp_path / "first" / "policy.pt"),
+                             actor_freeze_steps=10**6, warmup_steps=0)
+    assert summary["episodes"] == 2 and not summary["error"], summary["error"]
+    adapted = torch.load(tmp_path / "second" / "policy.pt", weights_only=True)
+    for name, weight in source["actor"].items():
+        assert torch.equal(adapted["actor"][name], weight), name
+    state = torch.load(tmp_path / "second" / "checkpoint.pt", weights_only=True)
+    assert state["agent"]["critic_updates"] > 0 and state["updates"] > 0
+    assert list((tmp_path / "second" / "bags").rglob("*.mcap"))
+
+
 def test_resume_from_a_damaged_checkpoint_is_refused_naming_the_file(ros_context, tmp_path):
     from ctr_policy.learning.checkpoint_io import CheckpointError
 
@@ -230,7 +246,8 @@ def test_invalid_parameters_are_refused_with_the_reason(ros_context):
 
     for name, value, reason in (("noise_type", "type9", "noise_type"), ("episode_steps", -1, "episode_steps"),
                                 ("random_eps", 1.5, "random_eps"), ("tubes", "paper7", "tubes"),
-                                ("state_qos", "fast", "state_qos")):
+                                ("state_qos", "fast", "state_qos"), ("init_policy", "/nonexistent/policy.pt", "init_policy"),
+                                ("actor_freeze_steps", -5, "actor_freeze_steps")):
         with pytest.raises(Exception, match=reason):
             TrainerNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
 

@@ -73,6 +73,11 @@ class TrainConfig:
     dr_command_delay_steps: int = _f(0, "domain randomisation: each episode batch's commands reach the robot k steps late, k drawn from 0..this (steps; 0 = off; less than the episode length)")
     plant: str = _f("dominant_stiffness", "the simulated robot's kinematic model: dominant_stiffness (the paper's) or cosserat (torsionally compliant; needs tube mechanics, ctr_sim.core.cosserat); training and its evaluations use it")
     dr_manufacturing_error: float = _f(0.0, "domain randomisation on the cosserat plant: each episode batch's robot has every tube's diameters, E, G and curvature times its own U[1 - f, 1 + f] draw (0 = off; ctr_sim.core.plants.manufactured_tubes)")
+    init_policy: str = _f("", "start the actor (with its target and weight average) and the input normalisers from this policy file, a policy.pt "
+                          "of the same tube count, inputs and widths; the critics start fresh (0 steps of the new plant so far; addition "
+                          "to the paper: adapting a policy trained on one plant to another, issue #31)")
+    actor_freeze_steps: int = _f(0, "environment steps at the start of the run during which only the critics learn and the actor stays "
+                                 "as it is (as loaded by init_policy: a fresh critic's first gradients would undo it; 0 = off)")
     eval_interval: int = _f(25_000, "environment steps between evaluations")
     eval_goals: int = _f(500, "held-out evaluation goals")
     eval_seed: int = _f(20_201_000, "seed of the held-out goal set (disjoint from training draws)")
@@ -155,7 +160,7 @@ _INT_MINIMUM = {
     "total_steps": 1, "num_envs": 1, "batch_size": 1, "eval_interval": 1, "eval_goals": 1, "checkpoint_interval": 1,
     "buffer_size": 1, "param_adapt_interval": 1, "threads": 1, "policy_delay": 1,
     "episode_steps": 0, "future_k": 0, "warmup_steps": 0, "seed": 0, "eval_seed": 0, "lr_decay_start_steps": 0,
-    "tolerance_decay_steps": 0, "dr_command_delay_steps": 0, "param_adapt_updates": 0,
+    "tolerance_decay_steps": 0, "dr_command_delay_steps": 0, "param_adapt_updates": 0, "actor_freeze_steps": 0,
 }
 _POSITIVE = ("learning_rate", "sigma_single", "sigma_rotation_rad", "sigma_extension_m", "ou_sigma_extension_m", "ou_theta",
              "param_sigma", "tolerance_initial_mm", "tolerance_final_mm", "lr_final_scale", "target_noise_clip", "eval_tolerance_mm")
@@ -168,7 +173,7 @@ _MAXIMUM = {
     "checkpoint_interval": _STEPS_MAX, "buffer_size": 100_000_000, "param_adapt_interval": 10**9, "threads": 1024,
     "policy_delay": 10_000, "episode_steps": 1_000_000, "future_k": 64, "warmup_steps": _STEPS_MAX, "seed": 2**63 - 1,
     "eval_seed": 2**63 - 1, "lr_decay_start_steps": _STEPS_MAX, "tolerance_decay_steps": _STEPS_MAX, "dr_command_delay_steps": 100_000,
-    "param_adapt_updates": 10**9,
+    "param_adapt_updates": 10**9, "actor_freeze_steps": _STEPS_MAX,
     "learning_rate": 1.0, "sigma_single": 10.0, "sigma_rotation_rad": 2 * 3.141592653589793, "sigma_extension_m": 1.0,
     "ou_sigma_extension_m": 1.0, "ou_theta": 1000.0, "param_sigma": 10.0, "tolerance_initial_mm": 1000.0,
     "tolerance_final_mm": 1000.0, "lr_final_scale": 10.0, "target_noise_clip": 10.0, "eval_tolerance_mm": 1000.0,
@@ -240,6 +245,10 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
         widths = []
     if not widths or min(widths) < 1:
         problems["hidden_sizes"] = f"must be comma-separated positive widths like '128,128,128', got {c.hidden_sizes!r}"
+    if not isinstance(c.init_policy, str):
+        problems["init_policy"] = f"must be a policy file path or empty, got {c.init_policy!r}"
+    elif c.init_policy:
+        problems.update(_init_policy_problems(c))
     if isinstance(c.tubes, str) and c.tubes:
         from ctr_sim.core.tubes import resolve_tubes
 
@@ -252,6 +261,19 @@ def field_problems(config: TrainConfig) -> dict[str, str]:
     else:
         problems["tubes"] = f"must be a preset name or a YAML path, got {c.tubes!r}"
     return problems
+
+
+def _init_policy_problems(c: TrainConfig) -> dict[str, str]:
+    """``init_policy``: a readable policy file. Its fit to the run (tube count, inputs, widths) is checked where
+    the networks are built (:class:`ctr_policy.learning.train.Trainer`): this rule sees one field at a time
+    (trainer_node checks each parameter against TrainConfig's defaults for the others)."""
+    from ctr_policy.deploy.policy_io import PolicyFileError, load_policy
+
+    try:
+        load_policy(c.init_policy)
+    except (OSError, PolicyFileError) as exc:
+        return {"init_policy": f"cannot be loaded: {exc}"}
+    return {}
 
 
 def _randomization_problems(c: TrainConfig, tubes, problems: dict[str, str]) -> None:

@@ -130,10 +130,35 @@ class DdpgAgent:
         x_next = self.features(torch.from_numpy(batch.next_obs), goal)
         return x, torch.from_numpy(batch.action), torch.from_numpy(batch.reward), x_next
 
-    def update(self, batch: TransitionBatch) -> tuple[torch.Tensor, torch.Tensor]:
-        """One critic and one actor gradient step and a Polyak update; returns the (detached) losses."""
+    def update(self, batch: TransitionBatch, update_actor: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
+        """One critic and one actor gradient step and a Polyak update; returns the (detached) losses.
+        With ``update_actor`` False only the critics learn (and their targets follow); the actor, its
+        target and its average stay as they are."""
         x, action, reward, x_next = self.batch_tensors(batch)
-        return self.update_tensors(x, action, reward, x_next)
+        return self.update_tensors(x, action, reward, x_next, update_actor)
+
+    def load_actor(self, policy) -> None:
+        """Start from a trained policy (:class:`ctr_policy.deploy.policy_io.Policy`): its actor weights into the
+        actor, its target and its average, and its input normaliser statistics; the critics stay as built.
+
+        Raises ValueError naming what differs (input layout, widths, action size) before anything is changed."""
+        mine = self.features
+        theirs = policy.features
+        layout = ("obs_dim", "goal_dim", "goal_delta_input", "fine_delta_scale_m", "extension_windows_m")
+        for name in layout:
+            a, b = getattr(theirs, name), getattr(mine, name)
+            if (tuple(a) if isinstance(a, (list, tuple)) else a) != (tuple(b) if isinstance(b, (list, tuple)) else b):
+                raise ValueError(f"the policy's {name} is {a!r}, this run's is {b!r}")
+        own_shapes = {k: tuple(v.shape) for k, v in self.actor.state_dict().items()}
+        their_state = policy.actor.state_dict()
+        their_shapes = {k: tuple(v.shape) for k, v in their_state.items()}
+        if own_shapes != their_shapes:
+            raise ValueError(f"the policy's network ({_widths(their_shapes)}) is not this run's ({_widths(own_shapes)}, "
+                             f"hidden sizes {','.join(map(str, self.settings.hidden_sizes))})")
+        mine.load_stats(theirs.stats())
+        for actor in (self.actor, self.actor_target, self.actor_average):
+            if actor is not None:
+                actor.load_state_dict(their_state)
 
     def set_learning_rate_scale(self, scale: float) -> None:
         """Set both optimisers' learning rates to ``scale`` times the configured ones."""
@@ -153,7 +178,7 @@ class DdpgAgent:
         penalised = pre if self.settings.action_l2_preactivation else pi
         return -self.critic(x, pi).mean() + self.settings.action_l2 * torch.mean(penalised**2)
 
-    def update_tensors(self, x, action, reward, x_next) -> tuple[torch.Tensor, torch.Tensor]:
+    def update_tensors(self, x, action, reward, x_next, update_actor: bool = True) -> tuple[torch.Tensor, torch.Tensor]:
         s = self.settings
         with torch.no_grad():
             # one critic: its value; twin critics: the smaller of the two (clipped double Q)
@@ -168,6 +193,10 @@ class DdpgAgent:
         critic_loss.backward()
         self.critic_opt.step()
         self.critic_updates += 1
+        if not update_actor:  # the critics learn alone (actor_freeze_steps); their targets follow
+            with torch.no_grad():
+                torch._foreach_lerp_(list(self.critic_target.parameters()), self._critic_params, s.tau)
+            return critic_loss.detach(), self._last_actor_loss
         if self.critic_updates % s.policy_delay:  # TD3's delayed policy update
             return critic_loss.detach(), self._last_actor_loss
 
@@ -219,3 +248,9 @@ class DdpgAgent:
         self.critic_updates = int(state.get("critic_updates", 0))  # absent in files written before the option
         if self.actor_average is not None:
             self.actor_average.load_state_dict(state.get("actor_average", state["actor"]))
+
+
+def _widths(shapes: dict[str, tuple]) -> str:
+    """'in -> 256 -> 256 -> out' of an actor's weight shapes (its Linear layers in order)."""
+    weights = [shape for name, shape in shapes.items() if name.endswith("weight") and len(shape) == 2]
+    return " -> ".join([str(weights[0][1])] + [str(w[0]) for w in weights]) if weights else "no linear layers"

@@ -41,7 +41,7 @@ from ctr_policy.evaluation.rollout import evaluate_actions
 from ctr_policy.learning.her_buffer import HerReplayBuffer
 from ctr_policy.learning.tb_log import ScalarLog
 from ctr_policy.learning.noise import AdaptiveParameterNoise, NoiseSettings, make_action_noise
-from ctr_policy.deploy.policy_io import policy_payload, save_policy
+from ctr_policy.deploy.policy_io import load_policy, policy_payload, save_policy
 from ctr_policy.storage import atomic_replace
 from ctr_sim.envs.env import BatchedCtrReach
 from ctr_policy.learning.goal_tolerance import GoalToleranceSchedule
@@ -155,6 +155,14 @@ class Trainer:
         window_lengths_m = self.env.tubes.lengths_m if c.extension_window_input else ()
         self.settings = DdpgSettings.from_config(c, window_lengths_m)
         self.agent = DdpgAgent(env.obs_dim, 3, env.action_dim, self.settings)
+        if c.init_policy:  # a warm start (adaptation to another plant); a resumed run's checkpoint replaces it
+            try:
+                initial = load_policy(c.init_policy)
+                if initial.n_tubes != env.n_tubes:
+                    raise ValueError(f"it is a policy of {initial.n_tubes} tubes, the run's robot has {env.n_tubes}")
+                self.agent.load_actor(initial)
+            except (OSError, ValueError) as exc:
+                raise ValueError(f"training config: --init-policy: {c.init_policy!r} does not fit this run: {exc}") from None
         self.buffer = HerReplayBuffer(env.obs_dim, 3, env.action_dim, env.max_episode_steps, c.buffer_size, future_k=c.future_k, seed=c.seed + 1)
         self.action_noise = make_action_noise(c.noise_type, env.n_tubes, env.limits.rotation_rad, env.limits.extension_m,
                                               NoiseSettings.from_config(c), self.rng)
@@ -226,7 +234,8 @@ class Trainer:
         self.agent.set_learning_rate_scale(self.config.learning_rate_scale(self.env_steps))
         every = self.config.param_adapt_updates
         for _ in range(count):
-            critic_loss, actor_loss = self.agent.update(self.buffer.sample(self.config.batch_size, self.tolerance_m))
+            critic_loss, actor_loss = self.agent.update(self.buffer.sample(self.config.batch_size, self.tolerance_m),
+                                                        update_actor=self.env_steps >= self.config.actor_freeze_steps)
             self.updates += 1
             if self.param_noise is not None and every > 0 and self.updates % every == 0:
                 self.adapt_param_noise()
