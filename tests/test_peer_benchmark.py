@@ -71,12 +71,15 @@ def test_peer_report_gives_mean_and_seed_range_per_setup_and_draws_the_figure(tm
                      sb3_overrides={"net_arch": [128, 128]}),
              _report(tmp_path / "b.json", "sb3-td3", 2, {50_000: 0.20, 100_000: 0.50}, sb3_setup="zoo", sb3_normalize=True,
                      sb3_overrides={"net_arch": [128, 128]}),
-             _report(tmp_path / "c.json", "ours", 1, {50_000: 0.70, 100_000: 0.99}, ours_recipe="auto")]
+             _report(tmp_path / "c.json", "ours", 1, {50_000: 0.70, 100_000: 0.99}, ours_recipe="auto", budgets=[50_000, 100_000]),
+             _report(tmp_path / "d.json", "ours", 1, {50_000: 0.98}, ours_recipe="auto", budgets=[50_000])]
     out, png = tmp_path / "table.md", tmp_path / "peers.png"
     assert report.main([*map(str, files), "--out", str(out), "--plot", str(png)]) == 0
     lines = out.read_text().splitlines()
-    assert lines[2].startswith("| ours (auto) | 1 | 70.0 % | 99.0 % |")  # ours first
-    assert lines[3] == "| sb3-td3 zoo+norm net_arch=128,128 | 1,2 | 15.0 % (10.0-20.0) | 40.0 % (30.0-50.0) |"
+    # ours first; a 50k-step run is its own row, not the 50k point of the 100k-step run
+    assert lines[2] == "| ours (auto, 100k-step run) | 1 | 70.0 % | 99.0 % |"
+    assert lines[3] == "| ours (auto, 50k-step run) | 1 | 98.0 % | - |"
+    assert lines[4] == "| sb3-td3 zoo+norm net_arch=128,128 | 1,2 | 15.0 % (10.0-20.0) | 40.0 % (30.0-50.0) |"
     assert png.stat().st_size > 10_000
 
 
