@@ -21,14 +21,17 @@ import numpy as np
 
 
 def setup_label(report: dict, learner: str) -> str:
-    """A short name for what a row ran: ``ours (auto, 100k-step run)``, ``sb3-td3 zoo+norm net_arch=128,128,128``...
+    """A short name for what a row ran: ``ours (auto = td3-3x256-ws05, 100k-step run)``, ``sb3-td3 zoo+norm net_arch=128,128,128``...
 
     Ours names the run's length (its largest budget): our schedules follow the budget (the tolerance curriculum
     decays over 0.6 x total_steps), so a 50k-step run and the 50k point of a 100k-step run are different rows."""
     if learner == "ours":
         extra = " ".join(f"{k}={v}" for k, v in sorted(report.get("ours_overrides", {}).items()))
         length = f", {max(report['budgets']) // 1000}k-step run" if report.get("budgets") else ""
-        return f"ours ({report.get('ours_recipe', 'base')}{length})" + (f" {extra}" if extra else "")
+        recipe = report.get("ours_recipe", "base")
+        if recipe == "auto" and report.get("ours_recipe_resolved"):
+            recipe = f"auto = {report['ours_recipe_resolved']}"
+        return f"ours ({recipe}{length})" + (f" {extra}" if extra else "")
     setup = report.get("sb3_setup", "table2")
     norm = "+norm" if report.get("sb3_normalize") else ""
     overrides = report.get("sb3_overrides", {})

@@ -205,11 +205,15 @@ def run_sb3(kind: str, seed: int, budgets, args):
 
 
 def write_json(args, budgets, seeds, overrides, load, rows) -> None:
-    """Every figure so far to ``--json`` (if given), with the run's settings; rewritten whole after each budget."""
+    """Every figure so far to ``--json`` (if given), with the run's settings (``auto`` resolved to the recipe it
+    chose: the default changes as better recipes are measured); rewritten whole after each budget."""
     if not args.json:
         return
+    from ctr_policy.learning.recipes import resolve_recipe
+
     report = {"tubes": args.tubes, "budgets": budgets, "seeds": seeds, "eval_goals": args.eval_goals, "eval_seed": args.eval_seed,
-              "ours_overrides": overrides, "ours_recipe": args.ours_recipe, "sb3_setup": args.sb3_setup,
+              "ours_overrides": overrides, "ours_recipe": args.ours_recipe, "ours_recipe_resolved": resolve_recipe(args.ours_recipe, args.tubes)[0],
+              "sb3_setup": args.sb3_setup,
               "sb3_normalize": args.sb3_normalize or args.sb3_setup == "zoo", "sb3_buffer_size": args.sb3_buffer_size,
               "sb3_overrides": args.sb3_overrides, "cpu_count": os.cpu_count(), "loadavg_start": load, "loadavg_end": os.getloadavg(),
               "complete": len(rows) == len(budgets) * len(seeds) * len(args.learners.split(",")), "rows": rows}

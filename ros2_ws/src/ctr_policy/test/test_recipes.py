@@ -16,8 +16,8 @@ SHIPPED = {"total_steps": 100_000, "hidden_sizes": "256,256,256", "workspace_goa
            "policy_delay": 2, "policy_average_tau": 0.0002, "action_l2": 0.1}
 
 
-@pytest.mark.parametrize("tubes, recipe, width, goals", [("paper2", "td3-3x256-ws05", "256,256,256", 0.5),
-                                                         ("paper3", "td3-3x256-ws05", "256,256,256", 0.5),
+@pytest.mark.parametrize("tubes, recipe, width, goals", [("paper2", "td3-3x256-ws05-d30", "256,256,256", 0.5),
+                                                         ("paper3", "td3-3x256-ws05-d30", "256,256,256", 0.5),
                                                          ("paper4", "td3-3x128-ws05", "128,128,128", 0.5)])
 def test_plain_train_uses_the_measured_recipe_of_the_tube_count_and_says_so(tubes, recipe, width, goals):
     config, note = parse_train_args(["--tubes", tubes])
@@ -27,8 +27,16 @@ def test_plain_train_uses_the_measured_recipe_of_the_tube_count_and_says_so(tube
 
 
 def test_the_shipped_2_and_3_tube_recipe_is_the_issues_option_set():
-    config = config_from_args(["--tubes", "paper2"])
+    config = config_from_args(["--tubes", "paper2", "--recipe", "td3-3x256-ws05"])
     assert {k: getattr(config, k) for k in SHIPPED} == SHIPPED
+    assert config.tolerance_decay_steps_for_run() == 60_000  # the shipped policies' curriculum: 0.6 x 100k
+
+
+def test_the_2_and_3_tube_default_is_the_shipped_set_with_the_curriculum_over_30_percent_of_the_budget():
+    config = config_from_args(["--tubes", "paper3"])
+    assert {k: getattr(config, k) for k in SHIPPED} == SHIPPED
+    assert config.tolerance_decay_steps_for_run() == 30_000  # as measured (--ours tolerance_decay_steps=30000 at 100k)
+    assert config_from_args(["--tubes", "paper3", "--total-steps", "20000"]).tolerance_decay_steps_for_run() == 6_000  # follows the budget
 
 
 def test_flags_and_config_files_override_the_recipe(tmp_path):
@@ -54,7 +62,7 @@ def test_recipe_base_is_the_pre_32_default():
 
 
 def test_unmeasured_tube_counts_take_the_nearest_measured_recipe():
-    assert recipe_for_tubes(1)[0] == recipe_for_tubes(2)[0] == "td3-3x256-ws05"
+    assert recipe_for_tubes(1)[0] == recipe_for_tubes(2)[0] == "td3-3x256-ws05-d30"
     assert recipe_for_tubes(6) == ("td3-3x128-ws05", "6 tubes not measured; the recipe of 4 tubes")
 
 

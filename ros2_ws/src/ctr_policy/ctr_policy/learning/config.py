@@ -345,7 +345,7 @@ def parse_train_args(argv=None) -> tuple[TrainConfig, str]:
     parser.add_argument("--config", default="", help="JSON or YAML file of training options (e.g. a search's best_config.json, or a "
                         "shipped one by name: paper_table2 = the paper's Table 2); flags override it")
     parser.add_argument("--recipe", choices=RECIPE_CHOICES, default=AUTO,
-                        help="starting values: auto (the best measured recipe for the tube count), td3-3x256-ws05, td3-3x128-ws05, td3-3x128, or "
+                        help="starting values: auto (the best measured recipe for the tube count), td3-3x256-ws05-d30, td3-3x256-ws05, td3-3x128-ws05, td3-3x128, or "
                              "base (TrainConfig's defaults: Table 2 with overrides, 500k steps, the pre-#32 default); "
                              "a --config file and flags override it (default: auto)")
     add_dataclass_arguments(parser, TrainConfig)
