@@ -74,8 +74,8 @@ class TrainConfig:
     plant: str = _f("dominant_stiffness", "the simulated robot's kinematic model: dominant_stiffness (the paper's) or cosserat (torsionally compliant; needs tube mechanics, ctr_sim.core.cosserat); training and its evaluations use it")
     dr_manufacturing_error: float = _f(0.0, "domain randomisation on the cosserat plant: each episode batch's robot has every tube's diameters, E, G and curvature times its own U[1 - f, 1 + f] draw (0 = off; ctr_sim.core.plants.manufactured_tubes)")
     init_policy: str = _f("", "start the actor (with its target and weight average) and the input normalisers from this policy file, a policy.pt "
-                          "of the same tube count, inputs and widths; the critics start fresh (0 steps of the new plant so far; addition "
-                          "to the paper: adapting a policy trained on one plant to another, issue #31)")
+                          "of the same tube count, inputs and widths; the critics start fresh (addition to the paper: adapting a policy "
+                          "trained on one plant to another, issue #31)")
     actor_freeze_steps: int = _f(0, "environment steps at the start of the run during which only the critics learn and the actor stays "
                                  "as it is (as loaded by init_policy: a fresh critic's first gradients would undo it; 0 = off)")
     eval_interval: int = _f(25_000, "environment steps between evaluations")

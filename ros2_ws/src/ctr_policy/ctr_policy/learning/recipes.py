@@ -16,8 +16,8 @@ Where each recipe's figures come from (held-out seed 7, 1000 goals, 1 mm, stop a
   >= 99 % first at 80.4k steps after 509.7 s (docs/sample_efficiency.md, Round 6 and the targets list).
 * ``td3-3x256-ws05-d30``: ``td3-3x256-ws05`` with the tolerance curriculum over the first 30 % of the budget
   (30k of 100k) instead of 60 %, so that a run is already precise half-way: the 2- and 3-tube default since
-  2026-12-25 (measured as ``--ours tolerance_decay_steps=30000``, the same schedule at 100k). 2 tubes, seeds 1-3: 98.0 / 99.7 / 95.8 % at 50k steps and 99.8 / 99.1 / 99.3 % at 100k
-  (``td3-3x256-ws05``: 64.7 / 68.3 / 68.6 % and 99.6 / 99.7 / 99.2 %); 3 tubes, seeds 1-3: 99.2 / 99.3 / 98.8 % at
+  2026-12-25 (measured as ``--ours tolerance_decay_steps=30000``, the same schedule at 100k). 2 tubes, seeds 1-3:
+  98.0 / 99.7 / 95.8 % at 50k steps and 99.8 / 99.1 / 99.3 % at 100k (``td3-3x256-ws05``: 64.7 / 68.3 / 68.6 % and 99.6 / 99.7 / 99.2 %); 3 tubes, seeds 1-3: 99.2 / 99.3 / 98.8 % at
   50k and 99.8 / 100.0 / 99.9 % at 100k (benchmarks/sample_efficiency.py, results/peer_benchmark/ours_decay30k_*,
   results/recipe_d30/; docs/fit.md, Session 20).
 * ``td3-3x128``: the same TD3 options at Table 2's width, joint-uniform goals. 4 tubes at 100k:
