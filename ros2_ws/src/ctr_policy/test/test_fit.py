@@ -69,10 +69,10 @@ def test_fit_runs_end_to_end_and_prints_the_run_command(tmp_path, capsys):
     assert main([str(tubes), "--out", str(out), "--total-steps", "1280", "--eval-interval", "640", *TINY]) == 0
     captured = capsys.readouterr()
     summary = _check_outputs(out, tubes, 1280)
-    assert "recipe td3-3x256-ws05-d30 (auto: measured best for 3 tubes)" in captured.err
+    assert "recipe td3-3x256-ws05-d30-b128 (auto: measured best for 3 tubes)" in captured.err
     assert f"ros2 run ctr_sim sim_node --ros-args -p tubes:={tubes}" in captured.out
     assert f"-p policy_path:={out / 'policy.pt'} -p controller:=policy+fine" in captured.out
-    assert summary["recipe"] == "td3-3x256-ws05-d30"
+    assert summary["recipe"] == "td3-3x256-ws05-d30-b128"
 
 
 def test_fit_resumes_after_ctrl_c(tmp_path, capsys):

@@ -16,8 +16,8 @@ SHIPPED = {"total_steps": 100_000, "hidden_sizes": "256,256,256", "workspace_goa
            "policy_delay": 2, "policy_average_tau": 0.0002, "action_l2": 0.1}
 
 
-@pytest.mark.parametrize("tubes, recipe, width, goals", [("paper2", "td3-3x256-ws05-d30", "256,256,256", 0.5),
-                                                         ("paper3", "td3-3x256-ws05-d30", "256,256,256", 0.5),
+@pytest.mark.parametrize("tubes, recipe, width, goals", [("paper2", "td3-3x256-ws05-d30-b128", "256,256,256", 0.5),
+                                                         ("paper3", "td3-3x256-ws05-d30-b128", "256,256,256", 0.5),
                                                          ("paper4", "td3-3x128-ws05", "128,128,128", 0.5)])
 def test_plain_train_uses_the_measured_recipe_of_the_tube_count_and_says_so(tubes, recipe, width, goals):
     config, note = parse_train_args(["--tubes", tubes])
@@ -32,9 +32,10 @@ def test_the_shipped_2_and_3_tube_recipe_is_the_issues_option_set():
     assert config.tolerance_decay_steps_for_run() == 60_000  # the shipped policies' curriculum: 0.6 x 100k
 
 
-def test_the_2_and_3_tube_default_is_the_shipped_set_with_the_curriculum_over_30_percent_of_the_budget():
+def test_the_2_and_3_tube_default_is_the_shipped_set_with_the_curriculum_over_30_percent_of_the_budget_and_half_batches():
     config = config_from_args(["--tubes", "paper3"])
     assert {k: getattr(config, k) for k in SHIPPED} == SHIPPED
+    assert (config.batch_size, config_from_args(["--tubes", "paper3", "--recipe", "td3-3x256-ws05-d30"]).batch_size) == (128, 256)
     assert config.tolerance_decay_steps_for_run() == 30_000  # as measured (--ours tolerance_decay_steps=30000 at 100k)
     assert config_from_args(["--tubes", "paper3", "--total-steps", "20000"]).tolerance_decay_steps_for_run() == 6_000  # follows the budget
 
@@ -62,7 +63,7 @@ def test_recipe_base_is_the_pre_32_default():
 
 
 def test_unmeasured_tube_counts_take_the_nearest_measured_recipe():
-    assert recipe_for_tubes(1)[0] == recipe_for_tubes(2)[0] == "td3-3x256-ws05-d30"
+    assert recipe_for_tubes(1)[0] == recipe_for_tubes(2)[0] == "td3-3x256-ws05-d30-b128"
     assert recipe_for_tubes(6) == ("td3-3x128-ws05", "6 tubes not measured; the recipe of 4 tubes")
 
 
@@ -113,3 +114,35 @@ def test_evaluate_runs_policy_fine_by_default(capsys):
     assert main(["--policy", str(default_policy_for("paper2")), "--goals", "8", "--seed", "3"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["controller"] == "policy+fine" and result["goals"] == 8
+
+
+def test_a_plain_train_uses_every_core_it_may_run_on_and_an_explicit_count_is_kept():
+    import os
+
+    import torch
+
+    from ctr_policy.learning.train import Trainer
+
+    usable = len(os.sched_getaffinity(0))
+    assert config_from_args(["--tubes", "paper2"]).torch_threads() == usable
+    assert config_from_args(["--tubes", "paper2", "--threads", "3"]).torch_threads() == 3
+    before = torch.get_num_threads()
+    try:
+        Trainer(TrainConfig(tubes="paper2", total_steps=64, hidden_sizes="8,8", eval_goals=2, progress=False, threads=0,
+                            out_dir=""))
+        assert torch.get_num_threads() == usable
+    finally:
+        torch.set_num_threads(before)
+
+
+def test_torch_worker_threads_wait_passively_unless_the_user_says_otherwise():
+    """With every core training, spinning OpenMP workers slowed a small run 20x beside any other process."""
+    import os
+    import subprocess
+    import sys
+
+    probe = "import ctr_policy.learning.train, torch, os; print(os.environ['OMP_WAIT_POLICY'])"
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    assert subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.strip() == "PASSIVE"
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    assert subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.strip() == "ACTIVE"

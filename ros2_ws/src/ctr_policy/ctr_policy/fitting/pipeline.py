@@ -149,7 +149,7 @@ def _main(argv=None) -> int:
         "command": "python -m ctr_policy.fit " + shlex.join(argv), "finished_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "tubes_file": str(tubes_file), "tubes": check.tubes.to_dict(), "tube_warnings": check.warnings,
         "recipe": recipe_note.split(" ")[1], "recipe_note": recipe_note, "default_controller": DEFAULT_CONTROLLER,
-        "training": {"env_steps": trained["env_steps"], "updates": trained["updates"], "wall_s": trained["wall_s"], "threads": config.threads,
+        "training": {"env_steps": trained["env_steps"], "updates": trained["updates"], "wall_s": trained["wall_s"], "threads": config.torch_threads(),
                      "eval_goals": config.eval_goals, "first_at": {f"{100 * lv:g}": first_reaching(rows, lv) for lv in (0.95, 0.99)}},
         "eval_seed": args.heldout_seed, "eval_goals": args.goals, "tolerance_mm": args.tolerance_mm,
         "heldout": {s: {c: {k: v for k, v in r.items() if k != "per_goal"} for c, r in per.items()} for s, per in results.items()},

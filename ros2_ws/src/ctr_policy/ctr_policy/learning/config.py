@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 from dataclasses import dataclass, field
 
 from ctr_policy.learning import exploration_defaults as exploration
@@ -85,12 +86,21 @@ class TrainConfig:
     checkpoint_interval: int = _f(100_000, "environment steps between checkpoints")
     out_dir: str = _f("", "run folder (default runs/<tubes>-<noise>-seed<seed>)")
     resume: bool = _f(False, "resume from <out_dir>/checkpoint.pt if it exists")
-    threads: int = _f(1, "torch intra-op threads")
+    threads: int = _f(0, "torch intra-op threads (0 = one per CPU core this process may run on; a run repeats bitwise at the same thread count)")
     progress: bool = _f(True, "show a progress bar")
 
     @property
     def hidden(self) -> tuple[int, ...]:
         return tuple(int(x) for x in self.hidden_sizes.split(",") if x.strip())
+
+    def torch_threads(self) -> int:
+        """Torch intra-op threads of the run: ``threads``, or with 0 one per CPU core this process may use."""
+        if self.threads > 0:
+            return self.threads
+        try:
+            return max(1, len(os.sched_getaffinity(0)))
+        except AttributeError:  # no sched_getaffinity (macOS, Windows)
+            return max(1, os.cpu_count() or 1)
 
     def tolerance_decay_steps_for_run(self) -> int:
         """Steps over which the goal tolerance decays: the explicit value, else a fraction of the budget."""
@@ -158,7 +168,7 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls) -> None:
 # trainer_node's parameters, grid files and searches all use them).
 _INT_MINIMUM = {
     "total_steps": 1, "num_envs": 1, "batch_size": 1, "eval_interval": 1, "eval_goals": 1, "checkpoint_interval": 1,
-    "buffer_size": 1, "param_adapt_interval": 1, "threads": 1, "policy_delay": 1,
+    "buffer_size": 1, "param_adapt_interval": 1, "threads": 0, "policy_delay": 1,
     "episode_steps": 0, "future_k": 0, "warmup_steps": 0, "seed": 0, "eval_seed": 0, "lr_decay_start_steps": 0,
     "tolerance_decay_steps": 0, "dr_command_delay_steps": 0, "param_adapt_updates": 0, "actor_freeze_steps": 0,
 }
@@ -345,7 +355,8 @@ def parse_train_args(argv=None) -> tuple[TrainConfig, str]:
     parser.add_argument("--config", default="", help="JSON or YAML file of training options (e.g. a search's best_config.json, or a "
                         "shipped one by name: paper_table2 = the paper's Table 2); flags override it")
     parser.add_argument("--recipe", choices=RECIPE_CHOICES, default=AUTO,
-                        help="starting values: auto (the best measured recipe for the tube count), td3-3x256-ws05-d30, td3-3x256-ws05, td3-3x128-ws05, td3-3x128, or "
+                        help="starting values: auto (the best measured recipe for the tube count), "
+                             + ", ".join(r for r in RECIPE_CHOICES if r not in (AUTO, "base")) + ", or "
                              "base (TrainConfig's defaults: Table 2 with overrides, 500k steps, the pre-#32 default); "
                              "a --config file and flags override it (default: auto)")
     add_dataclass_arguments(parser, TrainConfig)

@@ -45,6 +45,8 @@ RECIPES: dict[str, dict] = {
     "base": {},
     "td3-3x256-ws05": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5},
     "td3-3x256-ws05-d30": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5, "tolerance_decay_fraction": 0.3},
+    "td3-3x256-ws05-d30-b128": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5, "tolerance_decay_fraction": 0.3,
+                                "batch_size": 128},
     "td3-3x128": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.0},
     "td3-3x128-ws05": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.5},
 }
@@ -56,6 +58,8 @@ RECIPE_NOTES = {
     "td3-3x256-ws05-d30": "3 x 256, half workspace-uniform goals, TD3 options, the tolerance curriculum over the first 30 % "
                            "of the 100k steps: 95.8-99.7 % of held-out goals at 50k steps and 99.1-100.0 % at 100k on seeds "
                            "1-3 of 2 and 3 tubes; about 8.5 min alone on 2 cores",
+    "td3-3x256-ws05-d30-b128": "td3-3x256-ws05-d30 with minibatches of 128 instead of 256, so each update costs about 0.6 x: "
+                                "96.6-98.6 % of held-out goals at 50k steps and 99.4-100.0 % at 100k on seeds 1-3 of 2 tubes",
     "td3-3x128": "3 x 128, TD3 options, 100k steps: 99.3-99.4 % on seeds 1-3 of 4 tubes, >= 99 % at 80.4k steps "
                  "in about 3.2 min alone on 2 cores (joint-uniform training goals; the 4-tube default until 2026-12-25)",
     "td3-3x128-ws05": "3 x 128, half workspace-uniform goals, TD3 options, 100k steps: on paper4 99.9 / 98.5 % of joint- / "
@@ -66,7 +70,7 @@ AUTO = "auto"
 RECIPE_CHOICES = (AUTO, *RECIPES)
 
 # The recipe measured best per tube count; counts not measured take the nearest measured one.
-_BY_TUBES = {2: "td3-3x256-ws05-d30", 3: "td3-3x256-ws05-d30", 4: "td3-3x128-ws05"}
+_BY_TUBES = {2: "td3-3x256-ws05-d30-b128", 3: "td3-3x256-ws05-d30-b128", 4: "td3-3x128-ws05"}
 
 
 def recipe_for_tubes(n_tubes: int) -> tuple[str, str]:

@@ -139,7 +139,7 @@ class Trainer:
         if problems:  # a config built in code gets the command line's checks
             raise ValueError("training config: " + "; ".join(problems))
         self.config = c = config
-        torch.set_num_threads(c.threads)
+        torch.set_num_threads(c.torch_threads())
         torch.manual_seed(c.seed)
         self.rng = np.random.default_rng(c.seed)
         if env is None:
