@@ -30,9 +30,11 @@ POLICIES = ROOT / "ros2_ws" / "src" / "ctr_policy" / "policies"
 RUNG_NOISE = {"tip_noise_m": 0.0008, "joint_noise_rad": round(math.radians(1.0), 6)}
 
 
-def controllers(tubes: str, rung: str) -> list[tuple[str, str, str, dict]]:
-    """(label, controller, policy file, policy_node parameters) of each controller run on ``rung``."""
-    dominant, cosserat = POLICIES / f"{tubes}.pt", POLICIES / f"{tubes}_cosserat.pt"
+def controllers(tubes: str, rung: str, cosserat_policy: str = "") -> list[tuple[str, str, str, dict]]:
+    """(label, controller, policy file, policy_node parameters) of each controller run on ``rung``; the Cosserat-trained
+    policy is ``cosserat_policy``, else the shipped ``policies/<tubes>_cosserat.pt``."""
+    dominant = POLICIES / f"{tubes}.pt"
+    cosserat = Path(cosserat_policy) if cosserat_policy else POLICIES / f"{tubes}_cosserat.pt"
     rows = [("policy+fine (dominant-stiffness policy)", "policy+fine", str(dominant), {})]
     if rung != "0" and cosserat.exists():
         rows.append(("policy+fine (Cosserat-trained policy)", "policy+fine", str(cosserat), {}))
@@ -72,6 +74,8 @@ def main(argv=None) -> int:
     parser.add_argument("--rungs", default="0,2,4")
     parser.add_argument("--shapes", default="circle,square,triangle")
     parser.add_argument("--out", default=str(ROOT / "runs" / "graph_ladder"))
+    parser.add_argument("--cosserat-policy", default="", help="the Cosserat-trained policy file (default: the shipped "
+                        "policies/<tubes>_cosserat.pt; the figures of 2026-12-25 used policies/paper3_cosserat_2026-12-24.pt)")
     parser.add_argument("--plant-seed", type=int, default=1, help="seed of the rung-3 manufacturing draw (the ladder's default)")
     parser.add_argument("--noise-seed", type=int, default=1)
     args = parser.parse_args(argv)
@@ -82,7 +86,7 @@ def main(argv=None) -> int:
     done = {(r["rung"], r["label"], r["shape"]) for r in runs}
     for rung in args.rungs.split(","):
         params = sim_params(args.tubes, rung, out, args.plant_seed, args.noise_seed)
-        for label, controller, policy, policy_params in controllers(args.tubes, rung):
+        for label, controller, policy, policy_params in controllers(args.tubes, rung, args.cosserat_policy):
             for shape in args.shapes.split(","):
                 if (rung, label, shape) in done:
                     continue

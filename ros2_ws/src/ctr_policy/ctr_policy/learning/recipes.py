@@ -20,6 +20,11 @@ Where each recipe's figures come from (held-out seed 7, 1000 goals, 1 mm, stop a
   98.0 / 99.7 / 95.8 % at 50k steps and 99.8 / 99.1 / 99.3 % at 100k (``td3-3x256-ws05``: 64.7 / 68.3 / 68.6 % and 99.6 / 99.7 / 99.2 %); 3 tubes, seeds 1-3: 99.2 / 99.3 / 98.8 % at
   50k and 99.8 / 100.0 / 99.9 % at 100k (benchmarks/sample_efficiency.py, results/peer_benchmark/ours_decay30k_*,
   results/recipe_d30/; docs/fit.md, Session 20).
+* ``td3-3x256-ws05-d30-b128``: ``td3-3x256-ws05-d30`` with minibatches of 128 instead of 256 (an update costs about
+  0.6 x): the 2- and 3-tube default since 2026-12-25 (Session 21). 2 tubes, seeds 1-3: 98.1 / 98.6 / 96.6 % at 50k
+  steps and 99.4 / 100.0 / 99.9 % at 100k; 3 tubes 99.3 / 99.0 / 98.8 % at 50k, 99.9 / 99.9 / 100.0 % at 100k.
+  Timed alone (seed 1, default flags, both cores): >= 99 % first at 60.0k steps after 258.2 s (3 tubes) and 251.0 s
+  (2 tubes) (results/recipe_b128/; docs/fit.md, Session 21).
 * ``td3-3x128``: the same TD3 options at Table 2's width, joint-uniform goals. 4 tubes at 100k:
   99.4 / 99.3 / 99.4 % (seeds 1-3), >= 99 % first at 80.4k steps after 184.5-195.8 s alone
   (docs/results/budget100k/five_min_2026-12-20, five_min_2026-12-24). On 2 tubes it reaches only
@@ -59,7 +64,8 @@ RECIPE_NOTES = {
                            "of the 100k steps: 95.8-99.7 % of held-out goals at 50k steps and 99.1-100.0 % at 100k on seeds "
                            "1-3 of 2 and 3 tubes; about 8.5 min alone on 2 cores",
     "td3-3x256-ws05-d30-b128": "td3-3x256-ws05-d30 with minibatches of 128 instead of 256, so each update costs about 0.6 x: "
-                                "96.6-98.6 % of held-out goals at 50k steps and 99.4-100.0 % at 100k on seeds 1-3 of 2 tubes",
+                                "96.6-99.3 % of held-out goals at 50k steps and 99.4-100.0 % at 100k on seeds 1-3 of 2 and 3 tubes; "
+                                "99 % first after about 4.3 min alone on 2 cores",
     "td3-3x128": "3 x 128, TD3 options, 100k steps: 99.3-99.4 % on seeds 1-3 of 4 tubes, >= 99 % at 80.4k steps "
                  "in about 3.2 min alone on 2 cores (joint-uniform training goals; the 4-tube default until 2026-12-25)",
     "td3-3x128-ws05": "3 x 128, half workspace-uniform goals, TD3 options, 100k steps: on paper4 99.9 / 98.5 % of joint- / "
