@@ -18,7 +18,7 @@ SHIPPED = {"total_steps": 100_000, "hidden_sizes": "256,256,256", "workspace_goa
 
 @pytest.mark.parametrize("tubes, recipe, width, goals", [("paper2", "td3-3x256-ws05-d30-b128", "256,256,256", 0.5),
                                                          ("paper3", "td3-3x256-ws05-d30-b128", "256,256,256", 0.5),
-                                                         ("paper4", "td3-3x128-ws05-d30", "128,128,128", 0.5)])
+                                                         ("paper4", "td3-3x128-ws05", "128,128,128", 0.5)])
 def test_plain_train_uses_the_measured_recipe_of_the_tube_count_and_says_so(tubes, recipe, width, goals):
     config, note = parse_train_args(["--tubes", tubes])
     assert note.startswith(f"recipe {recipe} (auto")
@@ -64,7 +64,7 @@ def test_recipe_base_is_the_pre_32_default():
 
 def test_unmeasured_tube_counts_take_the_nearest_measured_recipe():
     assert recipe_for_tubes(1)[0] == recipe_for_tubes(2)[0] == "td3-3x256-ws05-d30-b128"
-    assert recipe_for_tubes(6) == ("td3-3x128-ws05-d30", "6 tubes not measured; the recipe of 4 tubes")
+    assert recipe_for_tubes(6) == ("td3-3x128-ws05", "6 tubes not measured; the recipe of 4 tubes")
 
 
 def test_a_tube_file_picks_the_recipe_of_its_tube_count(tmp_path):
@@ -148,6 +148,6 @@ def test_torch_worker_threads_wait_passively_unless_the_user_says_otherwise():
     assert subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.strip() == "ACTIVE"
 
 
-def test_the_4_tube_default_ends_its_curriculum_at_30_percent_of_the_budget():
-    assert config_from_args(["--tubes", "paper4"]).tolerance_decay_steps_for_run() == 30_000
-    assert config_from_args(["--tubes", "paper4", "--recipe", "td3-3x128-ws05"]).tolerance_decay_steps_for_run() == 60_000
+def test_the_4_tube_default_keeps_its_60_percent_curriculum_and_the_30_percent_one_is_a_flag_away():
+    assert config_from_args(["--tubes", "paper4"]).tolerance_decay_steps_for_run() == 60_000
+    assert config_from_args(["--tubes", "paper4", "--recipe", "td3-3x128-ws05-d30"]).tolerance_decay_steps_for_run() == 30_000

@@ -32,10 +32,11 @@ Where each recipe's figures come from (held-out seed 7, 1000 goals, 1 mm, stop a
   94.1 % (paper4) and 83.2 % (random_05) with the policy alone (docs/fit.md, Sessions 17-18).
 * ``td3-3x128-ws05``: ``td3-3x128`` with half the training goals workspace-uniform (as ``td3-3x256-ws05``);
   the 4-tube default since 2026-12-25, measured on seed 1 of paper4, random_05 and random_06 against
-  ``td3-3x128`` (docs/fit.md, Session 19); the 4-tube default until 2026-12-25 (Session 21).
-* ``td3-3x128-ws05-d30``: ``td3-3x128-ws05`` with the curriculum over the first 30 % of the budget: the 4-tube default
-  since 2026-12-25 (Session 21). paper4, seeds 1-3: 99.3 / 99.3 / 99.5 % at 50k steps and 99.3 / 99.8 / 99.9 % at 100k
-  (``td3-3x128-ws05`` at 50k: 88.7 % on seed 2, mid-curriculum) (results/recipe_4tube_d30/; docs/fit.md, Session 21).
+  ``td3-3x128`` (docs/fit.md, Session 19); seeds 2-3 at 100k: 99.7 / 100.0 % (Session 21). Still the 4-tube default.
+* ``td3-3x128-ws05-d30``: ``td3-3x128-ws05`` with the curriculum over the first 30 % of the budget. paper4, seeds 1-3:
+  99.3 / 99.3 / 99.5 % at 50k steps and 99.3 / 99.8 / 99.9 % at 100k, but on seed 1 the default controller holds only
+  98.7 / 98.6 % of joint- / workspace-uniform goals (``td3-3x128-ws05``: 99.6 / 99.6 %) and the policy alone reaches
+  95.2 % of workspace-uniform goals (98.5 %), so it is not the default (results/recipe_4tube_d30/; docs/fit.md, Session 21).
 """
 
 from __future__ import annotations
@@ -75,14 +76,15 @@ RECIPE_NOTES = {
     "td3-3x128-ws05": "3 x 128, half workspace-uniform goals, TD3 options, 100k steps: on paper4 99.9 / 98.5 % of joint- / "
                       "workspace-uniform held-out goals (seed 1; td3-3x128: 99.4 / 94.1 %), >= 99 % at 80.4k steps",
     "td3-3x128-ws05-d30": "td3-3x128-ws05 with the tolerance curriculum over the first 30 % of the 100k steps: on paper4 "
-                          "99.3-99.5 % of held-out goals at 50k steps and 99.3-99.9 % at 100k (seeds 1-3)",
+                          "99.3-99.5 % of held-out goals at 50k steps and 99.3-99.9 % at 100k (seeds 1-3); weaker than "
+                          "td3-3x128-ws05 on workspace-uniform goals and held with policy+fine (seed 1)",
 }
 
 AUTO = "auto"
 RECIPE_CHOICES = (AUTO, *RECIPES)
 
 # The recipe measured best per tube count; counts not measured take the nearest measured one.
-_BY_TUBES = {2: "td3-3x256-ws05-d30-b128", 3: "td3-3x256-ws05-d30-b128", 4: "td3-3x128-ws05-d30"}
+_BY_TUBES = {2: "td3-3x256-ws05-d30-b128", 3: "td3-3x256-ws05-d30-b128", 4: "td3-3x128-ws05"}
 
 
 def recipe_for_tubes(n_tubes: int) -> tuple[str, str]:
