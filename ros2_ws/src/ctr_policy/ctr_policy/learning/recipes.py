@@ -50,15 +50,18 @@ _TD3_100K = {
     "target_policy_noise": 0.2, "policy_delay": 2, "policy_average_tau": 0.0002, "action_l2": 0.1,
 }
 
+_3X256_WS05 = {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5}
+_3X128_WS05 = {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.5}
+_CURRICULUM_30 = {"tolerance_decay_fraction": 0.3}  # the goal-tolerance curriculum over the first 30 % of the budget
+
 RECIPES: dict[str, dict] = {
     "base": {},
-    "td3-3x256-ws05": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5},
-    "td3-3x256-ws05-d30": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5, "tolerance_decay_fraction": 0.3},
-    "td3-3x256-ws05-d30-b128": {**_TD3_100K, "hidden_sizes": "256,256,256", "workspace_goal_fraction": 0.5, "tolerance_decay_fraction": 0.3,
-                                "batch_size": 128},
-    "td3-3x128": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.0},
-    "td3-3x128-ws05": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.5},
-    "td3-3x128-ws05-d30": {**_TD3_100K, "hidden_sizes": "128,128,128", "workspace_goal_fraction": 0.5, "tolerance_decay_fraction": 0.3},
+    "td3-3x256-ws05": _3X256_WS05,
+    "td3-3x256-ws05-d30": {**_3X256_WS05, **_CURRICULUM_30},
+    "td3-3x256-ws05-d30-b128": {**_3X256_WS05, **_CURRICULUM_30, "batch_size": 128},
+    "td3-3x128": {**_3X128_WS05, "workspace_goal_fraction": 0.0},
+    "td3-3x128-ws05": _3X128_WS05,
+    "td3-3x128-ws05-d30": {**_3X128_WS05, **_CURRICULUM_30},
 }
 
 RECIPE_NOTES = {
